@@ -1,0 +1,584 @@
+//! The n-th order asymmetric s-curve (paper eqs. 7-10 and 15-18).
+
+use crate::error::ScurveError;
+use crate::piecewise::PiecewisePolynomial;
+use crate::polynomial::Polynomial;
+use crate::scalar::Scalar;
+
+/// The highest supported profile order (7 = 127 segments).
+pub const MAX_ORDER: usize = 7;
+
+/// Layers stored per state: position (layer 0) up to layer [`MAX_ORDER`].
+pub const MAX_LAYERS: usize = MAX_ORDER + 1;
+
+/// The number of segments of an order-`n` profile, `2^n - 1`.
+///
+/// ```
+/// assert_eq!(waiter_scurve::segment_count(3), 7);
+/// ```
+pub const fn segment_count(order: usize) -> usize {
+    (1usize << order) - 1
+}
+
+/// The number of free durations in each section of an order-`n` profile
+/// (`n - 1`: one per level of the mirrored rise and fall).
+pub const fn section_free_count(order: usize) -> usize {
+    order - 1
+}
+
+/// The sign pattern of the top layer: `P(1) = [+]`, `P(n) = P(n-1), 0, -P(n-1)`.
+/// For `n = 3` this is `+, 0, -, 0, -, 0, +` (eq. 7).
+pub fn top_pattern(order: usize) -> Vec<i8> {
+    let mut pattern = vec![1i8];
+    for _ in 1..order {
+        let mut next = pattern.clone();
+        next.push(0);
+        next.extend(pattern.iter().map(|s| -s));
+        pattern = next;
+    }
+    pattern
+}
+
+/// The three sections of a profile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Section {
+    /// From rest to the cruise velocity (the payload leans back).
+    SpeedUp,
+    /// The constant-velocity segment in the middle (`T_{mid-1,mid}`).
+    Cruise,
+    /// From the cruise velocity back to rest (the payload leans forward).
+    Braking,
+}
+
+impl Section {
+    /// The segment range of this section in an order-`order` profile.
+    pub fn segments(self, order: usize) -> std::ops::Range<usize> {
+        let mid = 1usize << (order - 1);
+        match self {
+            Section::SpeedUp => 0..mid - 1,
+            Section::Cruise => mid - 1..mid,
+            Section::Braking => mid..segment_count(order),
+        }
+    }
+}
+
+/// The paper's free durations of a mirrored profile, in seconds.
+///
+/// Each section mirrors its rise and fall at every level (for `n = 3`:
+/// `T01 = T23` and `T45 = T67`), so an order-`n` section is fixed by `n - 1`
+/// hold durations. `speed_up[s]` is `T_{2^s - 1, 2^s}` (for `n = 3`:
+/// `[T01, T12]`), `braking[s]` is `T_{mid - 1 + 2^s, mid + 2^s}`
+/// (`[T45, T56]`), and `cruise` is `T_{mid-1, mid}` (`T34`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct FreeDurations {
+    /// The hold durations of the speed-up section, innermost level first.
+    pub speed_up: Vec<f64>,
+    /// The cruise duration.
+    pub cruise: f64,
+    /// The hold durations of the braking section, innermost level first.
+    pub braking: Vec<f64>,
+}
+
+impl FreeDurations {
+    /// All `2^n - 1` segment durations in time order.
+    pub fn expand(&self) -> Vec<f64> {
+        expand_free(&self.speed_up, self.cruise, &self.braking)
+    }
+
+    /// Checks the counts against `order` and every value for being finite and
+    /// non-negative. Indices in errors count speed-up, cruise, braking in turn.
+    pub fn validate(&self, order: usize) -> Result<(), ScurveError> {
+        check_order(order)?;
+        let free = section_free_count(order);
+        let got = self.speed_up.len() + 1 + self.braking.len();
+        if self.speed_up.len() != free || self.braking.len() != free {
+            return Err(ScurveError::DurationCount {
+                expected: 2 * free + 1,
+                got,
+            });
+        }
+        let all = self
+            .speed_up
+            .iter()
+            .chain(std::iter::once(&self.cruise))
+            .chain(&self.braking);
+        check_durations(all)
+    }
+}
+
+/// A mirrored section's segment durations from its hold durations:
+/// `block(d) = block(d-1), holds[d-1], block(d-1)`.
+pub(crate) fn expand_section<T: Copy>(holds: &[T], out: &mut Vec<T>) {
+    if let Some((&last, inner)) = holds.split_last() {
+        expand_section(inner, out);
+        out.push(last);
+        expand_section(inner, out);
+    }
+}
+
+pub(crate) fn expand_free<T: Copy>(speed_up: &[T], cruise: T, braking: &[T]) -> Vec<T> {
+    let mut out = Vec::with_capacity(2 << speed_up.len());
+    expand_section(speed_up, &mut out);
+    out.push(cruise);
+    expand_section(braking, &mut out);
+    out
+}
+
+fn check_order(order: usize) -> Result<(), ScurveError> {
+    if (1..=MAX_ORDER).contains(&order) {
+        Ok(())
+    } else {
+        Err(ScurveError::UnsupportedOrder {
+            order,
+            max: MAX_ORDER,
+        })
+    }
+}
+
+fn check_durations<'a>(durations: impl Iterator<Item = &'a f64>) -> Result<(), ScurveError> {
+    for (index, &value) in durations.enumerate() {
+        if !value.is_finite() || value < 0.0 {
+            return Err(ScurveError::InvalidDuration { index, value });
+        }
+    }
+    Ok(())
+}
+
+fn check_top(top: f64) -> Result<(), ScurveError> {
+    if top.is_finite() && top > 0.0 {
+        Ok(())
+    } else {
+        Err(ScurveError::InvalidTop { value: top })
+    }
+}
+
+/// Every layer of an order-`n` profile, position first: the top layer is
+/// `sign_k * top` on segment `k`, and every lower layer is the antiderivative
+/// of the one above that starts from rest at 0 and begins each segment at the
+/// previous segment's end value (eqs. 15-17).
+pub(crate) fn build_layers<T: Scalar>(
+    order: usize,
+    top: T,
+    durations: &[T],
+) -> Vec<PiecewisePolynomial<T>> {
+    let mut knots = Vec::with_capacity(durations.len() + 1);
+    let mut t = T::zero();
+    knots.push(t);
+    for &d in durations {
+        t += d;
+        knots.push(t);
+    }
+    let pieces = top_pattern(order)
+        .into_iter()
+        .map(|s| Polynomial::constant(top.scale(f64::from(s))))
+        .collect();
+    let mut layers = vec![PiecewisePolynomial::from_parts(knots, pieces)];
+    for _ in 0..order {
+        let below = layers[layers.len() - 1].antiderivative(T::zero());
+        layers.push(below);
+    }
+    layers.reverse();
+    layers
+}
+
+/// The value of every layer of a profile at one instant.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct State {
+    /// The time in seconds from the start of the profile.
+    pub time: f64,
+    order: u8,
+    values: [f64; MAX_LAYERS],
+}
+
+impl State {
+    /// The values of layers `0..=order` (position, velocity, ...), SI units
+    /// (m, m/s, m/s^2, m/s^3, ...).
+    pub fn values(&self) -> &[f64] {
+        &self.values[..=usize::from(self.order)]
+    }
+    /// The value of `layer` (0 = position); 0 above the profile's order.
+    pub fn layer(&self, layer: usize) -> f64 {
+        self.values().get(layer).copied().unwrap_or(0.0)
+    }
+    /// Position (m).
+    pub fn position(&self) -> f64 {
+        self.values[0]
+    }
+    /// Velocity (m/s).
+    pub fn velocity(&self) -> f64 {
+        self.layer(1)
+    }
+    /// Acceleration (m/s^2).
+    pub fn acceleration(&self) -> f64 {
+        self.layer(2)
+    }
+    /// Jerk (m/s^3).
+    pub fn jerk(&self) -> f64 {
+        self.layer(3)
+    }
+}
+
+/// Local-time coefficients of every layer in one segment: `table[j][i]` is
+/// the coefficient of `tau^i` of layer `j`.
+type SegmentTable = [[f64; MAX_LAYERS]; MAX_LAYERS];
+
+/// Every layer `0..=N` of one segment at local time `tau` (Horner per layer).
+#[inline(always)]
+fn horner_layers<const N: usize>(table: &SegmentTable, tau: f64) -> [f64; MAX_LAYERS] {
+    let mut values = [0.0; MAX_LAYERS];
+    for j in 0..=N {
+        let row = &table[j];
+        let mut acc = row[N - j];
+        for i in (0..N - j).rev() {
+            acc = acc * tau + row[i];
+        }
+        values[j] = acc;
+    }
+    values
+}
+
+/// An exact n-th order s-curve: `2^n - 1` segments, a piecewise-constant top
+/// layer `+M, 0, -M` in the recursive pulse pattern, and every lower layer
+/// the exact integral of the one above, from rest at position 0.
+///
+/// Immutable; query it with [`SCurve::state_at`], [`SCurve::peak`] and the
+/// sampling methods.
+///
+/// ```
+/// use waiter_scurve::{FreeDurations, SCurve, Section};
+/// // The paper's Table IV row A = 0.4: J = 9, V = 0.3, S = 0.4.
+/// let (j, a, v, s) = (9.0, 0.4, 0.3, 0.4);
+/// let t01 = a / j;
+/// let t12 = v / a - t01;
+/// let t34 = (s - v * (2.0 * t01 + t12)) / v;
+/// let free = FreeDurations { speed_up: vec![t01, t12], cruise: t34, braking: vec![t01, t12] };
+/// let profile = SCurve::from_free_durations(3, j, &free)?;
+/// assert!((profile.duration() - 2.12778).abs() < 5e-6);
+/// let end = profile.final_state();
+/// assert!((end.position() - 0.4).abs() < 1e-12 && end.velocity().abs() < 1e-12);
+/// assert!((profile.peak(2, Section::SpeedUp)? - 0.4).abs() < 1e-12);
+/// # Ok::<(), waiter_scurve::ScurveError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct SCurve {
+    order: usize,
+    top: f64,
+    durations: Vec<f64>,
+    layers: Vec<PiecewisePolynomial>,
+    tables: Vec<SegmentTable>,
+}
+
+impl SCurve {
+    /// A profile from all `2^n - 1` segment durations (seconds, time order)
+    /// and the top-layer magnitude `top` (e.g. the jerk for `order = 3`).
+    pub fn from_durations(order: usize, top: f64, durations: &[f64]) -> Result<Self, ScurveError> {
+        check_order(order)?;
+        check_top(top)?;
+        if durations.len() != segment_count(order) {
+            return Err(ScurveError::DurationCount {
+                expected: segment_count(order),
+                got: durations.len(),
+            });
+        }
+        check_durations(durations.iter())?;
+        let layers = build_layers(order, top, durations);
+        let tables = (0..durations.len())
+            .map(|k| {
+                let mut table = [[0.0; MAX_LAYERS]; MAX_LAYERS];
+                for (row, layer) in table.iter_mut().zip(&layers) {
+                    let coeffs = layer.pieces()[k].coeffs();
+                    row[..coeffs.len()].copy_from_slice(coeffs);
+                }
+                table
+            })
+            .collect();
+        Ok(Self {
+            order,
+            top,
+            durations: durations.to_vec(),
+            layers,
+            tables,
+        })
+    }
+
+    /// A mirrored profile from the paper's free durations (see
+    /// [`FreeDurations`]).
+    pub fn from_free_durations(
+        order: usize,
+        top: f64,
+        free: &FreeDurations,
+    ) -> Result<Self, ScurveError> {
+        free.validate(order)?;
+        Self::from_durations(order, top, &free.expand())
+    }
+
+    /// The order `n` (the index of the piecewise-constant top layer).
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// The top-layer magnitude `M^n_peak`.
+    pub fn top(&self) -> f64 {
+        self.top
+    }
+
+    /// All segment durations in time order (seconds).
+    pub fn durations(&self) -> &[f64] {
+        &self.durations
+    }
+
+    /// The knots `t_0 = 0, ..., t_{2^n - 1}` (seconds).
+    pub fn knots(&self) -> &[f64] {
+        self.layers[0].knots()
+    }
+
+    /// The total duration (seconds).
+    pub fn duration(&self) -> f64 {
+        self.layers[0].end()
+    }
+
+    /// Layer `k` as a piecewise polynomial (0 = position, `order` = top).
+    pub fn layer(&self, k: usize) -> Result<&PiecewisePolynomial, ScurveError> {
+        self.layers.get(k).ok_or(ScurveError::NoSuchLayer {
+            layer: k,
+            order: self.order,
+        })
+    }
+
+    /// Every layer at time `t` (seconds). `t` is clamped into
+    /// `[0, duration]`; a NaN `t` gives NaN values.
+    #[inline]
+    pub fn state_at(&self, t: f64) -> State {
+        let t = t.clamp(0.0, self.duration());
+        let k = self.layers[0].segment_index(t);
+        self.state_in_segment(k, t)
+    }
+
+    /// The state at the end of the profile.
+    pub fn final_state(&self) -> State {
+        self.state_in_segment(self.durations.len() - 1, self.duration())
+    }
+
+    #[inline]
+    fn state_in_segment(&self, k: usize, t: f64) -> State {
+        let tau = t - self.knots()[k];
+        let table = &self.tables[k];
+        let values = match self.order {
+            1 => horner_layers::<1>(table, tau),
+            2 => horner_layers::<2>(table, tau),
+            3 => horner_layers::<3>(table, tau),
+            4 => horner_layers::<4>(table, tau),
+            5 => horner_layers::<5>(table, tau),
+            6 => horner_layers::<6>(table, tau),
+            _ => horner_layers::<MAX_ORDER>(table, tau),
+        };
+        State {
+            time: t,
+            order: self.order as u8,
+            values,
+        }
+    }
+
+    /// The sampling loop, monomorphised per order so the layer loops unroll.
+    fn sample_fixed<const N: usize>(&self, rate_hz: f64, out: &mut [State]) {
+        let knots = self.knots();
+        let last_segment = self.durations.len() - 1;
+        let mut k = 0;
+        let mut next_knot = knots[1];
+        for (i, slot) in out.iter_mut().enumerate() {
+            let t = i as f64 / rate_hz;
+            while k < last_segment && next_knot <= t {
+                k += 1;
+                next_knot = knots[k + 1];
+            }
+            *slot = State {
+                time: t,
+                order: N as u8,
+                values: horner_layers::<N>(&self.tables[k], t - knots[k]),
+            };
+        }
+    }
+
+    /// The largest magnitude layer `layer` reaches inside `section`
+    /// (0 for an empty section). For layers `2..order` of the speed-up and
+    /// braking sections this is the paper's reached peak (`A1`, `A2` for
+    /// `n = 3`); for the velocity it is the cruise velocity.
+    pub fn peak(&self, layer: usize, section: Section) -> Result<f64, ScurveError> {
+        let range = section.segments(self.order);
+        Ok(self
+            .layer(layer)?
+            .extrema_in_segments(range.start, range.end)
+            .map_or(0.0, |(min, max)| min.value.abs().max(max.value.abs())))
+    }
+
+    /// The peaks of layers `0..=order` inside `section` (see [`SCurve::peak`]).
+    pub fn peaks(&self, section: Section) -> Vec<f64> {
+        (0..=self.order)
+            .map(|k| self.peak(k, section).unwrap_or(0.0))
+            .collect()
+    }
+
+    /// How many samples [`SCurve::sample_into`] writes at `rate_hz`: one at
+    /// `t = k / rate` for every `k` with `k / rate < duration`, then one at
+    /// `t = duration`.
+    pub fn sample_count(&self, rate_hz: f64) -> Result<usize, ScurveError> {
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            return Err(ScurveError::InvalidRate { value: rate_hz });
+        }
+        let end = self.duration();
+        let mut k = (end * rate_hz).ceil().max(0.0) as usize;
+        while k > 0 && (k - 1) as f64 / rate_hz >= end {
+            k -= 1;
+        }
+        while (k as f64) / rate_hz < end {
+            k += 1;
+        }
+        Ok(k + 1)
+    }
+
+    /// Samples every layer at `rate_hz` into `out` (see
+    /// [`SCurve::sample_count`] for the times) and returns the number
+    /// written. Walks the segments forward instead of searching, and does
+    /// not allocate.
+    pub fn sample_into(&self, rate_hz: f64, out: &mut [State]) -> Result<usize, ScurveError> {
+        let needed = self.sample_count(rate_hz)?;
+        if out.len() < needed {
+            return Err(ScurveError::BufferTooSmall {
+                needed,
+                got: out.len(),
+            });
+        }
+        let body = &mut out[..needed - 1];
+        match self.order {
+            1 => self.sample_fixed::<1>(rate_hz, body),
+            2 => self.sample_fixed::<2>(rate_hz, body),
+            3 => self.sample_fixed::<3>(rate_hz, body),
+            4 => self.sample_fixed::<4>(rate_hz, body),
+            5 => self.sample_fixed::<5>(rate_hz, body),
+            6 => self.sample_fixed::<6>(rate_hz, body),
+            _ => self.sample_fixed::<MAX_ORDER>(rate_hz, body),
+        }
+        out[needed - 1] = self.final_state();
+        Ok(needed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pattern_matches_eq7() {
+        assert_eq!(top_pattern(1), vec![1]);
+        assert_eq!(top_pattern(2), vec![1, 0, -1]);
+        assert_eq!(top_pattern(3), vec![1, 0, -1, 0, -1, 0, 1]);
+        assert_eq!(top_pattern(4).len(), 15);
+    }
+
+    #[test]
+    fn expansion_mirrors_each_level() {
+        let free = FreeDurations {
+            speed_up: vec![1.0, 2.0, 3.0],
+            cruise: 9.0,
+            braking: vec![4.0, 5.0, 6.0],
+        };
+        assert_eq!(
+            free.expand(),
+            vec![1.0, 2.0, 1.0, 3.0, 1.0, 2.0, 1.0, 9.0, 4.0, 5.0, 4.0, 6.0, 4.0, 5.0, 4.0]
+        );
+        assert_eq!(Section::Cruise.segments(4), 7..8);
+        assert_eq!(Section::Braking.segments(4), 8..15);
+    }
+
+    #[test]
+    fn bad_inputs_are_typed_errors() {
+        let d = [0.1; 7];
+        assert!(matches!(
+            SCurve::from_durations(0, 1.0, &[]),
+            Err(ScurveError::UnsupportedOrder { order: 0, .. })
+        ));
+        assert!(matches!(
+            SCurve::from_durations(8, 1.0, &d),
+            Err(ScurveError::UnsupportedOrder { order: 8, .. })
+        ));
+        assert!(matches!(
+            SCurve::from_durations(3, 0.0, &d),
+            Err(ScurveError::InvalidTop { .. })
+        ));
+        assert!(matches!(
+            SCurve::from_durations(3, f64::NAN, &d),
+            Err(ScurveError::InvalidTop { .. })
+        ));
+        let mut bad = d;
+        bad[4] = -1e-3;
+        assert_eq!(
+            SCurve::from_durations(3, 1.0, &bad),
+            Err(ScurveError::InvalidDuration {
+                index: 4,
+                value: -1e-3
+            })
+        );
+        bad[4] = f64::INFINITY;
+        assert!(SCurve::from_durations(3, 1.0, &bad).is_err());
+        assert!(matches!(
+            SCurve::from_durations(3, 1.0, &d[..6]),
+            Err(ScurveError::DurationCount {
+                expected: 7,
+                got: 6
+            })
+        ));
+        let free = FreeDurations {
+            speed_up: vec![0.1],
+            cruise: 0.1,
+            braking: vec![0.1, 0.1],
+        };
+        assert!(matches!(
+            SCurve::from_free_durations(3, 1.0, &free),
+            Err(ScurveError::DurationCount { .. })
+        ));
+    }
+
+    #[test]
+    fn state_matches_layer_polynomials_and_clamps() {
+        let p = SCurve::from_durations(3, 9.0, &[0.05, 0.7, 0.05, 0.5, 0.04, 0.6, 0.04]).unwrap();
+        for i in 0..=200 {
+            let t = p.duration() * f64::from(i) / 200.0;
+            let s = p.state_at(t);
+            for k in 0..=3 {
+                let want = p.layer(k).unwrap().eval(t);
+                assert!((s.layer(k) - want).abs() <= 1e-15 * want.abs().max(1.0));
+            }
+        }
+        assert_eq!(p.state_at(-1.0).values(), &[0.0, 0.0, 0.0, 9.0]);
+        assert_eq!(
+            p.state_at(1e9).position(),
+            p.state_at(p.duration()).position()
+        );
+        assert!(p.state_at(f64::NAN).position().is_nan());
+        assert!(p.layer(4).is_err());
+    }
+
+    #[test]
+    fn sampling_times_and_buffer_checks() {
+        let p = SCurve::from_durations(2, 1.0, &[0.5, 0.5, 0.5]).unwrap();
+        // 1.5 s at 10 Hz: k = 0..=14 below 1.5, plus the end sample.
+        assert_eq!(p.sample_count(10.0).unwrap(), 16);
+        let mut buf = vec![State::default(); 16];
+        assert_eq!(p.sample_into(10.0, &mut buf).unwrap(), 16);
+        assert_eq!(buf[14].time, 1.4);
+        assert_eq!(buf[15].time, 1.5);
+        for s in &buf {
+            let want = p.state_at(s.time);
+            assert_eq!(s.values(), want.values());
+        }
+        assert!(matches!(
+            p.sample_into(10.0, &mut buf[..15]),
+            Err(ScurveError::BufferTooSmall {
+                needed: 16,
+                got: 15
+            })
+        ));
+        assert!(p.sample_count(0.0).is_err());
+        assert!(p.sample_count(f64::NAN).is_err());
+    }
+}
