@@ -181,6 +181,62 @@ pub(crate) fn build_layers<T: Scalar>(
     layers
 }
 
+/// The sign of the top layer on segment `k` of an order-`order` profile
+/// (the pattern of [`top_pattern`], without allocating).
+fn top_sign(order: usize, k: usize) -> f64 {
+    let mut sign = 1.0;
+    let mut k = k;
+    for level in (1..order).rev() {
+        let half = (1usize << level) - 1;
+        if k == half {
+            return 0.0;
+        }
+        if k > half {
+            sign = -sign;
+            k -= half + 1;
+        }
+    }
+    sign
+}
+
+/// The local-time coefficient tables of every segment: the same recursion as
+/// [`build_layers`] (eq. 17: each layer's coefficients are the layer above's
+/// divided by their new power, its constant term the previous segment's end
+/// value), on fixed-size arrays so that building a profile allocates only
+/// its own storage. Bit-for-bit equal to [`build_layers`] with `f64`.
+fn build_tables(order: usize, top: f64, durations: &[f64]) -> (Vec<f64>, Vec<SegmentTable>) {
+    let mut knots = Vec::with_capacity(durations.len() + 1);
+    let mut t = 0.0;
+    knots.push(t);
+    for &d in durations {
+        t += d;
+        knots.push(t);
+    }
+    let mut tables = Vec::with_capacity(durations.len());
+    let mut ends = [0.0; MAX_LAYERS];
+    for k in 0..durations.len() {
+        let mut table = [[0.0; MAX_LAYERS]; MAX_LAYERS];
+        table[order][0] = top * top_sign(order, k);
+        let length = knots[k + 1] - knots[k];
+        for j in (0..order).rev() {
+            table[j][0] = ends[j];
+            for i in 0..order - j {
+                table[j][i + 1] = table[j + 1][i] * (1.0 / (i as f64 + 1.0));
+            }
+        }
+        for j in 0..order {
+            let row = &table[j];
+            let mut acc = 0.0;
+            for &c in row[..=order - j].iter().rev() {
+                acc = acc * length + c;
+            }
+            ends[j] = acc;
+        }
+        tables.push(table);
+    }
+    (knots, tables)
+}
+
 /// The value of every layer of a profile at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct State {
@@ -264,7 +320,7 @@ pub struct SCurve {
     order: usize,
     top: f64,
     durations: Vec<f64>,
-    layers: Vec<PiecewisePolynomial>,
+    knots: Vec<f64>,
     tables: Vec<SegmentTable>,
 }
 
@@ -281,22 +337,12 @@ impl SCurve {
             });
         }
         check_durations(durations.iter())?;
-        let layers = build_layers(order, top, durations);
-        let tables = (0..durations.len())
-            .map(|k| {
-                let mut table = [[0.0; MAX_LAYERS]; MAX_LAYERS];
-                for (row, layer) in table.iter_mut().zip(&layers) {
-                    let coeffs = layer.pieces()[k].coeffs();
-                    row[..coeffs.len()].copy_from_slice(coeffs);
-                }
-                table
-            })
-            .collect();
+        let (knots, tables) = build_tables(order, top, durations);
         Ok(Self {
             order,
             top,
             durations: durations.to_vec(),
-            layers,
+            knots,
             tables,
         })
     }
@@ -329,20 +375,29 @@ impl SCurve {
 
     /// The knots `t_0 = 0, ..., t_{2^n - 1}` (seconds).
     pub fn knots(&self) -> &[f64] {
-        self.layers[0].knots()
+        &self.knots
     }
 
     /// The total duration (seconds).
     pub fn duration(&self) -> f64 {
-        self.layers[0].end()
+        self.knots[self.durations.len()]
     }
 
     /// Layer `k` as a piecewise polynomial (0 = position, `order` = top).
-    pub fn layer(&self, k: usize) -> Result<&PiecewisePolynomial, ScurveError> {
-        self.layers.get(k).ok_or(ScurveError::NoSuchLayer {
-            layer: k,
-            order: self.order,
-        })
+    /// Built on request from the profile's coefficient tables (it allocates).
+    pub fn layer(&self, k: usize) -> Result<PiecewisePolynomial, ScurveError> {
+        if k > self.order {
+            return Err(ScurveError::NoSuchLayer {
+                layer: k,
+                order: self.order,
+            });
+        }
+        let pieces = self
+            .tables
+            .iter()
+            .map(|table| Polynomial::new(table[k][..=self.order - k].to_vec()))
+            .collect();
+        Ok(PiecewisePolynomial::from_parts(self.knots.clone(), pieces))
     }
 
     /// Every layer at time `t` (seconds). `t` is clamped into
@@ -350,7 +405,8 @@ impl SCurve {
     #[inline]
     pub fn state_at(&self, t: f64) -> State {
         let t = t.clamp(0.0, self.duration());
-        let k = self.layers[0].segment_index(t);
+        let interior = &self.knots[1..self.durations.len()];
+        let k = interior.partition_point(|&knot| knot <= t);
         self.state_in_segment(k, t)
     }
 
@@ -473,6 +529,24 @@ mod tests {
         assert_eq!(top_pattern(2), vec![1, 0, -1]);
         assert_eq!(top_pattern(3), vec![1, 0, -1, 0, -1, 0, 1]);
         assert_eq!(top_pattern(4).len(), 15);
+    }
+
+    #[test]
+    fn tables_are_the_generic_construction_bit_for_bit() {
+        for order in 1..=MAX_ORDER {
+            let pattern = top_pattern(order);
+            for (k, &sign) in pattern.iter().enumerate() {
+                assert_eq!(top_sign(order, k), f64::from(sign), "order {order} k {k}");
+            }
+            let durations: Vec<f64> = (0..segment_count(order))
+                .map(|k| 0.01 + 0.37 * ((k * 7919) % 13) as f64 / 13.0)
+                .collect();
+            let p = SCurve::from_durations(order, 3.7, &durations).unwrap();
+            let generic = build_layers(order, 3.7, &durations);
+            for (k, layer) in generic.iter().enumerate() {
+                assert_eq!(&p.layer(k).unwrap(), layer, "order {order} layer {k}");
+            }
+        }
     }
 
     #[test]
