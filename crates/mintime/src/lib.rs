@@ -1,10 +1,58 @@
 //! Minimum-time asymmetric s-curves (paper section III-B/C, Algorithms 1-2).
 //!
-//! This crate will own divide-and-concur (Algorithm 1, eqs. 19-21), the
-//! optimization of eqs. 22-24 solved with Clarabel, and the exact minimum
-//! time profile. It is laid out by the workspace foundation and is filled by
-//! its own issue; it has no API yet.
+//! Given a distance `S`, a velocity cap `V`, a (speed-up, braking) pair of
+//! caps for every layer `2..n-1` (for `n = 3`: the accelerations `A1peak`
+//! the payload tolerates while speeding up and `A2peak` while braking) and
+//! the top-layer cap (the jerk), plan the rest-to-rest s-curve of
+//! `waiter-scurve` that finishes soonest. Three planners:
+//!
+//! - [`divide_and_concur`]: Algorithm 1 (eqs. 11-13, 19-21). Every cap is
+//!   reached exactly; a negative segment is a typed
+//!   [`MintimeError::Infeasible`] naming it in the paper's notation.
+//! - [`optimize`]: Algorithm 2 (eqs. 22-27) generalised to order `n`, with
+//!   the total duration, eq. 23 as printed, or eq. 24's time/effort weight `R`
+//!   as objective ([`Objective`]). SQP with exact gradients, Clarabel for the
+//!   quadratic subproblems. Beyond the paper, the cruise velocity is a
+//!   variable, so moves too short to reach `V` are solved.
+//! - [`minimum_time`]: the exact minimum-duration profile of the family for
+//!   any valid request (nested monotone 1-D solves); for `n = 3` equal to
+//!   Ruckig's time-optimal duration.
+//!
+//! Eq. 23 sums the distinct intervals (`T01 + T12 + T34 + T45 + T56`), not the
+//! total duration (which counts the mirrored `T23 = T01` and `T67 = T45`
+//! too); [`Objective::TotalDuration`] is the true minimum-time objective and
+//! the default.
+//!
+//! ```
+//! use waiter_mintime::{divide_and_concur, minimum_time, Request};
+//! // Table V, A1 = 0.7: J = 9, A2 = 0.4, V = 0.3, S = 0.4 -> 1.98373 s
+//! let request = Request::jerk_limited(0.4, 0.3, 0.7, 0.4, 9.0);
+//! let exact = minimum_time(&request)?;
+//! let dc = divide_and_concur(&request)?;
+//! assert!((exact.duration() - dc.duration()).abs() < 1e-12);
+//! assert_eq!(format!("{:.5}", exact.duration()), "1.98373");
+//! # Ok::<(), waiter_mintime::MintimeError>(())
+//! ```
 //!
 //! # Limitations
-//! - No functionality yet: nothing here should be depended on.
+//! - Rest-to-rest moves of the mirrored family of `waiter-scurve` only (each
+//!   section mirrors its rise and fall); the top magnitude is shared by both
+//!   sections, as in the paper.
+//! - [`minimum_time`] is the optimum *of that family*; for `n = 3` the family
+//!   contains the true jerk-limited optimum, for `n >= 4` the unrestricted
+//!   optimum may be asymmetric within a section.
+//! - [`optimize`] is a local method: it converges to the optimum from the
+//!   paper's start on the tested inputs, not provably on all.
 #![warn(missing_docs)]
+
+mod divide;
+mod error;
+mod exact;
+mod optimize;
+mod request;
+
+pub use divide::{divide_and_concur, NEGATIVE_SEGMENT_TOLERANCE};
+pub use error::{Field, MintimeError};
+pub use exact::minimum_time;
+pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};
+pub use request::{LayerCaps, Method, Reached, Request, Solution};

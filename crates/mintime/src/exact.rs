@@ -1,0 +1,207 @@
+//! The exact minimum-time profile of the family, for any valid request.
+
+use waiter_scurve::{FreeDurations, Section, MAX_ORDER};
+
+use crate::error::MintimeError;
+use crate::request::{levels, Method, Reached, Request, Solution};
+
+/// Iterations allowed to a monotone one-dimensional solve; each stops as
+/// soon as its bracket cannot shrink in floating point.
+const SOLVE_MAX_ITERATIONS: usize = 200;
+
+/// The shortest mirrored section of `caps.len() + 1` levels whose last level
+/// reaches `target`, given the top magnitude and the caps of the lower levels
+/// (innermost first). Writes the holds and returns the section's duration.
+///
+/// Level `j` peaks at `P_j = P_{j-1} (D_{j-1} + h_j)` with `P_0 = top`,
+/// `D_j = 2 D_{j-1} + h_j`. Raising the peak of the level below shortens the
+/// section, so it is raised until its cap binds or the hold `h_j` reaches 0:
+/// one monotone solve of `P D*(P) = target` per level, nested (closed form
+/// `P = sqrt(top * target)` when the level below is the first).
+fn shortest_section(top: f64, caps: &[f64], target: f64, holds: &mut [f64]) -> f64 {
+    let Some((&cap, inner)) = caps.split_last() else {
+        holds[0] = target / top;
+        return holds[0];
+    };
+    let depth = caps.len() + 1;
+    let mut scratch = [0.0; MAX_ORDER];
+    let duration_at = |p: f64, scratch: &mut [f64]| shortest_section(top, inner, p, scratch);
+    let capped = cap * duration_at(cap, &mut scratch[..depth - 1]) <= target;
+    let peak = if capped {
+        cap
+    } else if inner.is_empty() {
+        (top * target).sqrt().min(cap)
+    } else {
+        solve_increasing(
+            |p| p * duration_at(p, &mut scratch[..depth - 1]) - target,
+            0.0,
+            cap,
+        )
+    };
+    let inner_duration = shortest_section(top, inner, peak, &mut holds[..depth - 1]);
+    // Below its cap, the peak was chosen to make this level's hold zero.
+    let hold = if capped {
+        (target / peak - inner_duration).max(0.0)
+    } else {
+        0.0
+    };
+    holds[depth - 1] = hold;
+    2.0 * inner_duration + hold
+}
+
+/// The root of an increasing `f` on `[lo, hi]` with `f(lo) <= 0 <= f(hi)`,
+/// by Illinois-modified regula falsi safeguarded by bisection, to the last
+/// representable bracket.
+fn solve_increasing(mut f: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let (mut flo, mut fhi) = (f(lo), f(hi));
+    if flo >= 0.0 {
+        return lo;
+    }
+    if fhi <= 0.0 {
+        return hi;
+    }
+    let mut side = 0i8;
+    for _ in 0..SOLVE_MAX_ITERATIONS {
+        let mut x = (lo * fhi - hi * flo) / (fhi - flo);
+        if !(x > lo && x < hi) {
+            x = 0.5 * (lo + hi);
+        }
+        if x <= lo || x >= hi {
+            break;
+        }
+        let fx = f(x);
+        if fx == 0.0 {
+            return x;
+        }
+        if fx < 0.0 {
+            lo = x;
+            flo = fx;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
+        } else {
+            hi = x;
+            fhi = fx;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    if -flo <= fhi {
+        lo
+    } else {
+        hi
+    }
+}
+
+/// Plans the minimum-duration rest-to-rest profile of the family for any
+/// valid request: peaks that cannot be reached are not, and a move too short
+/// to reach `V` cruises at the highest velocity it can reach.
+///
+/// Section by section and layer by layer it decides which peaks are reached
+/// (nested monotone one-dimensional solves, closed form where it exists),
+/// then picks the cruise velocity `v_c <= V`: a mirrored section that speeds
+/// up to `v_c` in time `D` covers `v_c D / 2`, so the move covers
+/// `v_c (D_up + D_down) / 2` plus the cruise. For `n = 3` this is the true
+/// time optimum (Ruckig's duration with `max_acceleration = A1`,
+/// `min_acceleration = -A2`).
+///
+/// ```
+/// use waiter_mintime::{minimum_time, Request};
+/// // The paper's headline asymmetric profile: A1 = 0.7, A2 = 0.4 (Table V)
+/// let s = minimum_time(&Request::jerk_limited(0.4, 0.3, 0.7, 0.4, 9.0))?;
+/// assert_eq!(format!("{:.5}", s.duration()), "1.98373");
+/// // Where divide-and-concur fails (Fig. 7), the peaks are not reached:
+/// let s = minimum_time(&Request::jerk_limited(0.2, 0.8, 10.0, 15.0, 100.0))?;
+/// assert!(s.reached.speed_up[0] < 10.0 && s.reached.braking[0] < 15.0);
+/// # Ok::<(), waiter_mintime::MintimeError>(())
+/// ```
+pub fn minimum_time(request: &Request) -> Result<Solution, MintimeError> {
+    request.validate()?;
+    let order = request.order;
+    let top = request.top_magnitude();
+    let free_levels = levels(order);
+    let (v_max, distance) = (request.velocity, request.distance);
+    let caps_up = request.level_caps(Section::SpeedUp);
+    let caps_down = request.level_caps(Section::Braking);
+    let mut up = [0.0; MAX_ORDER];
+    let mut down = [0.0; MAX_ORDER];
+
+    let (velocity, cruise) = if free_levels == 0 {
+        (v_max, distance / v_max)
+    } else {
+        let covered = |v: f64, up: &mut [f64], down: &mut [f64]| {
+            let d_up = shortest_section(top, &caps_up, v, up);
+            let d_down = shortest_section(top, &caps_down, v, down);
+            v * (d_up + d_down) / 2.0
+        };
+        let at_cap = covered(v_max, &mut up[..free_levels], &mut down[..free_levels]);
+        if at_cap <= distance {
+            (v_max, (distance - at_cap) / v_max)
+        } else {
+            let (mut su, mut sd) = ([0.0; MAX_ORDER], [0.0; MAX_ORDER]);
+            let v = solve_increasing(
+                |v| covered(v, &mut su[..free_levels], &mut sd[..free_levels]) - distance,
+                0.0,
+                v_max,
+            );
+            covered(v, &mut up[..free_levels], &mut down[..free_levels]);
+            (v, 0.0)
+        }
+    };
+
+    let free = FreeDurations {
+        speed_up: up[..free_levels].to_vec(),
+        cruise,
+        braking: down[..free_levels].to_vec(),
+    };
+    let reached = Reached {
+        velocity,
+        speed_up: layer_peaks(top, &free.speed_up),
+        braking: layer_peaks(top, &free.braking),
+    };
+    Solution::build(Method::MinimumTime, request, free, reached)
+}
+
+/// The peaks of layers `2..n-1` of a mirrored section from its holds:
+/// `P_j = P_{j-1} (D_{j-1} + h_j)`, returned for layers `2, 3, ..., n-1`.
+pub(crate) fn layer_peaks(top: f64, holds: &[f64]) -> Vec<f64> {
+    let (mut peak, mut duration) = (top, 0.0);
+    let mut by_level = Vec::with_capacity(holds.len());
+    for &h in holds {
+        peak *= duration + h;
+        duration = 2.0 * duration + h;
+        by_level.push(peak);
+    }
+    // level j peaks layer n - j; drop the velocity (last level), then put
+    // layer 2 first
+    by_level.pop();
+    by_level.reverse();
+    by_level
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve_increasing_finds_roots_to_the_last_bit() {
+        let r = solve_increasing(|x| x * x * x - 2.0, 0.0, 2.0);
+        assert!((r - 2f64.cbrt()).abs() <= 4.0 * f64::EPSILON);
+        let r = solve_increasing(|x| (x - 1e-9).max(-1.0), 0.0, 1.0);
+        assert!((r - 1e-9).abs() <= 1e-24);
+    }
+
+    #[test]
+    fn unsaturated_section_is_the_closed_form() {
+        // n = 3, huge acceleration cap: T01 = sqrt(v / J), T12 = 0
+        let mut holds = [0.0; 2];
+        let d = shortest_section(9.0, &[100.0], 0.3, &mut holds);
+        assert!((holds[0] - (0.3f64 / 9.0).sqrt()).abs() < 1e-15);
+        assert_eq!(holds[1], 0.0);
+        assert!((d - 2.0 * holds[0]).abs() < 1e-15);
+        assert_eq!(layer_peaks(9.0, &holds).len(), 1);
+    }
+}

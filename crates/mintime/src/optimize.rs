@@ -1,0 +1,832 @@
+//! Algorithm 2: the optimization of paper section III-C (eqs. 22-27),
+//! generalised to order `n` and solved by SQP whose quadratic subproblems go
+//! to Clarabel.
+
+// Dense small-matrix code reads best with explicit row/column indices.
+#![allow(clippy::needless_range_loop)]
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use waiter_scurve::{constraint_quantities, FreeDurations, Section};
+
+use crate::error::{Field, MintimeError};
+use crate::exact::minimum_time;
+use crate::request::{levels, Method, Reached, Request, Solution};
+
+/// The largest scaled constraint violation a converged solution may have.
+pub const CONSTRAINT_TOLERANCE: f64 = 1e-10;
+
+/// The objective of [`optimize`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Objective {
+    /// The total duration of the profile (every segment counted, so
+    /// `T01` twice for `n = 3`): the true minimum-time objective.
+    TotalDuration,
+    /// Eq. 23 as printed: the sum of the *distinct* free intervals
+    /// (`T01 + T12 + T34 + T45 + T56` for `n = 3`), which counts each mirrored
+    /// rise once and so is not the total duration.
+    DistinctIntervals,
+    /// Eq. 24 as printed (Algorithm 2's objective): the sum of the squared
+    /// distinct intervals plus `R (A1^2 + A2^2)`, with `A1`, `A2` the reached
+    /// layer-2 peaks. A larger `R` trades time for lower accelerations.
+    TimeEffort {
+        /// The weight `R` (s^2 per (m/s^2)^2), `>= 0`.
+        weight: f64,
+    },
+}
+
+/// Settings of [`optimize`]; `Default` gives the documented defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizeSettings {
+    /// What to minimise. Default: [`Objective::TotalDuration`].
+    pub objective: Objective,
+    /// SQP iteration limit. Default: 200.
+    pub max_iterations: usize,
+    /// Converged when the largest scaled constraint violation is at most
+    /// this... Default: [`CONSTRAINT_TOLERANCE`] (1e-10).
+    pub constraint_tolerance: f64,
+    /// ... and the scaled step is at most this. Default: 1e-9.
+    pub step_tolerance: f64,
+    /// The paper's initial value of every free duration, seconds. Default: 0.1.
+    pub initial_duration: f64,
+}
+
+impl Default for OptimizeSettings {
+    fn default() -> Self {
+        Self {
+            objective: Objective::TotalDuration,
+            max_iterations: 200,
+            constraint_tolerance: CONSTRAINT_TOLERANCE,
+            step_tolerance: 1e-9,
+            initial_duration: 0.1,
+        }
+    }
+}
+
+/// Once the SQP iterate's scaled constraint violation is at most this...
+/// the active bounds are fixed and the equality constraints are solved by Newton
+/// on the remaining variables ("polishing"), which removes the interior-point
+/// solver's last digits of slack from the bounds.
+const POLISH_VIOLATION: f64 = 1e-6;
+/// ... and the scaled QP step at most this.
+const POLISH_STEP: f64 = 1e-3;
+/// A polished point is accepted as optimal when the Lagrangian's gradient
+/// on its free variables is at most this (relative to the objective's
+/// gradient) and every fixed bound's multiplier has the right sign to within
+/// it.
+const KKT_TOLERANCE: f64 = 1e-7;
+/// A scaled variable this close to a bound counts as on it when polishing.
+const ACTIVE_BOUND: f64 = 1e-6;
+/// A bound whose QP multiplier exceeds this counts as active when polishing.
+const ACTIVE_DUAL: f64 = 1e-6;
+/// Newton iterations allowed to polishing.
+const POLISH_ITERATIONS: usize = 30;
+
+/// Armijo constant of the merit-function line search.
+const ARMIJO: f64 = 1e-4;
+/// Smallest line-search step before the step is taken anyway.
+const MIN_STEP: f64 = 1e-12;
+/// Weight of the elastic slacks of the QP subproblem: large enough that they
+/// are zero whenever the linearised constraints can be met.
+const QP_PENALTY: f64 = 1e6;
+/// Bound on each scaled component of a QP step.
+const QP_RADIUS: f64 = 1e3;
+/// Newton iterations allowed to the feasibility phase.
+const RESTORE_ITERATIONS: usize = 100;
+
+/// The layout of the optimization variables of an order-`n` request:
+/// speed-up holds, cruise, braking holds (the paper's free durations), the
+/// reached peaks of layers `2..n-1` in each section, and the cruise velocity.
+struct Layout {
+    order: usize,
+    holds: usize,
+    peaks: usize,
+}
+
+impl Layout {
+    fn new(order: usize) -> Self {
+        Self {
+            order,
+            holds: levels(order),
+            peaks: order.saturating_sub(2),
+        }
+    }
+    fn durations(&self) -> usize {
+        2 * self.holds + 1
+    }
+    fn peak_up(&self, i: usize) -> usize {
+        self.durations() + i
+    }
+    fn peak_down(&self, i: usize) -> usize {
+        self.durations() + self.peaks + i
+    }
+    fn velocity(&self) -> usize {
+        self.durations() + 2 * self.peaks
+    }
+    fn len(&self) -> usize {
+        self.velocity() + 1
+    }
+    fn constraints(&self) -> usize {
+        2 * self.peaks + 3
+    }
+    fn free(&self, z: &[f64]) -> FreeDurations {
+        let h = self.holds;
+        FreeDurations {
+            speed_up: z[..h].iter().map(|v| v.max(0.0)).collect(),
+            cruise: z[h].max(0.0),
+            braking: z[h + 1..2 * h + 1].iter().map(|v| v.max(0.0)).collect(),
+        }
+    }
+}
+
+/// A QP subproblem's solution: the step, the equality multipliers and each
+/// variable's bound multiplier.
+type QpStep = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// Values and gradients (with respect to the scaled variables) at a point.
+struct Evaluation {
+    objective: f64,
+    gradient: Vec<f64>,
+    constraints: Vec<f64>,
+    jacobian: Vec<Vec<f64>>,
+}
+
+struct Problem<'a> {
+    request: &'a Request,
+    layout: Layout,
+    objective: Objective,
+    /// Physical value of one unit of each scaled variable.
+    scale: Vec<f64>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    objective_scale: f64,
+}
+
+impl<'a> Problem<'a> {
+    fn new(request: &'a Request, objective: Objective) -> Self {
+        let layout = Layout::new(request.order);
+        let time = request.distance / request.velocity;
+        let mut scale = vec![time; layout.len()];
+        let mut upper = vec![f64::INFINITY; layout.len()];
+        for i in 0..layout.peaks {
+            scale[layout.peak_up(i)] = request.layers[i].speed_up;
+            scale[layout.peak_down(i)] = request.layers[i].braking;
+            upper[layout.peak_up(i)] = 1.0;
+            upper[layout.peak_down(i)] = 1.0;
+        }
+        scale[layout.velocity()] = request.velocity;
+        upper[layout.velocity()] = 1.0;
+        let objective_scale = match objective {
+            Objective::TimeEffort { .. } => time * time,
+            _ => time,
+        };
+        Self {
+            request,
+            lower: vec![0.0; layout.len()],
+            upper,
+            layout,
+            objective,
+            scale,
+            objective_scale,
+        }
+    }
+
+    fn evaluate(&self, y: &[f64]) -> Result<Evaluation, MintimeError> {
+        let l = &self.layout;
+        let z: Vec<f64> = y.iter().zip(&self.scale).map(|(a, b)| a * b).collect();
+        let free = l.free(&z);
+        let q = constraint_quantities(l.order, self.request.top_magnitude(), &free)?;
+        let n = l.len();
+        let d = l.durations();
+        // d(quantity)/d(scaled duration variable): the first 2h+1 gradient
+        // entries of waiter-scurve are the free durations in our order.
+        let duration_gradient = |g: &[f64]| -> Vec<f64> {
+            let mut out = vec![0.0; n];
+            for i in 0..d {
+                out[i] = g[i] * self.scale[i];
+            }
+            out
+        };
+        let mut constraints = Vec::with_capacity(l.constraints());
+        let mut jacobian = Vec::with_capacity(l.constraints());
+        let mut push = |value: f64, mut row: Vec<f64>, var: Option<usize>, norm: f64| {
+            let mut value = value;
+            if let Some(v) = var {
+                value -= z[v];
+                row[v] -= self.scale[v];
+            }
+            constraints.push(value / norm);
+            jacobian.push(row.into_iter().map(|r| r / norm).collect::<Vec<_>>());
+        };
+        for i in 0..l.peaks {
+            let layer = i + 2;
+            let up = &q.speed_up_peaks[layer];
+            push(
+                up.value,
+                duration_gradient(&up.gradient),
+                Some(l.peak_up(i)),
+                self.scale[l.peak_up(i)],
+            );
+            let down = &q.braking_peaks[layer];
+            push(
+                down.value,
+                duration_gradient(&down.gradient),
+                Some(l.peak_down(i)),
+                self.scale[l.peak_down(i)],
+            );
+        }
+        let v = self.request.velocity;
+        let cruise_velocity = if l.holds == 0 {
+            // order 1: the top layer is the velocity itself
+            None
+        } else {
+            Some(&q.speed_up_peaks[1])
+        };
+        match cruise_velocity {
+            Some(reached) => push(
+                reached.value,
+                duration_gradient(&reached.gradient),
+                Some(l.velocity()),
+                v,
+            ),
+            None => push(z[l.velocity()] - v, vec![0.0; n], None, v),
+        }
+        let final_velocity = &q.final_values[1.min(q.final_values.len() - 1)];
+        if l.holds == 0 {
+            push(0.0, vec![0.0; n], None, v);
+        } else {
+            push(
+                final_velocity.value,
+                duration_gradient(&final_velocity.gradient),
+                None,
+                v,
+            );
+        }
+        let position = q.final_position();
+        push(
+            position.value - self.request.distance,
+            duration_gradient(&position.gradient),
+            None,
+            self.request.distance,
+        );
+
+        let (objective, gradient) = match self.objective {
+            Objective::TotalDuration => (q.duration.value, duration_gradient(&q.duration.gradient)),
+            Objective::DistinctIntervals => {
+                let mut g = vec![0.0; n];
+                for (i, gi) in g.iter_mut().enumerate().take(d) {
+                    *gi = self.scale[i];
+                }
+                (z[..d].iter().sum(), g)
+            }
+            Objective::TimeEffort { weight } => {
+                let mut g = vec![0.0; n];
+                let mut f = 0.0;
+                for i in 0..d {
+                    f += z[i] * z[i];
+                    g[i] = 2.0 * z[i] * self.scale[i];
+                }
+                if l.peaks > 0 {
+                    for var in [l.peak_up(0), l.peak_down(0)] {
+                        f += weight * z[var] * z[var];
+                        g[var] = 2.0 * weight * z[var] * self.scale[var];
+                    }
+                }
+                (f, g)
+            }
+        };
+        Ok(Evaluation {
+            objective: objective / self.objective_scale,
+            gradient: gradient
+                .into_iter()
+                .map(|g| g / self.objective_scale)
+                .collect(),
+            constraints,
+            jacobian,
+        })
+    }
+
+    /// Solves the elastic (S-l1) QP subproblem inside the trust box
+    /// `|d_i| <= radius`:
+    /// `min 1/2 d'Bd + g'd + penalty * sum(p + q)` subject to
+    /// `J d - p + q = -c`, `p, q >= 0`, `lower <= y + d <= upper`,
+    /// with Clarabel. It is always feasible. Returns the step, the equality
+    /// multipliers and each variable's bound multiplier.
+    fn subproblem(
+        &self,
+        y: &[f64],
+        b: &[Vec<f64>],
+        e: &Evaluation,
+        penalty: f64,
+        radius: f64,
+        iteration: usize,
+    ) -> Result<QpStep, MintimeError> {
+        let n = y.len();
+        let m = e.constraints.len();
+        let width = n + 2 * m;
+        let p = dense_to_csc(
+            width,
+            width,
+            |r, c| {
+                if r <= c && c < n {
+                    b[r][c]
+                } else {
+                    0.0
+                }
+            },
+        );
+        let mut q = e.gradient.clone();
+        q.resize(width, penalty);
+        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+        for (k, (row, &c)) in e.jacobian.iter().zip(&e.constraints).enumerate() {
+            let mut entries: Vec<(usize, f64)> = row.iter().copied().enumerate().collect();
+            entries.push((n + k, -1.0));
+            entries.push((n + m + k, 1.0));
+            rows.push((entries, -c));
+        }
+        // lower bounds: -d <= y - max(lower, y - radius)
+        for i in 0..n {
+            let lo = self.lower[i].max(y[i] - radius);
+            rows.push((vec![(i, -1.0)], (y[i] - lo).max(0.0)));
+        }
+        // upper bounds: d <= min(upper, y + radius) - y
+        for i in 0..n {
+            let hi = self.upper[i].min(y[i] + radius);
+            rows.push((vec![(i, 1.0)], (hi - y[i]).max(0.0)));
+        }
+        for k in 0..2 * m {
+            rows.push((vec![(n + k, -1.0)], 0.0));
+        }
+        let a = dense_to_csc(rows.len(), width, |r, c| {
+            rows[r]
+                .0
+                .iter()
+                .find(|(col, _)| *col == c)
+                .map_or(0.0, |(_, v)| *v)
+        });
+        let rhs: Vec<f64> = rows.iter().map(|r| r.1).collect();
+        let cones = [
+            SupportedConeT::ZeroConeT(m),
+            SupportedConeT::NonnegativeConeT(rows.len() - m),
+        ];
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-9)
+            .tol_gap_rel(1e-9)
+            .tol_feas(1e-9)
+            .max_iter(100)
+            .build()
+            .map_err(|err| MintimeError::Solver {
+                iteration,
+                status: format!("settings rejected: {err}"),
+            })?;
+        let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings).map_err(|err| {
+            MintimeError::Solver {
+                iteration,
+                status: format!("setup failed: {err}"),
+            }
+        })?;
+        solver.solve();
+        let solution = &solver.solution;
+        if solution.status != SolverStatus::Solved {
+            return Err(MintimeError::Solver {
+                iteration,
+                status: format!("{:?}", solution.status),
+            });
+        }
+        let bound_duals: Vec<f64> = (0..n)
+            .map(|i| solution.z[m + i].max(solution.z[m + n + i]))
+            .collect();
+        Ok((
+            solution.x[..n].to_vec(),
+            solution.z[..m].to_vec(),
+            bound_duals,
+        ))
+    }
+}
+
+impl Problem<'_> {
+    /// Fixes the variables on (or within [`ACTIVE_BOUND`] of) a bound, or whose
+    /// bound has a QP multiplier above [`ACTIVE_DUAL`], and
+    /// solves `c(y) = 0` for the rest by minimal-norm Newton steps. `None`
+    /// when the reduced system is singular or a step leaves the bounds.
+    fn polish(
+        &self,
+        y: &[f64],
+        bound_duals: &[f64],
+    ) -> Result<Option<(Vec<f64>, Evaluation)>, MintimeError> {
+        let mut y = y.to_vec();
+        let mut free = Vec::new();
+        for i in 0..y.len() {
+            let (to_lower, to_upper) = (y[i] - self.lower[i], self.upper[i] - y[i]);
+            let supported = bound_duals[i] > ACTIVE_DUAL;
+            if to_lower <= ACTIVE_BOUND || (supported && to_lower <= to_upper) {
+                y[i] = self.lower[i];
+            } else if to_upper <= ACTIVE_BOUND || supported {
+                y[i] = self.upper[i];
+            } else {
+                free.push(i);
+            }
+        }
+        let mut e = self.evaluate(&y)?;
+        for _ in 0..POLISH_ITERATIONS {
+            let violation = max_abs(&e.constraints);
+            if violation <= 1e-15 {
+                break;
+            }
+            let m = e.constraints.len();
+            // (J_F J_F') w = -c, step = J_F' w
+            let mut normal: Vec<Vec<f64>> = (0..m)
+                .map(|r| {
+                    (0..m)
+                        .map(|c| {
+                            free.iter()
+                                .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
+                                .sum()
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut w: Vec<f64> = e.constraints.iter().map(|c| -c).collect();
+            if !solve_dense(&mut normal, &mut w) {
+                return Ok(None);
+            }
+            for &i in &free {
+                let step: f64 = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
+                y[i] += step;
+                if y[i] < self.lower[i] || y[i] > self.upper[i] {
+                    return Ok(None);
+                }
+            }
+            let next = self.evaluate(&y)?;
+            if max_abs(&next.constraints) >= violation {
+                e = next;
+                break;
+            }
+            e = next;
+        }
+        Ok(Some((y, e)))
+    }
+}
+
+impl Problem<'_> {
+    /// Damped minimal-norm Newton steps on `c(y) = 0` (variables on a lower
+    /// bound held there), halving each step until `||c||_1` decreases. Returns
+    /// the best point found; the SQP phase takes it from there.
+    fn restore(&self, mut y: Vec<f64>) -> Result<Vec<f64>, MintimeError> {
+        let mut e = self.evaluate(&y)?;
+        for _ in 0..RESTORE_ITERATIONS {
+            let norm = l1(&e.constraints);
+            if max_abs(&e.constraints) <= 1e-12 {
+                break;
+            }
+            let m = e.constraints.len();
+            let free: Vec<usize> = (0..y.len())
+                .filter(|&i| y[i] > self.lower[i] && y[i] < self.upper[i])
+                .collect();
+            let mut normal: Vec<Vec<f64>> = (0..m)
+                .map(|r| {
+                    (0..m)
+                        .map(|c| {
+                            free.iter()
+                                .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
+                                .sum()
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut w: Vec<f64> = e.constraints.iter().map(|c| -c).collect();
+            if !solve_dense(&mut normal, &mut w) {
+                break;
+            }
+            let mut d = vec![0.0; y.len()];
+            for &i in &free {
+                d[i] = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
+            }
+            let mut alpha = 1.0;
+            let accepted = loop {
+                let trial: Vec<f64> = y
+                    .iter()
+                    .zip(&d)
+                    .enumerate()
+                    .map(|(i, (yi, di))| (yi + alpha * di).clamp(self.lower[i], self.upper[i]))
+                    .collect();
+                let et = self.evaluate(&trial)?;
+                if l1(&et.constraints) < (1.0 - 1e-4 * alpha) * norm {
+                    break Some((trial, et));
+                }
+                alpha *= 0.5;
+                if alpha < MIN_STEP {
+                    break None;
+                }
+            };
+            match accepted {
+                Some((trial, et)) => {
+                    y = trial;
+                    e = et;
+                }
+                None => break,
+            }
+        }
+        Ok(y)
+    }
+}
+
+impl Problem<'_> {
+    /// First-order optimality at a feasible point: multipliers by least
+    /// squares on the variables off their bounds, then the sign of the
+    /// reduced gradient of every variable on a bound.
+    fn is_kkt_point(&self, y: &[f64], e: &Evaluation) -> bool {
+        let m = e.constraints.len();
+        let at_lower = |i: usize| y[i] <= self.lower[i];
+        let at_upper = |i: usize| y[i] >= self.upper[i];
+        let free: Vec<usize> = (0..y.len())
+            .filter(|&i| !at_lower(i) && !at_upper(i))
+            .collect();
+        let mut normal: Vec<Vec<f64>> = (0..m)
+            .map(|r| {
+                (0..m)
+                    .map(|c| {
+                        let v: f64 = free
+                            .iter()
+                            .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
+                            .sum();
+                        if r == c {
+                            v + 1e-14
+                        } else {
+                            v
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut lambda: Vec<f64> = (0..m)
+            .map(|r| {
+                -free
+                    .iter()
+                    .map(|&i| e.jacobian[r][i] * e.gradient[i])
+                    .sum::<f64>()
+            })
+            .collect();
+        if !solve_dense(&mut normal, &mut lambda) {
+            return false;
+        }
+        let scale = max_abs(&e.gradient).max(1.0);
+        let reduced = lagrangian_gradient(e, &lambda);
+        (0..y.len()).all(|i| {
+            let g = reduced[i] / scale;
+            if at_lower(i) {
+                g >= -KKT_TOLERANCE
+            } else if at_upper(i) {
+                g <= KKT_TOLERANCE
+            } else {
+                g.abs() <= KKT_TOLERANCE
+            }
+        })
+    }
+}
+
+/// Solves `a x = b` in place (Gaussian elimination, partial pivoting);
+/// false when `a` is numerically singular.
+fn solve_dense(a: &mut [Vec<f64>], b: &mut [f64]) -> bool {
+    let n = b.len();
+    let scale = a
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    for col in 0..n {
+        let pivot = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        if a[pivot][col].abs() <= 1e-18 * scale {
+            return false;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        for row in col + 1..n {
+            let f = a[row][col] / a[col][col];
+            for k in col..n {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    for col in (0..n).rev() {
+        let mut v = b[col];
+        for k in col + 1..n {
+            v -= a[col][k] * b[k];
+        }
+        b[col] = v / a[col][col];
+    }
+    true
+}
+
+fn dense_to_csc(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> CscMatrix<f64> {
+    let mut colptr = Vec::with_capacity(cols + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    for c in 0..cols {
+        for r in 0..rows {
+            let v = at(r, c);
+            if v != 0.0 {
+                rowval.push(r);
+                nzval.push(v);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows, cols, colptr, rowval, nzval)
+}
+
+fn l1(v: &[f64]) -> f64 {
+    v.iter().map(|x| x.abs()).sum()
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The gradient of the Lagrangian's smooth part, `g + J' lambda`.
+fn lagrangian_gradient(e: &Evaluation, lambda: &[f64]) -> Vec<f64> {
+    let mut out = e.gradient.clone();
+    for (row, &l) in e.jacobian.iter().zip(lambda) {
+        for (o, r) in out.iter_mut().zip(row) {
+            *o += l * r;
+        }
+    }
+    out
+}
+
+/// Plans by optimization (Algorithm 2, generalised): variables are the free
+/// durations, the reached peaks of layers `2..n-1` in each section and, beyond
+/// the paper, the cruise velocity `v_c <= V`; constraints are eq. 22
+/// generalised (each reached peak equals the peak its rise times produce and
+/// is at most its cap, the speed-up section ends at `v_c`, the braking
+/// section at rest, the final position is `S`, durations are non-negative).
+///
+/// Solved by SQP: each quadratic subproblem (a damped-BFGS model of the
+/// Lagrangian, the constraints linearised with the exact gradients of
+/// `waiter-scurve`) goes to Clarabel; steps are accepted by an l1 merit
+/// function with backtracking. The start is the paper's
+/// `x0 = [A1peak, A2peak, 0.1, ...]` (plus `v_c = V`). Every Clarabel status
+/// other than solved is an error.
+///
+/// ```
+/// use waiter_mintime::{optimize, OptimizeSettings, Request};
+/// // Fig. 7: divide-and-concur fails here, the optimization does not
+/// let s = optimize(&Request::jerk_limited(0.2, 0.8, 10.0, 15.0, 100.0), &OptimizeSettings::default())?;
+/// assert!(s.reached.speed_up[0] < 10.0 && s.reached.braking[0] < 15.0);
+/// assert!(s.constraint_violation.unwrap() <= 1e-10);
+/// # Ok::<(), waiter_mintime::MintimeError>(())
+/// ```
+pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Solution, MintimeError> {
+    request.validate()?;
+    if let Objective::TimeEffort { weight } = settings.objective {
+        if !(weight.is_finite() && weight >= 0.0) {
+            return Err(MintimeError::InvalidField {
+                field: Field::EffortWeight,
+                value: weight,
+                requirement: ">= 0",
+            });
+        }
+    }
+    if request.order == 1 {
+        // A single cruise segment: nothing to optimise.
+        let mut s = minimum_time(request)?;
+        s.method = Method::Optimize;
+        s.iterations = Some(0);
+        s.constraint_violation = Some(0.0);
+        return Ok(s);
+    }
+    let problem = Problem::new(request, settings.objective);
+    let layout = &problem.layout;
+    let n = layout.len();
+
+    let mut z0 = vec![settings.initial_duration; n];
+    for i in 0..layout.peaks {
+        z0[layout.peak_up(i)] = request.layers[i].speed_up;
+        z0[layout.peak_down(i)] = request.layers[i].braking;
+    }
+    z0[layout.velocity()] = request.velocity;
+    let mut y: Vec<f64> = z0.iter().zip(&problem.scale).map(|(a, b)| a / b).collect();
+
+    let mut b: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect();
+    // Phase 1: from the paper's start, damped minimal-norm Newton steps on
+    // the constraints alone (position is cubic in the durations, so the
+    // linearisation at 0.1 s is poor); phase 2: SQP from there.
+    y = problem.restore(y)?;
+    let mut penalty: f64 = 1.0;
+    let mut e = problem.evaluate(&y)?;
+    let mut last_step = f64::INFINITY;
+    for iteration in 1..=settings.max_iterations {
+        let (d, lambda, bound_duals) =
+            problem.subproblem(&y, &b, &e, QP_PENALTY, QP_RADIUS, iteration)?;
+        last_step = max_abs(&d);
+        let violation = max_abs(&e.constraints);
+        if violation <= POLISH_VIOLATION && last_step <= POLISH_STEP {
+            let attempt = problem.polish(&y, &bound_duals)?;
+            if let Some((polished, ep)) = attempt {
+                let v = max_abs(&ep.constraints);
+                if v <= settings.constraint_tolerance && problem.is_kkt_point(&polished, &ep) {
+                    return finish(&problem, &polished, iteration, v);
+                }
+            }
+        }
+        if violation <= settings.constraint_tolerance && last_step <= settings.step_tolerance {
+            return finish(&problem, &y, iteration, violation);
+        }
+        penalty = penalty.max(1.1 * max_abs(&lambda) + 1e-3);
+        let merit = |ev: &Evaluation| ev.objective + penalty * l1(&ev.constraints);
+        let phi = merit(&e);
+        let slope = dot(&e.gradient, &d) - penalty * l1(&e.constraints);
+        let mut alpha = 1.0;
+        let (y_new, e_new) = loop {
+            let trial: Vec<f64> = y
+                .iter()
+                .zip(&d)
+                .enumerate()
+                .map(|(i, (yi, di))| (yi + alpha * di).clamp(problem.lower[i], problem.upper[i]))
+                .collect();
+            let et = problem.evaluate(&trial)?;
+            if merit(&et) <= phi + ARMIJO * alpha * slope.min(0.0) || alpha < MIN_STEP {
+                break (trial, et);
+            }
+            alpha *= 0.5;
+        };
+        // damped BFGS (Powell) on the Lagrangian's smooth part
+        let s: Vec<f64> = y_new.iter().zip(&y).map(|(a, b)| a - b).collect();
+        let grad_new = lagrangian_gradient(&e_new, &lambda);
+        let grad_old = lagrangian_gradient(&e, &lambda);
+        let mut r: Vec<f64> = grad_new.iter().zip(&grad_old).map(|(a, b)| a - b).collect();
+        let bs: Vec<f64> = b.iter().map(|row| dot(row, &s)).collect();
+        let sbs = dot(&s, &bs);
+        if sbs > 1e-300 {
+            let sr = dot(&s, &r);
+            if sr < 0.2 * sbs {
+                let theta = 0.8 * sbs / (sbs - sr);
+                for (ri, bsi) in r.iter_mut().zip(&bs) {
+                    *ri = theta * *ri + (1.0 - theta) * bsi;
+                }
+            }
+            let sr = dot(&s, &r);
+            if sr > 1e-300 {
+                for i in 0..n {
+                    for j in 0..n {
+                        b[i][j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
+                    }
+                }
+            }
+        }
+        y = y_new;
+        e = e_new;
+    }
+    Err(MintimeError::NotConverged {
+        iterations: settings.max_iterations,
+        violation: max_abs(&e.constraints),
+        step: last_step,
+    })
+}
+
+fn finish(
+    problem: &Problem<'_>,
+    y: &[f64],
+    iterations: usize,
+    violation: f64,
+) -> Result<Solution, MintimeError> {
+    let layout = &problem.layout;
+    let z: Vec<f64> = y.iter().zip(&problem.scale).map(|(a, b)| a * b).collect();
+    let free = layout.free(&z);
+    let mut solution = Solution::build(
+        Method::Optimize,
+        problem.request,
+        free,
+        Reached {
+            velocity: 0.0,
+            speed_up: Vec::new(),
+            braking: Vec::new(),
+        },
+    )?;
+    let profile = &solution.profile;
+    solution.reached = Reached {
+        velocity: profile.peak(1, Section::SpeedUp)?,
+        speed_up: (2..layout.order)
+            .map(|k| profile.peak(k, Section::SpeedUp))
+            .collect::<Result<_, _>>()?,
+        braking: (2..layout.order)
+            .map(|k| profile.peak(k, Section::Braking))
+            .collect::<Result<_, _>>()?,
+    };
+    solution.iterations = Some(iterations);
+    solution.constraint_violation = Some(violation);
+    Ok(solution)
+}
