@@ -1,1 +1,96 @@
-fn main() {}
+//! Criterion benchmarks of `waiter-mintime`, side by side with rsruckig in
+//! the same run (issue 3 targets: `minimum_time` <= 0.2x rsruckig's
+//! `calculate` on the same 1,000 random asymmetric problems;
+//! `divide_and_concur` (n = 3) <= 100 ns; `optimize` <= 1 ms for n = 3).
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rsruckig::prelude::*;
+use waiter_mintime::{divide_and_concur, minimum_time, optimize, OptimizeSettings, Request};
+
+/// 1,000 fixed-seed asymmetric problems: (S, V, A1, A2, J).
+fn problems() -> Vec<[f64; 5]> {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut unit = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut log_uniform = move |lo: f64, hi: f64| (lo.ln() + unit() * (hi / lo).ln()).exp();
+    (0..1000)
+        .map(|_| {
+            let a1 = log_uniform(0.1, 20.0);
+            [
+                log_uniform(1e-3, 10.0),
+                log_uniform(0.05, 5.0),
+                a1,
+                a1 / log_uniform(0.1, 10.0),
+                log_uniform(1.0, 1e3),
+            ]
+        })
+        .collect()
+}
+
+fn time_all(mut f: impl FnMut()) -> Duration {
+    let start = Instant::now();
+    f();
+    start.elapsed()
+}
+
+fn bench_mintime(c: &mut Criterion) {
+    let problems = problems();
+    let requests: Vec<Request> = problems
+        .iter()
+        .map(|&[s, v, a1, a2, j]| Request::jerk_limited(s, v, a1, a2, j))
+        .collect();
+    let mut otg = Ruckig::<1, ThrowErrorHandler>::new(None, 0.001);
+    let mut input = InputParameter::new(None);
+    let mut trajectory = Trajectory::new(None);
+    let mut ruckig_all = || {
+        for &[s, v, a1, a2, j] in &problems {
+            input.current_position[0] = 0.0;
+            input.target_position[0] = s;
+            input.max_velocity[0] = v;
+            input.max_acceleration[0] = a1;
+            input.min_acceleration = Some(DataArrayOrVec::Stack([-a2]));
+            input.max_jerk[0] = j;
+            black_box(otg.calculate(&input, &mut trajectory).is_ok());
+            black_box(trajectory.get_duration());
+        }
+    };
+    let ours_all = || {
+        for r in &requests {
+            black_box(minimum_time(black_box(r)).map(|s| s.duration()).ok());
+        }
+    };
+    let mut group = c.benchmark_group("mintime/1000 asymmetric rest-to-rest problems");
+    group.bench_function("waiter minimum_time", |b| b.iter(ours_all));
+    group.bench_function("rsruckig calculate", |b| b.iter(&mut ruckig_all));
+    group.finish();
+    // the ratio, from one longer side-by-side measurement in this run
+    let rounds = 20;
+    let ours: Duration = (0..rounds).map(|_| time_all(ours_all)).sum();
+    let theirs: Duration = (0..rounds).map(|_| time_all(&mut ruckig_all)).sum();
+    println!(
+        "ratio minimum_time / rsruckig = {:.3} (target <= 0.2)",
+        ours.as_secs_f64() / theirs.as_secs_f64()
+    );
+
+    let table_v = Request::jerk_limited(0.4, 0.3, 0.7, 0.4, 9.0);
+    c.bench_function("mintime/divide_and_concur (n = 3, Table V A1 = 0.7)", |b| {
+        b.iter(|| black_box(divide_and_concur(black_box(&table_v)).ok()))
+    });
+    let settings = OptimizeSettings::default();
+    c.bench_function("mintime/optimize (n = 3, Table V A1 = 0.7)", |b| {
+        b.iter(|| black_box(optimize(black_box(&table_v), &settings).ok()))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    targets = bench_mintime
+}
+criterion_main!(benches);

@@ -77,8 +77,10 @@ const POLISH_STEP: f64 = 1e-3;
 /// gradient) and every fixed bound's multiplier has the right sign to within
 /// it.
 const KKT_TOLERANCE: f64 = 1e-7;
-/// A scaled variable this close to a bound counts as on it when polishing.
-const ACTIVE_BOUND: f64 = 1e-6;
+/// A scaled variable this close to a bound counts as on it when polishing;
+/// each distance is tried in turn, and a polished point is kept only if it
+/// is feasible and passes the first-order optimality check.
+const POLISH_REACH: [f64; 3] = [1e-9, 1e-6, 1e-4];
 /// A bound whose QP multiplier exceeds this counts as active when polishing.
 const ACTIVE_DUAL: f64 = 1e-6;
 /// Newton iterations allowed to polishing.
@@ -408,7 +410,7 @@ impl<'a> Problem<'a> {
 }
 
 impl Problem<'_> {
-    /// Fixes the variables on (or within [`ACTIVE_BOUND`] of) a bound, or whose
+    /// Fixes the variables on (or within `reach` of) a bound, or whose
     /// bound has a QP multiplier above [`ACTIVE_DUAL`], and
     /// solves `c(y) = 0` for the rest by minimal-norm Newton steps. `None`
     /// when the reduced system is singular or a step leaves the bounds.
@@ -416,15 +418,16 @@ impl Problem<'_> {
         &self,
         y: &[f64],
         bound_duals: &[f64],
+        reach: f64,
     ) -> Result<Option<(Vec<f64>, Evaluation)>, MintimeError> {
         let mut y = y.to_vec();
         let mut free = Vec::new();
         for i in 0..y.len() {
             let (to_lower, to_upper) = (y[i] - self.lower[i], self.upper[i] - y[i]);
             let supported = bound_duals[i] > ACTIVE_DUAL;
-            if to_lower <= ACTIVE_BOUND || (supported && to_lower <= to_upper) {
+            if to_lower <= reach || (supported && to_lower <= to_upper) {
                 y[i] = self.lower[i];
-            } else if to_upper <= ACTIVE_BOUND || supported {
+            } else if to_upper <= reach || supported {
                 y[i] = self.upper[i];
             } else {
                 free.push(i);
@@ -453,18 +456,20 @@ impl Problem<'_> {
             if !solve_dense(&mut normal, &mut w) {
                 return Ok(None);
             }
+            let mut trial = y.clone();
             for &i in &free {
                 let step: f64 = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
-                y[i] += step;
-                if y[i] < self.lower[i] || y[i] > self.upper[i] {
+                trial[i] += step;
+                if trial[i] < self.lower[i] || trial[i] > self.upper[i] {
                     return Ok(None);
                 }
             }
-            let next = self.evaluate(&y)?;
+            let next = self.evaluate(&trial)?;
             if max_abs(&next.constraints) >= violation {
-                e = next;
+                // no progress: keep the better point
                 break;
             }
+            y = trial;
             e = next;
         }
         Ok(Some((y, e)))
@@ -718,9 +723,24 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
     z0[layout.velocity()] = request.velocity;
     let mut y: Vec<f64> = z0.iter().zip(&problem.scale).map(|(a, b)| a / b).collect();
 
+    // The BFGS model starts from the objective's own (diagonal) Hessian where
+    // it has one (eq. 24 is quadratic), plus the identity.
     let mut b: Vec<Vec<f64>> = (0..n)
         .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
         .collect();
+    if let Objective::TimeEffort { weight } = settings.objective {
+        let d = layout.durations();
+        for i in 0..n {
+            let curvature = if i < d {
+                2.0
+            } else if layout.peaks > 0 && (i == layout.peak_up(0) || i == layout.peak_down(0)) {
+                2.0 * weight
+            } else {
+                0.0
+            };
+            b[i][i] += curvature * problem.scale[i] * problem.scale[i] / problem.objective_scale;
+        }
+    }
     // Phase 1: from the paper's start, damped minimal-norm Newton steps on
     // the constraints alone (position is cubic in the durations, so the
     // linearisation at 0.1 s is poor); phase 2: SQP from there.
@@ -734,11 +754,13 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
         last_step = max_abs(&d);
         let violation = max_abs(&e.constraints);
         if violation <= POLISH_VIOLATION && last_step <= POLISH_STEP {
-            let attempt = problem.polish(&y, &bound_duals)?;
-            if let Some((polished, ep)) = attempt {
-                let v = max_abs(&ep.constraints);
-                if v <= settings.constraint_tolerance && problem.is_kkt_point(&polished, &ep) {
-                    return finish(&problem, &polished, iteration, v);
+            // candidate active sets: bounds within reach, tightest first
+            for reach in POLISH_REACH {
+                if let Some((polished, ep)) = problem.polish(&y, &bound_duals, reach)? {
+                    let v = max_abs(&ep.constraints);
+                    if v <= settings.constraint_tolerance && problem.is_kkt_point(&polished, &ep) {
+                        return finish(&problem, &polished, iteration, v);
+                    }
                 }
             }
         }

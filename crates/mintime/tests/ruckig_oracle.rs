@@ -1,0 +1,87 @@
+//! `minimum_time` (n = 3) against Ruckig's time-optimal duration for the same
+//! rest-to-rest problem (rsruckig, a pure-Rust port, as an independent oracle).
+
+use rsruckig::prelude::*;
+use waiter_mintime::{minimum_time, Request};
+
+/// Relative duration agreement required.
+const AGREEMENT: f64 = 1e-9;
+
+/// A fixed-seed xorshift generator: the problems are the same on every run.
+struct Rng(u64);
+impl Rng {
+    fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Log-uniform in [lo, hi].
+    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo.ln() + self.unit() * (hi.ln() - lo.ln())).exp()
+    }
+}
+
+fn ruckig_duration(s: f64, v: f64, a1: f64, a2: f64, j: f64) -> f64 {
+    let mut otg = Ruckig::<1, ThrowErrorHandler>::new(None, 0.001);
+    let mut input = InputParameter::new(None);
+    input.current_position[0] = 0.0;
+    input.target_position[0] = s;
+    input.max_velocity[0] = v;
+    input.max_acceleration[0] = a1;
+    input.min_acceleration = Some(DataArrayOrVec::Stack([-a2]));
+    input.max_jerk[0] = j;
+    let mut trajectory = Trajectory::new(None);
+    otg.calculate(&input, &mut trajectory)
+        .expect("ruckig solves every valid rest-to-rest problem");
+    trajectory.get_duration()
+}
+
+#[test]
+fn minimum_time_equals_ruckig_on_10_000_random_problems() {
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut worst = (0.0f64, String::new());
+    let mut regimes = [0usize; 3];
+    for case in 0..10_000 {
+        let kind = case % 4;
+        let j = match kind {
+            0 => rng.log_uniform(1e3, 1e6), // very large jerk
+            _ => rng.log_uniform(0.1, 1e3),
+        };
+        let a1 = rng.log_uniform(0.05, 50.0);
+        let ratio = rng.log_uniform(1e-2, 1e2); // speed-up/braking ratio up to 100
+        let a2 = a1 / ratio;
+        let v = rng.log_uniform(0.01, 10.0);
+        let s = match kind {
+            1 => rng.log_uniform(1e-6, 1e-3), // very short moves
+            _ => rng.log_uniform(1e-3, 100.0),
+        };
+        let ours = minimum_time(&Request::jerk_limited(s, v, a1, a2, j))
+            .unwrap_or_else(|e| panic!("case {case}: {e}"));
+        let theirs = ruckig_duration(s, v, a1, a2, j);
+        let rel = (ours.duration() - theirs).abs() / theirs;
+        regimes[0] += usize::from(ours.reached.velocity < v * (1.0 - 1e-12));
+        regimes[1] += usize::from(ours.reached.speed_up[0] < a1 * (1.0 - 1e-12));
+        regimes[2] += usize::from(ours.reached.braking[0] < a2 * (1.0 - 1e-12));
+        if rel > worst.0 {
+            worst = (
+                rel,
+                format!(
+                    "case {case}: S={s} V={v} A1={a1} A2={a2} J={j}: ours {} ruckig {theirs}",
+                    ours.duration()
+                ),
+            );
+        }
+    }
+    assert!(
+        worst.0 <= AGREEMENT,
+        "worst relative difference {:e} at {}",
+        worst.0,
+        worst.1
+    );
+    // the sample exercises every regime: V, A1 and A2 each not reached often
+    assert!(
+        regimes.iter().all(|&k| k > 500),
+        "regime counts {regimes:?}"
+    );
+}
