@@ -439,27 +439,12 @@ impl Problem<'_> {
             if violation <= 1e-15 {
                 break;
             }
-            let m = e.constraints.len();
-            // (J_F J_F') w = -c, step = J_F' w
-            let mut normal: Vec<Vec<f64>> = (0..m)
-                .map(|r| {
-                    (0..m)
-                        .map(|c| {
-                            free.iter()
-                                .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
-                                .sum()
-                        })
-                        .collect()
-                })
-                .collect();
-            let mut w: Vec<f64> = e.constraints.iter().map(|c| -c).collect();
-            if !solve_dense(&mut normal, &mut w) {
+            let Some(d) = minimal_norm_step(&e, &free, y.len()) else {
                 return Ok(None);
-            }
+            };
             let mut trial = y.clone();
             for &i in &free {
-                let step: f64 = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
-                trial[i] += step;
+                trial[i] += d[i];
                 if trial[i] < self.lower[i] || trial[i] > self.upper[i] {
                     return Ok(None);
                 }
@@ -487,29 +472,12 @@ impl Problem<'_> {
             if max_abs(&e.constraints) <= 1e-12 {
                 break;
             }
-            let m = e.constraints.len();
             let free: Vec<usize> = (0..y.len())
                 .filter(|&i| y[i] > self.lower[i] && y[i] < self.upper[i])
                 .collect();
-            let mut normal: Vec<Vec<f64>> = (0..m)
-                .map(|r| {
-                    (0..m)
-                        .map(|c| {
-                            free.iter()
-                                .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
-                                .sum()
-                        })
-                        .collect()
-                })
-                .collect();
-            let mut w: Vec<f64> = e.constraints.iter().map(|c| -c).collect();
-            if !solve_dense(&mut normal, &mut w) {
+            let Some(d) = minimal_norm_step(&e, &free, y.len()) else {
                 break;
-            }
-            let mut d = vec![0.0; y.len()];
-            for &i in &free {
-                d[i] = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
-            }
+            };
             let mut alpha = 1.0;
             let accepted = loop {
                 let trial: Vec<f64> = y
@@ -591,6 +559,32 @@ impl Problem<'_> {
             }
         })
     }
+}
+
+/// The least-norm Newton step on the variables `free` for `c + J d = 0`:
+/// `d_F = J_F' w` with `(J_F J_F') w = -c`; `None` when that is singular.
+fn minimal_norm_step(e: &Evaluation, free: &[usize], n: usize) -> Option<Vec<f64>> {
+    let m = e.constraints.len();
+    let mut normal: Vec<Vec<f64>> = (0..m)
+        .map(|r| {
+            (0..m)
+                .map(|c| {
+                    free.iter()
+                        .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    let mut w: Vec<f64> = e.constraints.iter().map(|c| -c).collect();
+    if !solve_dense(&mut normal, &mut w) {
+        return None;
+    }
+    let mut d = vec![0.0; n];
+    for &i in free {
+        d[i] = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
+    }
+    Some(d)
 }
 
 /// Solves `a x = b` in place (Gaussian elimination, partial pivoting);
