@@ -1,13 +1,9 @@
 //! The exact minimum-time profile of the family, for any valid request.
 
-use waiter_scurve::{FreeDurations, Section, MAX_ORDER};
+use waiter_scurve::{bracketed_root, FreeDurations, Section, MAX_ORDER};
 
 use crate::error::MintimeError;
 use crate::request::{levels, Method, Reached, Request, Solution};
-
-/// Iterations allowed to a monotone one-dimensional solve; each stops as
-/// soon as its bracket cannot shrink in floating point.
-const SOLVE_MAX_ITERATIONS: usize = 200;
 
 /// The shortest mirrored section of `caps.len() + 1` levels whose last level
 /// reaches `target`, given the top magnitude and the caps of the lower levels
@@ -49,51 +45,19 @@ fn shortest_section(top: f64, caps: &[f64], target: f64, holds: &mut [f64]) -> f
     2.0 * inner_duration + hold
 }
 
-/// The root of an increasing `f` on `[lo, hi]` with `f(lo) <= 0 <= f(hi)`,
-/// by Illinois-modified regula falsi safeguarded by bisection, to the last
-/// representable bracket.
-fn solve_increasing(mut f: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let (mut flo, mut fhi) = (f(lo), f(hi));
+/// The root of an increasing `f` on `[lo, hi]` with `f(lo) <= 0 <= f(hi)`
+/// (an end itself when `f` is already zero or of the wrong sign there),
+/// refined to the last representable bracket by
+/// [`waiter_scurve::bracketed_root`].
+fn solve_increasing(mut f: impl FnMut(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let (flo, fhi) = (f(lo), f(hi));
     if flo >= 0.0 {
         return lo;
     }
     if fhi <= 0.0 {
         return hi;
     }
-    let mut side = 0i8;
-    for _ in 0..SOLVE_MAX_ITERATIONS {
-        let mut x = (lo * fhi - hi * flo) / (fhi - flo);
-        if !(x > lo && x < hi) {
-            x = 0.5 * (lo + hi);
-        }
-        if x <= lo || x >= hi {
-            break;
-        }
-        let fx = f(x);
-        if fx == 0.0 {
-            return x;
-        }
-        if fx < 0.0 {
-            lo = x;
-            flo = fx;
-            if side == -1 {
-                fhi *= 0.5;
-            }
-            side = -1;
-        } else {
-            hi = x;
-            fhi = fx;
-            if side == 1 {
-                flo *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    if -flo <= fhi {
-        lo
-    } else {
-        hi
-    }
+    bracketed_root(f, lo, hi, flo, fhi)
 }
 
 /// Plans the minimum-duration rest-to-rest profile of the family for any

@@ -64,7 +64,7 @@ pub mod sensitivity;
 
 pub use error::ScurveError;
 pub use piecewise::{Extremum, PiecewisePolynomial};
-pub use polynomial::Polynomial;
+pub use polynomial::{bracketed_root, Polynomial};
 pub use profile::{
     section_free_count, segment_count, top_pattern, FreeDurations, SCurve, Section, State,
     MAX_LAYERS, MAX_ORDER,

@@ -202,44 +202,60 @@ impl Polynomial<f64> {
         Self { coeffs }
     }
 
-    /// A root in `(lo, hi)` where the value changes sign (`flo = p(lo)`),
-    /// by Illinois-modified regula falsi, with bisection as a safeguard.
-    fn refine_root(&self, mut lo: f64, mut hi: f64, mut flo: f64) -> f64 {
-        let mut fhi = self.eval(hi);
-        let mut side = 0i8;
-        for _ in 0..ROOT_MAX_ITERATIONS {
-            let mut x = (lo * fhi - hi * flo) / (fhi - flo);
-            if !(x > lo && x < hi) {
-                x = 0.5 * (lo + hi);
-            }
-            if x <= lo || x >= hi {
-                break;
-            }
-            let fx = self.eval(x);
-            if fx == 0.0 {
-                return x;
-            }
-            if (fx < 0.0) == (flo < 0.0) {
-                lo = x;
-                flo = fx;
-                if side == -1 {
-                    fhi *= 0.5;
-                }
-                side = -1;
-            } else {
-                hi = x;
-                fhi = fx;
-                if side == 1 {
-                    flo *= 0.5;
-                }
-                side = 1;
-            }
+    /// A root in `(lo, hi)` where the value changes sign (`flo = p(lo)`).
+    fn refine_root(&self, lo: f64, hi: f64, flo: f64) -> f64 {
+        bracketed_root(|x| self.eval(x), lo, hi, flo, self.eval(hi))
+    }
+}
+
+/// A root of `f` in `[lo, hi]`, given `flo = f(lo)` and `fhi = f(hi)` of
+/// opposite signs, by Illinois-modified regula falsi with bisection as a
+/// safeguard, refined until the bracket cannot shrink in floating point.
+///
+/// ```
+/// let r = waiter_scurve::bracketed_root(|x| x * x - 2.0, 0.0, 2.0, -2.0, 2.0);
+/// assert!((r - 2f64.sqrt()).abs() <= 4.0 * f64::EPSILON);
+/// ```
+pub fn bracketed_root(
+    mut f: impl FnMut(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+    mut flo: f64,
+    mut fhi: f64,
+) -> f64 {
+    let mut side = 0i8;
+    for _ in 0..ROOT_MAX_ITERATIONS {
+        let mut x = (lo * fhi - hi * flo) / (fhi - flo);
+        if !(x > lo && x < hi) {
+            x = 0.5 * (lo + hi);
         }
-        if flo.abs() <= fhi.abs() {
-            lo
+        if x <= lo || x >= hi {
+            break;
+        }
+        let fx = f(x);
+        if fx == 0.0 {
+            return x;
+        }
+        if (fx < 0.0) == (flo < 0.0) {
+            lo = x;
+            flo = fx;
+            if side == -1 {
+                fhi *= 0.5;
+            }
+            side = -1;
         } else {
-            hi
+            hi = x;
+            fhi = fx;
+            if side == 1 {
+                flo *= 0.5;
+            }
+            side = 1;
         }
+    }
+    if flo.abs() <= fhi.abs() {
+        lo
+    } else {
+        hi
     }
 }
 
