@@ -1,0 +1,331 @@
+//! Payloads: trials and/or geometry, from JSON (issue 4, items 5 and 7).
+
+use serde::Deserialize;
+
+use crate::error::{non_negative, positive, Result, StabilityError};
+use crate::geometry::{unit, Geometry, Part, Shape};
+use crate::limits::{
+    combine, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
+    TRIAL_DIRECTION_TOLERANCE,
+};
+use crate::rocking::Block;
+use crate::trials::{TippingTrials, TrialSummary};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PayloadFile {
+    name: String,
+    #[serde(default)]
+    friction: Option<f64>,
+    #[serde(default)]
+    tipping_trials: Option<TippingTrials>,
+    #[serde(default)]
+    parts: Option<Vec<PartFile>>,
+    #[serde(default)]
+    footprint_length: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartFile {
+    #[serde(rename = "box", default)]
+    cuboid: Option<BoxFile>,
+    #[serde(default)]
+    cylinder: Option<CylinderFile>,
+    mass: f64,
+    position: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoxFile {
+    size: [f64; 3],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CylinderFile {
+    radius: f64,
+    height: f64,
+}
+
+/// An object to carry: what is known of its tipping (inclined-plane trials
+/// along its `x` axis), its geometry (parts), or both, and its friction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Payload {
+    name: String,
+    friction: Option<f64>,
+    trials: Option<TippingTrials>,
+    geometry: Option<Geometry>,
+    footprint_length: Option<f64>,
+}
+
+impl Payload {
+    /// Build and validate a payload. At least one of `trials` and `parts`
+    /// is required; `footprint_length` (m, along `x`) is only needed for the
+    /// rocking block of a payload without parts.
+    ///
+    /// # Errors
+    /// [`StabilityError::NoDescription`], and every error of
+    /// [`Geometry::new`] and [`TrialSummary::from_angles`], naming the field.
+    pub fn new(
+        name: &str,
+        friction: Option<f64>,
+        trials: Option<TippingTrials>,
+        parts: Option<Vec<Part>>,
+        footprint_length: Option<f64>,
+    ) -> Result<Self> {
+        if trials.is_none() && parts.is_none() {
+            return Err(StabilityError::NoDescription {
+                name: name.to_string(),
+            });
+        }
+        if let Some(mu) = friction {
+            non_negative("friction", mu)?;
+        }
+        if let Some(length) = footprint_length {
+            positive("footprint_length", length)?;
+        }
+        if let Some(trials) = &trials {
+            trials.summarize(crate::PAPER_GRAVITY)?;
+        }
+        let geometry = parts.map(|p| Geometry::new(name, p)).transpose()?;
+        Ok(Self {
+            name: name.to_string(),
+            friction,
+            trials,
+            geometry,
+            footprint_length,
+        })
+    }
+
+    /// Parse the JSON schema of the crate README (unknown fields rejected).
+    ///
+    /// ```
+    /// let json = r#"{"name": "cube", "friction": 0.5,
+    ///   "parts": [{"box": {"size": [0.1, 0.1, 0.1]}, "mass": 1.0, "position": [0, 0, 0.05]}]}"#;
+    /// let cube = waiter_stability::Payload::from_json(json)?;
+    /// let report = cube.limits([1.0, 0.0], &Default::default())?;
+    /// // Uniform cube: tan(theta*) = half-length / half-height = 1.
+    /// assert!((report.speed_up.tipping_angle - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+    /// assert!((report.limits.speed_up - 0.7 * 0.5 * 9.81).abs() < 1e-12); // sliding wins
+    /// # Ok::<(), waiter_stability::StabilityError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`StabilityError::Json`] for malformed JSON or a schema mismatch
+    /// (serde's message names the field, line and column), then every error
+    /// of [`Payload::new`].
+    pub fn from_json(text: &str) -> Result<Self> {
+        let file: PayloadFile = serde_json::from_str(text).map_err(|e| StabilityError::Json {
+            message: e.to_string(),
+        })?;
+        let parts = file
+            .parts
+            .map(|parts| {
+                parts
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, p)| {
+                        let shape = match (p.cuboid, p.cylinder) {
+                            (Some(b), None) => Shape::Box { size: b.size },
+                            (None, Some(c)) => Shape::Cylinder {
+                                radius: c.radius,
+                                height: c.height,
+                            },
+                            _ => {
+                                return Err(StabilityError::PartShape {
+                                    field: format!("parts[{i}]"),
+                                })
+                            }
+                        };
+                        Ok(Part {
+                            shape,
+                            mass: p.mass,
+                            position: p.position,
+                        })
+                    })
+                    .collect::<Result<Vec<_>>>()
+            })
+            .transpose()?;
+        Self::new(
+            &file.name,
+            file.friction,
+            file.tipping_trials,
+            parts,
+            file.footprint_length,
+        )
+    }
+
+    /// The payload's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Static friction coefficient, if known.
+    pub fn friction(&self) -> Option<f64> {
+        self.friction
+    }
+
+    /// The inclined-plane trials, if any.
+    pub fn trials(&self) -> Option<&TippingTrials> {
+        self.trials.as_ref()
+    }
+
+    /// The geometry, if the payload has parts.
+    pub fn geometry(&self) -> Option<&Geometry> {
+        self.geometry.as_ref()
+    }
+
+    /// The trials' summaries mapped to (speed-up, braking) for `u`, when the
+    /// payload has trials and `u` is along `+x` or `-x`.
+    fn trial_limits(
+        &self,
+        u: [f64; 2],
+        settings: &LimitSettings,
+    ) -> Result<Option<(TippingLimit, TippingLimit)>> {
+        let Some(trials) = &self.trials else {
+            return Ok(None);
+        };
+        if u[1].abs() > TRIAL_DIRECTION_TOLERANCE {
+            return Ok(None);
+        }
+        let (backward, forward) = trials.summarize(settings.gravity)?;
+        let pick = |s: &TrialSummary| {
+            let (angle, acceleration) = match settings.trial_statistic {
+                TrialStatistic::Mean => (s.mean_angle, s.mean_acceleration),
+                TrialStatistic::MostConservative => (s.min_angle, s.min_acceleration),
+            };
+            TippingLimit {
+                tipping_angle: angle,
+                critical_acceleration: acceleration,
+                source: LimitSource::Trials,
+            }
+        };
+        // Speeding up along +x tips the object backward (towards -x).
+        Ok(Some(if u[0] > 0.0 {
+            (pick(&backward), pick(&forward))
+        } else {
+            (pick(&forward), pick(&backward))
+        }))
+    }
+
+    /// The limits for a move along the horizontal `direction` (payload
+    /// frame; normalised here).
+    ///
+    /// Tipping angles come from the trials when `direction` is along `+-x`
+    /// (they were measured there), otherwise from the geometry. The limit of
+    /// each section is `margin * min(g tan(theta*) - F_drag / m, g mu)`,
+    /// never below 0.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] for a bad direction or setting,
+    /// [`StabilityError::DirectionNotCovered`] for a direction off the
+    /// trials' axis without parts, [`StabilityError::MassUnknown`] for drag
+    /// without parts.
+    pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<LimitReport> {
+        settings.validate()?;
+        let u = unit(direction)?;
+        let (speed_up, braking) = match (self.trial_limits(u, settings)?, &self.geometry) {
+            (Some(pair), _) => pair,
+            (None, Some(geometry)) => {
+                let support = geometry.support(u)?;
+                let limit = |b: f64| TippingLimit {
+                    tipping_angle: (b / support.height).atan(),
+                    critical_acceleration: settings.gravity * b / support.height,
+                    source: LimitSource::Geometry,
+                };
+                (limit(support.rear), limit(support.front))
+            }
+            (None, None) => {
+                return Err(StabilityError::DirectionNotCovered {
+                    x: direction[0],
+                    y: direction[1],
+                })
+            }
+        };
+        let force = settings.drag.force()?;
+        let drag_deceleration = if force > 0.0 {
+            match &self.geometry {
+                Some(g) => force / g.mass(),
+                None => return Err(StabilityError::MassUnknown { what: "drag" }),
+            }
+        } else {
+            0.0
+        };
+        let sliding_acceleration = self.friction.map(|mu| settings.gravity * mu);
+        let limits = TrayLimits {
+            speed_up: combine(
+                speed_up.critical_acceleration,
+                sliding_acceleration,
+                drag_deceleration,
+                settings.margin,
+            ),
+            braking: combine(
+                braking.critical_acceleration,
+                sliding_acceleration,
+                drag_deceleration,
+                settings.margin,
+            ),
+        };
+        Ok(LimitReport {
+            speed_up,
+            braking,
+            sliding_acceleration,
+            drag_deceleration,
+            limits,
+            stability_index: self.geometry.as_ref().map(Geometry::stability_index),
+        })
+    }
+
+    /// The rigid block that [`crate::simulate`] rocks for a move along
+    /// `direction`.
+    ///
+    /// Where the trials set the tipping angles, the block is the equivalent
+    /// one they imply: with `t_b = a_speed_up / g`, `t_f = a_braking / g` and
+    /// the footprint length `L` along the move (from the parts, else
+    /// `footprint_length`), `h = L / (t_b + t_f)`, `b_rear = h t_b`,
+    /// `b_front = h t_f`, a uniform block of length `L` and height `2 h`
+    /// ([`Block::uniform`]), mass from the parts (1 kg without: the motion
+    /// does not depend on it). Otherwise the geometry gives `h`, the levers
+    /// and the inertia directly.
+    ///
+    /// # Errors
+    /// As [`Payload::limits`], and [`StabilityError::FootprintUnknown`].
+    pub fn rocking_block(&self, direction: [f64; 2], gravity: f64) -> Result<Block> {
+        let settings = LimitSettings {
+            gravity,
+            ..LimitSettings::default()
+        };
+        let u = unit(direction)?;
+        if let Some((speed_up, braking)) = self.trial_limits(u, &settings)? {
+            let length = match (&self.geometry, self.footprint_length) {
+                (Some(g), _) => {
+                    let s = g.support(u)?;
+                    s.rear + s.front
+                }
+                (None, Some(length)) => length,
+                (None, None) => return Err(StabilityError::FootprintUnknown),
+            };
+            let tb = speed_up.critical_acceleration / gravity;
+            let tf = braking.critical_acceleration / gravity;
+            let height = length / (tb + tf);
+            let mass = self.geometry.as_ref().map_or(1.0, Geometry::mass);
+            return Ok(Block::uniform(height, height * tb, height * tf, mass));
+        }
+        let Some(geometry) = &self.geometry else {
+            return Err(StabilityError::DirectionNotCovered {
+                x: direction[0],
+                y: direction[1],
+            });
+        };
+        let support = geometry.support(u)?;
+        Ok(Block {
+            height: support.height,
+            rear: support.rear,
+            front: support.front,
+            mass: geometry.mass(),
+            inertia: geometry.rocking_inertia(u)?,
+        })
+    }
+}
