@@ -1,11 +1,42 @@
 //! The waiter pipeline: payload -> stability limits -> minimum-time s-curve
-//! -> Cartesian tray path -> joint velocities -> verification -> output.
+//! -> Cartesian tray path -> joint velocities -> verification -> output
+//! (paper section IV), and the `waiter` command line.
 //!
-//! This crate will compose the four focused crates into the `waiter` command
-//! line and the joint-velocity streams for a velocity-controlled Panda. It is
-//! laid out by the workspace foundation and is filled by its own issues; it
-//! has no API yet.
+//! ```no_run
+//! use waiter::plan::{plan, PlanRequest, PlanSettings};
+//! use waiter::robot::Robot;
+//! # fn main() -> Result<(), waiter::error::WaiterError> {
+//! let robot = Robot::panda()?;
+//! // The plywood block, 0.4 m along base +y from the ready pose.
+//! let plan = plan(&robot, &PlanRequest::paper_default()?, &PlanSettings::default())?;
+//! println!("{} ticks, tray error {:.1e} m", plan.ticks(), plan.verification.max_position_error_m);
+//! for command in plan.stream() {
+//!     // send command.velocities to the robot, one per millisecond
+//! #   let _ = command;
+//! }
+//! # Ok(()) }
+//! ```
+//!
+//! Modules: [`plan`] (the pipeline), [`verify`] (independent checks),
+//! [`stream`] ([`stream::VelocityStream`] and file formats), [`profile`],
+//! [`stability`] and [`robot`] (the single-step subcommands), [`cli`]
+//! (argument parsing), [`error`] (one error enum, exit statuses).
 //!
 //! # Limitations
-//! - No functionality yet: nothing here should be depended on.
+//! - Straight-line horizontal tray moves with the tray held at its start
+//!   orientation; no obstacle or self-collision checks.
+//! - The stream is planned and verified whole before it is emitted; it is
+//!   not re-planned from measured joint states.
+//! - The compiled-in Panda and plywood block are read from `robots/` by a
+//!   path outside the crate: publishing needs them copied in.
 #![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod output;
+pub mod plan;
+pub mod profile;
+pub mod robot;
+pub mod stability;
+pub mod stream;
+pub mod verify;

@@ -1,0 +1,121 @@
+//! The pipeline's error type and its exit statuses.
+
+use waiter_kinematics::KinematicsError;
+use waiter_mintime::MintimeError;
+use waiter_stability::StabilityError;
+
+/// Exit status for invalid input.
+pub const EXIT_INVALID: u8 = 2;
+
+/// Exit status for an infeasible request or a failed verification.
+pub const EXIT_INFEASIBLE: u8 = 3;
+
+/// A check of [`crate::verify`] that a stream failed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckFailure {
+    /// The check's name (`tray position`, `joint velocity`, ...).
+    pub check: &'static str,
+    /// The joint (1-based), when the check is per joint.
+    pub joint: Option<usize>,
+    /// The tick (0-based command index).
+    pub tick: usize,
+    /// The offending value.
+    pub value: f64,
+    /// The limit it broke.
+    pub limit: f64,
+}
+
+impl std::fmt::Display for CheckFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.check.starts_with("payload") {
+            return write!(
+                f,
+                "{} from tick {} (max tilt {:.3e} rad)",
+                self.check, self.tick, self.value
+            );
+        }
+        write!(f, "{} check failed", self.check)?;
+        if let Some(j) = self.joint {
+            write!(f, " on joint {j}")?;
+        }
+        write!(
+            f,
+            " at tick {}: {:.6e} against the limit {:.6e}",
+            self.tick, self.value, self.limit
+        )
+    }
+}
+
+/// Everything that can go wrong in the pipeline.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum WaiterError {
+    /// A payload or stability error.
+    #[error(transparent)]
+    Stability(#[from] StabilityError),
+    /// A planning error.
+    #[error(transparent)]
+    Mintime(#[from] MintimeError),
+    /// A kinematics error.
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    /// An argument is out of range.
+    #[error("{name} is {value}: {reason}")]
+    InvalidArgument {
+        /// The argument (`--rate`, `--move`, ...).
+        name: &'static str,
+        /// What was given.
+        value: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The planned stream failed a verification check; nothing was written.
+    #[error("verification failed: {0}")]
+    Verification(CheckFailure),
+    /// The move would take longer than a stream may last.
+    #[error("the move would take {duration:.1} s, longer than the {limit} s a stream may last (are the payload's limits tiny?)")]
+    TooLong {
+        /// The profile's duration (s).
+        duration: f64,
+        /// [`crate::plan::MAX_STREAM_DURATION`].
+        limit: f64,
+    },
+    /// `--fit` found no scale at which every check passes.
+    #[error("no scale down to {smallest} passes verification: {last}")]
+    FitFailed {
+        /// The smallest scale tried.
+        smallest: f64,
+        /// The failure at that scale.
+        last: CheckFailure,
+    },
+}
+
+impl WaiterError {
+    /// The command line's exit status: 2 for invalid input, 3 for an
+    /// infeasible request or a failed verification.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            WaiterError::Mintime(
+                MintimeError::Infeasible { .. }
+                | MintimeError::NotConverged { .. }
+                | MintimeError::Solver { .. },
+            ) => EXIT_INFEASIBLE,
+            WaiterError::Kinematics(KinematicsError::NotConverged { .. }) => EXIT_INFEASIBLE,
+            WaiterError::Verification(_)
+            | WaiterError::FitFailed { .. }
+            | WaiterError::TooLong { .. } => EXIT_INFEASIBLE,
+            _ => EXIT_INVALID,
+        }
+    }
+}
+
+/// The crate's result type.
+pub type Result<T> = std::result::Result<T, WaiterError>;

@@ -1,0 +1,326 @@
+//! The `waiter` command line. Exit status 0 on success, 2 for invalid input,
+//! 3 for an infeasible request or a failed verification; no output file is
+//! left behind on any error.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use waiter::error::{Result, WaiterError, EXIT_INVALID};
+use waiter::profile::{parse_method, plan_profile, profile_json, write_samples_csv, DEFAULT_RATE};
+use waiter::robot::{fk_json, ik_json, solve_ik};
+use waiter_mintime::{LayerCaps, Request};
+
+#[derive(Parser)]
+#[command(
+    name = "waiter",
+    version,
+    about = "Carry an object on a tray as fast as it allows, without tipping it"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan the minimum-time s-curve for a distance and peak values.
+    Profile(ProfileArgs),
+    /// A payload's tipping and sliding limits along a move direction.
+    Stability(StabilityArgs),
+    /// Forward kinematics: flange and tray pose (or a custom URDF's tip).
+    Fk(FkArgs),
+    /// Inverse kinematics of the tray pose (or a custom URDF's tip).
+    Ik(IkArgs),
+    /// Plan, verify and write a 1 kHz joint-velocity stream for a tray move.
+    Plan(Box<waiter::cli::PlanArgs>),
+}
+
+#[derive(Args)]
+struct ProfileArgs {
+    /// Distance S (m).
+    #[arg(long, allow_negative_numbers = true)]
+    distance: f64,
+    /// Velocity cap V (m/s).
+    #[arg(long, allow_negative_numbers = true)]
+    velocity: f64,
+    /// Speed-up acceleration peak A1 (m/s^2), order 3.
+    #[arg(long, allow_negative_numbers = true)]
+    accel: Option<f64>,
+    /// Braking deceleration peak A2 (m/s^2, positive), order 3.
+    #[arg(long, allow_negative_numbers = true)]
+    decel: Option<f64>,
+    /// Jerk J (m/s^3), order 3.
+    #[arg(long, allow_negative_numbers = true)]
+    jerk: Option<f64>,
+    /// Profile order n (1..=7).
+    #[arg(long, default_value_t = 3)]
+    order: usize,
+    /// Caps of layer K (2..n-1): K=SPEEDUP,BRAKING. Repeat per layer.
+    #[arg(long = "layer", value_name = "K=SPEEDUP,BRAKING")]
+    layers: Vec<String>,
+    /// Top-layer cap M^n (the jerk for order 3).
+    #[arg(long, allow_negative_numbers = true)]
+    top: Option<f64>,
+    /// minimum-time, divide-and-concur or optimize.
+    #[arg(long, default_value = "minimum-time")]
+    method: String,
+    /// Time/effort weight R of eq. 24 (optimize only).
+    #[arg(long, allow_negative_numbers = true)]
+    effort_weight: Option<f64>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Write samples as CSV to this file.
+    #[arg(long)]
+    samples: Option<PathBuf>,
+    /// Sampling rate (Hz).
+    #[arg(long, default_value_t = DEFAULT_RATE, allow_negative_numbers = true)]
+    rate: f64,
+}
+
+#[derive(Args)]
+struct StabilityArgs {
+    /// Payload JSON file (default: the compiled-in plywood block).
+    #[arg(long)]
+    payload: Option<PathBuf>,
+    /// Horizontal move direction X,Y in the payload frame.
+    #[arg(long, value_parser = waiter::cli::parse_list, default_value = "1,0", allow_negative_numbers = true)]
+    direction: waiter::cli::Numbers,
+    /// Safety margin in (0, 1] (default 0.7).
+    #[arg(long, allow_negative_numbers = true)]
+    margin: Option<f64>,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct FkArgs {
+    /// Joint positions q1,...,qn (rad or m).
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    q: waiter::cli::Numbers,
+    #[command(flatten)]
+    robot: waiter::cli::RobotArgs,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct IkArgs {
+    /// Target position X,Y,Z (m, base frame).
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    position: waiter::cli::Numbers,
+    /// Target orientation R,P,Y (rad, URDF fixed axes); default: as at the seed.
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    rpy: Option<waiter::cli::Numbers>,
+    /// Seed q1,...,qn (default: the ready pose).
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    seed: Option<waiter::cli::Numbers>,
+    #[command(flatten)]
+    robot: waiter::cli::RobotArgs,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+fn request(args: &ProfileArgs) -> Result<Request> {
+    let order = args.order;
+    let mut layers: Vec<Option<LayerCaps>> = vec![None; order.saturating_sub(2)];
+    if order == 3 {
+        if let (Some(a), Some(d)) = (args.accel, args.decel) {
+            layers[0] = Some(LayerCaps {
+                speed_up: a,
+                braking: d,
+            });
+        }
+    } else if args.accel.is_some() || args.decel.is_some() || args.jerk.is_some() {
+        return Err(invalid(
+            "--accel/--decel/--jerk",
+            &order.to_string(),
+            "only for --order 3; use --layer and --top",
+        ));
+    }
+    for spec in &args.layers {
+        let (k, caps) = waiter::cli::parse_layer(spec)?;
+        if !(2..order).contains(&k) {
+            return Err(invalid(
+                "--layer",
+                spec,
+                &format!("layer must be in 2..={}", order.saturating_sub(1)),
+            ));
+        }
+        layers[k - 2] = Some(caps);
+    }
+    let layers = layers
+        .into_iter()
+        .enumerate()
+        .map(|(i, caps)| {
+            caps.ok_or_else(|| {
+                invalid(
+                    "--layer",
+                    &format!("{}", i + 2),
+                    if order == 3 {
+                        "give --accel and --decel (or --layer 2=A1,A2)"
+                    } else {
+                        "missing: give --layer K=SPEEDUP,BRAKING"
+                    },
+                )
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let top = match (args.top, args.jerk) {
+        (Some(t), _) => t,
+        (None, Some(j)) if order == 3 => j,
+        _ if order <= 1 => 1.0,
+        _ => {
+            return Err(invalid(
+                "--top",
+                "none",
+                if order == 3 {
+                    "give --jerk"
+                } else {
+                    "give --top"
+                },
+            ))
+        }
+    };
+    Ok(Request {
+        order,
+        distance: args.distance,
+        velocity: args.velocity,
+        layers,
+        top,
+    })
+}
+
+fn invalid(name: &'static str, value: &str, reason: &str) -> WaiterError {
+    WaiterError::InvalidArgument {
+        name,
+        value: value.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+fn run_profile(args: &ProfileArgs) -> Result<()> {
+    let request = request(args)?;
+    let method = parse_method(&args.method)?;
+    waiter::profile::check_rate(args.rate)?;
+    let solution = plan_profile(&request, method, args.effort_weight)?;
+    if let Some(path) = &args.samples {
+        write_samples_csv(&solution.profile, args.rate, path)?;
+    }
+    if args.json {
+        println!("{}", profile_json(&solution));
+    } else {
+        println!("method      {}", solution.method.name());
+        println!("duration    {:.6} s", solution.duration());
+        println!("durations   {:?}", solution.profile.durations());
+        println!(
+            "reached     v = {:.6} m/s, speed-up {:?}, braking {:?}",
+            solution.reached.velocity, solution.reached.speed_up, solution.reached.braking
+        );
+        if let Some(i) = solution.iterations {
+            println!("iterations  {i}");
+        }
+        if let Some(path) = &args.samples {
+            println!("samples     {}", path.display());
+        }
+    }
+    Ok(())
+}
+
+fn run_stability(args: &StabilityArgs) -> Result<()> {
+    let payload = waiter::stability::load_payload(args.payload.as_deref())?;
+    let direction = waiter::cli::fixed::<2>("--direction", &args.direction.0)?;
+    let report = waiter::stability::limits(&payload, direction, args.margin)?;
+    if args.json {
+        println!("{}", waiter::stability::stability_json(&report));
+    } else {
+        println!("payload            {}", payload.name());
+        println!(
+            "speed-up tipping   {:.4} rad -> {:.4} m/s^2 ({:?})",
+            report.speed_up.tipping_angle,
+            report.speed_up.critical_acceleration,
+            report.speed_up.source
+        );
+        println!(
+            "braking tipping    {:.4} rad -> {:.4} m/s^2 ({:?})",
+            report.braking.tipping_angle,
+            report.braking.critical_acceleration,
+            report.braking.source
+        );
+        match report.sliding_acceleration {
+            Some(s) => println!("sliding            {s:.4} m/s^2"),
+            None => println!("sliding            unknown (no friction)"),
+        }
+        println!(
+            "limits             speed-up {:.4} m/s^2, braking {:.4} m/s^2",
+            report.limits.speed_up, report.limits.braking
+        );
+    }
+    Ok(())
+}
+
+fn run_fk(args: &FkArgs) -> Result<()> {
+    let robot = args.robot.robot()?;
+    let value = fk_json(&robot, &args.q.0)?;
+    if args.json {
+        println!("{value}");
+    } else {
+        for (name, pose) in value.as_object().into_iter().flatten() {
+            println!(
+                "{name:7} position {}  quaternion (w,x,y,z) {}",
+                pose["position"], pose["quaternion"]
+            );
+        }
+    }
+    Ok(())
+}
+
+fn run_ik(args: &IkArgs) -> Result<()> {
+    let robot = args.robot.robot()?;
+    let position = waiter::cli::fixed::<3>("--position", &args.position.0)?;
+    let rpy = args
+        .rpy
+        .as_ref()
+        .map(|r| waiter::cli::fixed::<3>("--rpy", &r.0))
+        .transpose()?;
+    let (q, report) = solve_ik(
+        &robot,
+        position,
+        rpy,
+        args.seed.as_ref().map(|s| s.0.as_slice()),
+    )?;
+    if args.json {
+        println!("{}", ik_json(&q, &report));
+    } else {
+        println!("q          {q:?}");
+        println!(
+            "residual   {:.3e} m, {:.3e} rad",
+            report.position_error, report.orientation_error
+        );
+        println!("iterations {}", report.iterations);
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Profile(args) => run_profile(args),
+        Command::Stability(args) => run_stability(args),
+        Command::Fk(args) => run_fk(args),
+        Command::Ik(args) => run_ik(args),
+        Command::Plan(args) => waiter::cli::run_plan(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("waiter: {e}");
+            let code = e.exit_code();
+            ExitCode::from(if code == 0 { EXIT_INVALID } else { code })
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! Files written atomically: a temporary file beside the target, renamed
+//! over it only when complete, so no error leaves a partial file.
+
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use crate::error::{Result, WaiterError};
+
+fn io(path: &Path, e: std::io::Error) -> WaiterError {
+    WaiterError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// Write `path` with `fill`, atomically (temporary file + rename). On any
+/// error the temporary file is removed and `path` is untouched.
+///
+/// # Errors
+/// [`WaiterError::Io`], or whatever `fill` returns.
+pub fn write_atomically(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> Result<()>,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let file = std::fs::File::create(&temporary).map_err(|e| io(&temporary, e))?;
+        let mut writer = BufWriter::new(file);
+        fill(&mut writer)?;
+        writer.flush().map_err(|e| io(&temporary, e))?;
+        writer
+            .into_inner()
+            .map_err(|e| io(&temporary, e.into_error()))?
+            .sync_all()
+            .map_err(|e| io(&temporary, e))?;
+        std::fs::rename(&temporary, path).map_err(|e| io(path, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temporary);
+    }
+    result
+}
+
+/// Map an I/O error while filling a file.
+pub(crate) fn write_error(path: &Path) -> impl Fn(std::io::Error) -> WaiterError + '_ {
+    move |e| io(path, e)
+}

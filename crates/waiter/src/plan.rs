@@ -1,0 +1,526 @@
+//! The pipeline (paper section IV): payload -> tray limits along the move ->
+//! minimum-time profile -> straight-line, level tray path -> closed-loop
+//! resolved rate at 1 kHz -> joint-velocity stream -> independent
+//! verification.
+
+use nalgebra::{Matrix3, Vector3, Vector6};
+use waiter_kinematics::{
+    Chain, Frame, IkSettings, InverseKinematics, ResolvedRate, ResolvedRateSettings,
+};
+use waiter_mintime::{LayerCaps, Method, Request, Solution};
+use waiter_stability::{LimitReport, LimitSettings, Payload, RockingSettings, TrayLimits};
+
+use crate::error::{CheckFailure, Result, WaiterError};
+use crate::profile::plan_profile;
+use crate::robot::Robot;
+use crate::verify::{verify, Reference, Verification, VerifySettings};
+
+/// The paper's experiment: velocity cap 0.3 m/s.
+pub const DEFAULT_VELOCITY: f64 = 0.3;
+/// The paper's experiment: jerk 9 m/s^3.
+pub const DEFAULT_JERK: f64 = 9.0;
+/// The default move: 0.4 m along the base +y axis (a sideways sweep in
+/// front of the robot).
+pub const DEFAULT_MOVE: [f64; 2] = [0.0, 0.4];
+
+/// The longest stream planned (s): ten minutes at 1 kHz is 600,000
+/// commands; a payload whose limits need longer is refused.
+pub const MAX_STREAM_DURATION: f64 = 600.0;
+
+/// What to plan. Lengths in metres, angles in radians.
+#[derive(Clone, Debug)]
+pub struct PlanRequest {
+    /// The object on the tray.
+    pub payload: Payload,
+    /// Yaw of the payload's `+x` axis from the move direction (rad); 0 puts
+    /// `+x` along the move.
+    pub payload_yaw: f64,
+    /// Start configuration; `None` = the robot's default (the ready pose).
+    pub start: Option<Vec<f64>>,
+    /// Horizontal move `(dx, dy)` in the base frame (m).
+    pub displacement: [f64; 2],
+    /// Velocity cap (m/s).
+    pub velocity: f64,
+    /// Jerk cap (m/s^3).
+    pub jerk: f64,
+    /// Override of the payload's speed-up limit (m/s^2).
+    pub accel: Option<f64>,
+    /// Override of the payload's braking limit (m/s^2, positive).
+    pub decel: Option<f64>,
+    /// Safety margin on the payload's static limits, `(0, 1]`; `None` = the
+    /// stability crate's default 0.7.
+    pub margin: Option<f64>,
+    /// Profile order (3 = jerk-limited; higher layers are capped at
+    /// `J (J / A)^(k-3)`, the top layer likewise).
+    pub order: usize,
+    /// Planner.
+    pub method: Method,
+    /// Eq. 24's time/effort weight (optimize only).
+    pub effort_weight: Option<f64>,
+}
+
+impl PlanRequest {
+    /// The embedded default: the plywood block, the ready pose, 0.4 m along
+    /// base +y, V = 0.3 m/s, J = 9 m/s^3, minimum time.
+    ///
+    /// # Errors
+    /// Only if the compiled-in payload were broken.
+    pub fn paper_default() -> Result<Self> {
+        Ok(Self {
+            payload: crate::stability::load_payload(None)?,
+            payload_yaw: 0.0,
+            start: None,
+            displacement: DEFAULT_MOVE,
+            velocity: DEFAULT_VELOCITY,
+            jerk: DEFAULT_JERK,
+            accel: None,
+            decel: None,
+            margin: None,
+            order: 3,
+            method: Method::MinimumTime,
+            effort_weight: None,
+        })
+    }
+
+    fn argument(name: &'static str, value: f64, ok: bool, reason: &str) -> Result<()> {
+        if value.is_finite() && ok {
+            Ok(())
+        } else {
+            Err(WaiterError::InvalidArgument {
+                name,
+                value: value.to_string(),
+                reason: reason.into(),
+            })
+        }
+    }
+
+    /// Check the plain numbers (the payload and planner check the rest).
+    ///
+    /// # Errors
+    /// [`WaiterError::InvalidArgument`] naming the option.
+    pub fn validate(&self) -> Result<()> {
+        Self::argument(
+            "--payload-yaw",
+            self.payload_yaw,
+            true,
+            "must be finite (rad)",
+        )?;
+        for &d in &self.displacement {
+            Self::argument("--move", d, true, "must be finite (m)")?;
+        }
+        let distance = self.displacement[0].hypot(self.displacement[1]);
+        Self::argument(
+            "--move",
+            distance,
+            distance > 0.0,
+            "the move must have a length > 0",
+        )?;
+        Self::argument(
+            "--velocity",
+            self.velocity,
+            self.velocity > 0.0,
+            "must be finite and > 0 (m/s)",
+        )?;
+        Self::argument(
+            "--jerk",
+            self.jerk,
+            self.jerk > 0.0,
+            "must be finite and > 0 (m/s^3)",
+        )?;
+        if let Some(a) = self.accel {
+            Self::argument("--accel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
+        }
+        if let Some(a) = self.decel {
+            Self::argument("--decel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
+        }
+        if !(2..=waiter_scurve::MAX_ORDER).contains(&self.order) {
+            return Err(WaiterError::InvalidArgument {
+                name: "--order",
+                value: self.order.to_string(),
+                reason: format!("must be in 2..={}", waiter_scurve::MAX_ORDER),
+            });
+        }
+        Ok(())
+    }
+
+    /// The move direction in the base frame (unit) and the distance (m).
+    pub fn direction(&self) -> ([f64; 2], f64) {
+        let d = self.displacement[0].hypot(self.displacement[1]);
+        ([self.displacement[0] / d, self.displacement[1] / d], d)
+    }
+
+    /// The move direction in the payload frame.
+    pub fn payload_direction(&self) -> [f64; 2] {
+        [self.payload_yaw.cos(), -self.payload_yaw.sin()]
+    }
+}
+
+/// How to generate and check the stream; plain data with documented
+/// defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanSettings {
+    /// Control rate (Hz). Default 1000 (the Panda's loop).
+    pub rate: f64,
+    /// Tray position error feedback gain (1/s). Default 500: half of the
+    /// deadbeat gain at 1 kHz.
+    pub position_gain: f64,
+    /// Tray orientation error feedback gain (1/s). Default 500.
+    pub orientation_gain: f64,
+    /// Resolved-rate damping and posture settings; the rest posture is the
+    /// start. Default: [`ResolvedRateSettings::default`] with the posture
+    /// gain 0 (minimum-norm joint velocities): a posture pull would keep the
+    /// joints moving when the tray stops, and the stream must end at rest.
+    pub resolved_rate: ResolvedRateSettings,
+    /// The checks' tolerances. Default [`VerifySettings::default`].
+    pub verify: VerifySettings,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        Self {
+            rate: 1000.0,
+            position_gain: 500.0,
+            orientation_gain: 500.0,
+            resolved_rate: ResolvedRateSettings {
+                posture_gain: 0.0,
+                ..ResolvedRateSettings::default()
+            },
+            verify: VerifySettings::default(),
+        }
+    }
+}
+
+/// A verified plan: the profile, the stream, and what the checks measured.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Joint names (the chain's).
+    pub joint_names: Vec<String>,
+    /// The payload's limits along the move.
+    pub limit_report: LimitReport,
+    /// The caps the profile used (payload limits or overrides, times the fit
+    /// scale).
+    pub limits: TrayLimits,
+    /// The planned profile.
+    pub solution: Solution,
+    /// Profile time over stream time (`<= 1`): the profile is stretched to a
+    /// whole number of ticks.
+    pub time_scale: f64,
+    /// Control period (s).
+    pub period: f64,
+    /// Joint positions each command starts from (`ticks x dof`, row-major).
+    pub positions: Vec<f64>,
+    /// Joint-velocity commands (`ticks x dof`, row-major).
+    pub velocities: Vec<f64>,
+    /// What verification measured.
+    pub verification: Verification,
+    /// The scale `--fit` applied to the caps (1 without `--fit`).
+    pub fit_scale: f64,
+}
+
+impl Plan {
+    /// Number of moving joints.
+    pub fn dof(&self) -> usize {
+        self.joint_names.len()
+    }
+
+    /// Number of commands.
+    pub fn ticks(&self) -> usize {
+        self.velocities.len() / self.dof().max(1)
+    }
+
+    /// Time of the last command (s): `(ticks - 1) * period`.
+    pub fn duration(&self) -> f64 {
+        (self.ticks().saturating_sub(1)) as f64 * self.period
+    }
+
+    /// The joint positions command `tick` starts from.
+    pub fn position(&self, tick: usize) -> &[f64] {
+        let n = self.dof();
+        &self.positions[tick * n..(tick + 1) * n]
+    }
+
+    /// The joint velocities of command `tick`.
+    pub fn velocity(&self, tick: usize) -> &[f64] {
+        let n = self.dof();
+        &self.velocities[tick * n..(tick + 1) * n]
+    }
+}
+
+/// The profile request for `caps` and the request's order.
+fn profile_request(request: &PlanRequest, distance: f64, caps: TrayLimits, scale: f64) -> Request {
+    let (a1, a2, j) = (caps.speed_up, caps.braking, request.jerk * scale);
+    let order = request.order;
+    let mut layers = Vec::new();
+    let top = if order == 2 {
+        a1.min(a2)
+    } else {
+        layers.push(LayerCaps {
+            speed_up: a1,
+            braking: a2,
+        });
+        let ratio = j / a1.min(a2);
+        let mut cap = j;
+        for _ in 3..order {
+            layers.push(LayerCaps {
+                speed_up: cap,
+                braking: cap,
+            });
+            cap *= ratio;
+        }
+        cap
+    };
+    Request {
+        order,
+        distance,
+        velocity: request.velocity * scale,
+        layers,
+        top,
+    }
+}
+
+/// Plan, generate and verify at the requested caps times `scale`.
+///
+/// # Errors
+/// [`WaiterError::InvalidArgument`] / payload / planner / kinematics errors;
+/// [`WaiterError::Verification`] naming the failed check, joint and tick.
+pub fn plan_scaled(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+) -> Result<Plan> {
+    request.validate()?;
+    if !(settings.rate.is_finite() && settings.rate > 0.0) {
+        return Err(WaiterError::InvalidArgument {
+            name: "--rate",
+            value: settings.rate.to_string(),
+            reason: "must be finite and > 0 (Hz)".into(),
+        });
+    }
+    let chain = robot.working_chain();
+    let start = match &request.start {
+        Some(s) => s.clone(),
+        None => robot.default_configuration(),
+    };
+    // Typed errors for a bad start (length, NaN) before anything else, and
+    // a start on or beyond a position limit is refused as the robot would.
+    let start_frame = chain.tip_frame(&start)?;
+    for (i, (q, joint)) in start.iter().zip(chain.joints()).enumerate() {
+        let l = joint.limits;
+        if !(*q > l.lower && *q < l.upper) {
+            return Err(WaiterError::Verification(CheckFailure {
+                check: "joint position",
+                joint: Some(i + 1),
+                tick: 0,
+                value: *q,
+                limit: if *q <= l.lower { l.lower } else { l.upper },
+            }));
+        }
+    }
+    let (u, distance) = request.direction();
+    let mut limit_settings = LimitSettings::default();
+    if let Some(m) = request.margin {
+        limit_settings.margin = m;
+    }
+    let payload_direction = request.payload_direction();
+    let limit_report = request.payload.limits(payload_direction, &limit_settings)?;
+    let base_caps = TrayLimits {
+        speed_up: request.accel.unwrap_or(limit_report.limits.speed_up),
+        braking: request.decel.unwrap_or(limit_report.limits.braking),
+    };
+    for (name, value) in [
+        ("speed-up limit", base_caps.speed_up),
+        ("braking limit", base_caps.braking),
+    ] {
+        if value.is_nan() || value <= 0.0 {
+            return Err(WaiterError::InvalidArgument {
+                name: "--payload",
+                value: value.to_string(),
+                reason: format!("the payload's {name} is not positive: it cannot be moved"),
+            });
+        }
+    }
+    let caps = TrayLimits {
+        speed_up: base_caps.speed_up * scale,
+        braking: base_caps.braking * scale,
+    };
+    let solution = plan_profile(
+        &profile_request(request, distance, caps, scale),
+        request.method,
+        request.effort_weight,
+    )?;
+
+    // The end pose must be reachable: IK from the start (typed error, exit 3).
+    let mut goal = start_frame;
+    goal.translation += Vector3::new(u[0], u[1], 0.0) * distance;
+    let mut ik = InverseKinematics::new(chain, IkSettings::default())?;
+    let mut q_goal = vec![0.0; chain.dof()];
+    ik.solve(chain, &goal.to_isometry(), &start, &mut q_goal)?;
+
+    let period = 1.0 / settings.rate;
+    let duration = solution.duration();
+    if duration > MAX_STREAM_DURATION {
+        return Err(WaiterError::TooLong {
+            duration,
+            limit: MAX_STREAM_DURATION,
+        });
+    }
+    let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
+    let time_scale = duration / (steps as f64 * period);
+    let reference = Reference {
+        start: start_frame,
+        direction: [u[0], u[1]],
+        profile: &solution.profile,
+        time_scale,
+        period,
+        steps,
+    };
+    let (positions, velocities) = generate(chain, &start, &reference, settings)?;
+    let block = request
+        .payload
+        .rocking_block(payload_direction, limit_settings.gravity)?;
+    let verification = verify(
+        chain,
+        &start,
+        &velocities,
+        &reference,
+        caps,
+        &block,
+        &RockingSettings {
+            gravity: limit_settings.gravity,
+            friction: request.payload.friction(),
+            ..RockingSettings::default()
+        },
+        &settings.verify,
+    )
+    .map_err(WaiterError::Verification)?;
+    Ok(Plan {
+        joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
+        limit_report,
+        limits: caps,
+        solution,
+        time_scale,
+        period,
+        positions,
+        velocities,
+        verification,
+        fit_scale: scale,
+    })
+}
+
+/// Plan at the requested caps.
+///
+/// # Errors
+/// As [`plan_scaled`].
+pub fn plan(robot: &Robot, request: &PlanRequest, settings: &PlanSettings) -> Result<Plan> {
+    plan_scaled(robot, request, settings, 1.0)
+}
+
+/// The coarse scales `--fit` tries, largest first: 1, 0.95, ... 0.05.
+pub fn fit_scales() -> impl Iterator<Item = f64> {
+    (0..20).map(|i| 1.0 - 0.05 * i as f64)
+}
+
+/// Bisection steps `--fit` takes between the last failing and the first
+/// passing coarse scale (the reported scale is within 0.05 / 2^8 = 2e-4
+/// of the largest passing one, on the safe side).
+pub const FIT_BISECTIONS: usize = 8;
+
+/// `--fit`: the largest scale of the caps (velocity, accelerations, jerk)
+/// at which every check passes, found on [`fit_scales`] and refined by
+/// [`FIT_BISECTIONS`] bisections; `progress` is told each scale tried.
+///
+/// # Errors
+/// [`WaiterError::FitFailed`] with the last failure; any non-verification
+/// error at once.
+pub fn plan_fit(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    mut progress: impl FnMut(f64),
+) -> Result<Plan> {
+    let mut last = None;
+    let mut smallest = 1.0;
+    let mut failing = None;
+    for scale in fit_scales() {
+        progress(scale);
+        smallest = scale;
+        match plan_scaled(robot, request, settings, scale) {
+            Ok(mut passing) => {
+                if let Some(mut bad) = failing {
+                    let mut good = scale;
+                    for _ in 0..FIT_BISECTIONS {
+                        let mid = 0.5 * (good + bad);
+                        progress(mid);
+                        match plan_scaled(robot, request, settings, mid) {
+                            Ok(plan) => {
+                                good = mid;
+                                passing = plan;
+                            }
+                            Err(WaiterError::Verification(_)) => bad = mid,
+                            Err(other) => return Err(other),
+                        }
+                    }
+                }
+                return Ok(passing);
+            }
+            Err(WaiterError::Verification(failure)) => {
+                last = Some(failure);
+                failing = Some(scale);
+            }
+            Err(other) => return Err(other),
+        }
+    }
+    Err(WaiterError::FitFailed {
+        smallest,
+        last: last.unwrap_or(CheckFailure {
+            check: "fit",
+            joint: None,
+            tick: 0,
+            value: 0.0,
+            limit: 0.0,
+        }),
+    })
+}
+
+/// Closed-loop resolved rate along the reference, integrated as the robot
+/// integrates (`q[k+1] = q[k] + dq[k] * period`). Command 0 and the two
+/// after the profile ends are zero (the stream starts and ends at rest).
+fn generate(
+    chain: &Chain,
+    start: &[f64],
+    reference: &Reference,
+    settings: &PlanSettings,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let n = chain.dof();
+    let ticks = reference.steps + 2;
+    let mut positions = vec![0.0; ticks * n];
+    let mut velocities = vec![0.0; ticks * n];
+    let mut rate = ResolvedRate::new(chain, settings.resolved_rate)?;
+    let mut q = start.to_vec();
+    let mut dq = vec![0.0; n];
+    let level: Matrix3<f64> = reference.start.rotation;
+    for k in 0..ticks {
+        positions[k * n..(k + 1) * n].copy_from_slice(&q);
+        if k == 0 || k >= reference.steps {
+            dq.fill(0.0);
+        } else {
+            let tip: Frame = chain.tip_frame(&q)?;
+            let now = reference.position(k);
+            let next = reference.position(k + 1);
+            let feed_forward = (next - now) / reference.period;
+            let linear = feed_forward + (now - tip.translation) * settings.position_gain;
+            let angular = waiter_kinematics::orientation_error(&level, &tip.rotation)
+                * settings.orientation_gain;
+            let twist = Vector6::new(
+                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+            );
+            rate.step(chain, &q, &twist, start, &mut dq)?;
+        }
+        velocities[k * n..(k + 1) * n].copy_from_slice(&dq);
+        for (qi, dqi) in q.iter_mut().zip(&dq) {
+            *qi += dqi * reference.period;
+        }
+    }
+    Ok((positions, velocities))
+}

@@ -1,0 +1,146 @@
+//! `waiter fk` / `waiter ik`: the Panda (compiled in) or any URDF chain.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use serde_json::{json, Value};
+use waiter_kinematics::{panda, Chain, IkReport, IkSettings, InverseKinematics, READY};
+
+use crate::error::{Result, WaiterError};
+
+/// Which arm: the compiled-in Panda (flange and tray) or a custom chain.
+#[derive(Clone, Debug)]
+pub enum Robot {
+    /// The Panda: flange and tray chains.
+    Panda {
+        /// Base to flange.
+        flange: Chain,
+        /// Base to tray surface.
+        tray: Chain,
+    },
+    /// A URDF chain from `--urdf --base --tip`.
+    Custom(Chain),
+}
+
+impl Robot {
+    /// The Panda.
+    ///
+    /// # Errors
+    /// Only if the compiled-in files were broken.
+    pub fn panda() -> Result<Self> {
+        Ok(Robot::Panda {
+            flange: panda::flange_chain()?,
+            tray: panda::tray_chain()?,
+        })
+    }
+
+    /// A custom chain, with an optional limits side file.
+    ///
+    /// # Errors
+    /// [`WaiterError::Kinematics`].
+    pub fn custom(urdf: &std::path::Path, base: &str, tip: &str) -> Result<Self> {
+        Ok(Robot::Custom(Chain::from_urdf_file(urdf, base, tip)?))
+    }
+
+    /// The chain IK and planning work on: the tray for the Panda, the tip
+    /// otherwise.
+    pub fn working_chain(&self) -> &Chain {
+        match self {
+            Robot::Panda { tray, .. } => tray,
+            Robot::Custom(chain) => chain,
+        }
+    }
+
+    /// The default seed / start: the ready pose for the Panda, the middle
+    /// of the limits (0 where unlimited) otherwise.
+    pub fn default_configuration(&self) -> Vec<f64> {
+        match self {
+            Robot::Panda { .. } => READY.to_vec(),
+            Robot::Custom(chain) => chain
+                .joints()
+                .iter()
+                .map(|j| {
+                    if j.limits.lower.is_finite() && j.limits.upper.is_finite() {
+                        0.5 * (j.limits.lower + j.limits.upper)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+fn pose_json(pose: &Isometry3<f64>) -> Value {
+    let t = pose.translation.vector;
+    let r = pose.rotation;
+    json!({"position": [t.x, t.y, t.z], "quaternion": [r.w, r.i, r.j, r.k]})
+}
+
+/// The `waiter fk --json` object.
+///
+/// # Errors
+/// [`WaiterError::Kinematics`] for a bad `q`.
+pub fn fk_json(robot: &Robot, q: &[f64]) -> Result<Value> {
+    Ok(match robot {
+        Robot::Panda { flange, tray } => json!({
+            "flange": pose_json(&flange.tip_pose(q)?),
+            "tray": pose_json(&tray.tip_pose(q)?),
+        }),
+        Robot::Custom(chain) => json!({"tip": pose_json(&chain.tip_pose(q)?)}),
+    })
+}
+
+/// A pose from a position and URDF roll-pitch-yaw (`R = Rz(yaw) Ry(pitch)
+/// Rx(roll)`).
+pub fn pose_from_rpy(position: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(position[0], position[1], position[2]),
+        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}
+
+/// Solve IK for the working chain's tip at `position` with orientation
+/// `rpy` (default: the orientation at the seed), from `seed` (default: the
+/// robot's default configuration).
+///
+/// # Errors
+/// [`WaiterError::Kinematics`]: bad input (exit 2) or no solution (exit 3).
+pub fn solve_ik(
+    robot: &Robot,
+    position: [f64; 3],
+    rpy: Option<[f64; 3]>,
+    seed: Option<&[f64]>,
+) -> Result<(Vec<f64>, IkReport)> {
+    let chain = robot.working_chain();
+    let default_seed = robot.default_configuration();
+    let seed = seed.unwrap_or(&default_seed);
+    for (i, v) in position.iter().chain(rpy.iter().flatten()).enumerate() {
+        if !v.is_finite() {
+            return Err(WaiterError::InvalidArgument {
+                name: if i < 3 { "--position" } else { "--rpy" },
+                value: v.to_string(),
+                reason: "must be finite".into(),
+            });
+        }
+    }
+    let target = match rpy {
+        Some(rpy) => pose_from_rpy(position, rpy),
+        None => {
+            let mut pose = chain.tip_pose(seed)?;
+            pose.translation = Translation3::new(position[0], position[1], position[2]);
+            pose
+        }
+    };
+    let mut ik = InverseKinematics::new(chain, IkSettings::default())?;
+    let mut q = vec![0.0; chain.dof()];
+    let report = ik.solve(chain, &target, seed, &mut q)?;
+    Ok((q, report))
+}
+
+/// The `waiter ik --json` object.
+pub fn ik_json(q: &[f64], report: &IkReport) -> Value {
+    json!({
+        "q": q,
+        "residual": {"position_m": report.position_error, "orientation_rad": report.orientation_error},
+        "iterations": report.iterations,
+    })
+}

@@ -1,0 +1,59 @@
+//! `waiter stability`: a payload's limits along a move direction.
+
+use serde_json::{json, Value};
+use waiter_stability::{LimitReport, LimitSettings, Payload};
+
+use crate::error::{Result, WaiterError};
+
+/// `robots/payloads/plywood-block.json`: the paper's plywood block (Table II
+/// size and mass, Table III trials), compiled in.
+pub const PLYWOOD_BLOCK: &str = include_str!("../../../robots/payloads/plywood-block.json");
+
+/// Load a payload file, or the compiled-in plywood block for `None`.
+///
+/// # Errors
+/// [`WaiterError::Io`], [`WaiterError::Stability`] naming the field.
+pub fn load_payload(path: Option<&std::path::Path>) -> Result<Payload> {
+    match path {
+        None => Ok(Payload::from_json(PLYWOOD_BLOCK)?),
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| WaiterError::Io {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+            Ok(Payload::from_json(&text)?)
+        }
+    }
+}
+
+/// The limits of `payload` along `direction` (payload frame) with `margin`.
+///
+/// # Errors
+/// [`WaiterError::Stability`].
+pub fn limits(payload: &Payload, direction: [f64; 2], margin: Option<f64>) -> Result<LimitReport> {
+    let mut settings = LimitSettings::default();
+    if let Some(m) = margin {
+        settings.margin = m;
+    }
+    Ok(payload.limits(direction, &settings)?)
+}
+
+/// The `waiter stability --json` object.
+pub fn stability_json(report: &LimitReport) -> Value {
+    json!({
+        "speed_up": {
+            "tipping_angle": report.speed_up.tipping_angle,
+            "critical_acceleration": report.speed_up.critical_acceleration,
+            "source": report.speed_up.source,
+        },
+        "braking": {
+            "tipping_angle": report.braking.tipping_angle,
+            "critical_acceleration": report.braking.critical_acceleration,
+            "source": report.braking.source,
+        },
+        "sliding_acceleration": report.sliding_acceleration,
+        "drag_deceleration": report.drag_deceleration,
+        "limits": {"speed_up": report.limits.speed_up, "braking": report.limits.braking},
+        "stability_index": report.stability_index,
+    })
+}
