@@ -28,13 +28,6 @@ const TABLE_I: [[f64; 7]; 10] = [
 /// error): 3, 5, 7, 8 and 10 (1-based).
 const TABLE_I_DISAGREEING_ROWS: [usize; 5] = [3, 5, 7, 8, 10];
 
-/// Rows on which `optimize` stalls today: it reaches a feasible point
-/// (violation ~1e-11) but its steps stop shrinking near 1e-5, next to a
-/// reached cap with a nearly zero hold, and the active-set polish does not
-/// find the vertex. Known and asserted exactly, so a fix has to update it;
-/// divide-and-concur and minimum_time are checked on every row.
-const SQP_KNOWN_NOT_CONVERGING: [usize; 7] = [2, 3, 4, 5, 6, 8, 9];
-
 #[test]
 fn table_i_both_methods_agree_with_each_other_and_the_paper() {
     for (i, row) in TABLE_I.iter().enumerate() {
@@ -43,29 +36,15 @@ fn table_i_both_methods_agree_with_each_other_and_the_paper() {
         let dc = divide_and_concur(&request).unwrap();
         let exact = minimum_time(&request).unwrap();
         let t_dc = dc.duration();
-        match optimize(&request, &total_duration()) {
-            Ok(opt) => {
-                assert!(
-                    !SQP_KNOWN_NOT_CONVERGING.contains(&(i + 1)),
-                    "row {} now converges: remove it from SQP_KNOWN_NOT_CONVERGING",
-                    i + 1
-                );
-                let t_opt = opt.duration();
-                assert!(
-                    (t_dc - t_opt).abs() <= 1e-9 * t_dc,
-                    "row {}: {t_dc} vs {t_opt}",
-                    i + 1
-                );
-            }
-            Err(MintimeError::NotConverged { violation, .. }) => {
-                eprintln!(
-                    "row {}: SQP did not converge (violation {violation:e})",
-                    i + 1
-                );
-                assert!(SQP_KNOWN_NOT_CONVERGING.contains(&(i + 1)), "row {}", i + 1);
-            }
-            Err(other) => panic!("row {}: {other}", i + 1),
-        }
+        let opt = optimize(&request, &total_duration())
+            .unwrap_or_else(|e| panic!("row {}: optimize: {e}", i + 1));
+        let t_opt = opt.duration();
+        assert!(
+            (t_dc - t_opt).abs() <= 1e-9 * t_dc,
+            "row {}: {t_dc} vs {t_opt}",
+            i + 1
+        );
+        assert!(opt.constraint_violation.unwrap() <= 1e-10);
         assert!((exact.duration() - t_dc).abs() <= 1e-9 * t_dc);
         let printed = format!("{t_dc:.3}");
         assert!(

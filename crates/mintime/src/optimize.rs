@@ -83,6 +83,11 @@ const KKT_TOLERANCE: f64 = 1e-7;
 const POLISH_REACH: [f64; 3] = [1e-9, 1e-6, 1e-4];
 /// A bound whose QP multiplier exceeds this counts as active when polishing.
 const ACTIVE_DUAL: f64 = 1e-6;
+/// Scaled distance to a bound within which [`Problem::polish_combinations`]
+/// treats the bound as possibly active.
+const COMBINATION_REACH: f64 = 1e-3;
+/// At most this many near bounds are combined (`2^k` polishes).
+const MAX_COMBINATION_BOUNDS: usize = 8;
 /// Newton iterations allowed to polishing.
 const POLISH_ITERATIONS: usize = 30;
 
@@ -169,7 +174,18 @@ struct Problem<'a> {
 impl<'a> Problem<'a> {
     fn new(request: &'a Request, objective: Objective) -> Self {
         let layout = Layout::new(request.order);
-        let time = request.distance / request.velocity;
+        // The time scale: the longest of the times each cap alone implies,
+        // `(S / cap_k)^(1/k)` for layer k (S / V for the velocity), so that
+        // short moves that reach no cap are scaled by the top layer.
+        let mut time = request.distance / request.velocity;
+        for (i, caps) in request.layers.iter().enumerate() {
+            let k = (i + 2) as f64;
+            time = time.max((request.distance / caps.speed_up.min(caps.braking)).powf(1.0 / k));
+        }
+        if request.order >= 2 {
+            time = time
+                .max((request.distance / request.top_magnitude()).powf(1.0 / request.order as f64));
+        }
         let mut scale = vec![time; layout.len()];
         let mut upper = vec![f64::INFINITY; layout.len()];
         for i in 0..layout.peaks {
@@ -411,7 +427,8 @@ impl<'a> Problem<'a> {
 
 impl Problem<'_> {
     /// Fixes the variables on (or within `reach` of) a bound, or whose
-    /// bound has a QP multiplier above [`ACTIVE_DUAL`], and
+    /// bound has a QP multiplier above [`ACTIVE_DUAL`] (`bound_duals` may be
+    /// empty: distance alone), and
     /// solves `c(y) = 0` for the rest by minimal-norm Newton steps. `None`
     /// when the reduced system is singular or a step leaves the bounds.
     fn polish(
@@ -420,17 +437,33 @@ impl Problem<'_> {
         bound_duals: &[f64],
         reach: f64,
     ) -> Result<Option<(Vec<f64>, Evaluation)>, MintimeError> {
+        let mut fix = vec![None; y.len()];
+        for i in 0..y.len() {
+            let (to_lower, to_upper) = (y[i] - self.lower[i], self.upper[i] - y[i]);
+            let supported = bound_duals.get(i).is_some_and(|&d| d > ACTIVE_DUAL);
+            if to_lower <= reach || (supported && to_lower <= to_upper) {
+                fix[i] = Some(self.lower[i]);
+            } else if to_upper <= reach || supported {
+                fix[i] = Some(self.upper[i]);
+            }
+        }
+        self.polish_fixed(y, &fix)
+    }
+
+    /// Holds the variables with `fix[i] = Some(bound)` at that bound and
+    /// solves `c(y) = 0` for the rest by minimal-norm Newton steps. `None`
+    /// when the reduced system is singular or a step leaves the bounds.
+    fn polish_fixed(
+        &self,
+        y: &[f64],
+        fix: &[Option<f64>],
+    ) -> Result<Option<(Vec<f64>, Evaluation)>, MintimeError> {
         let mut y = y.to_vec();
         let mut free = Vec::new();
         for i in 0..y.len() {
-            let (to_lower, to_upper) = (y[i] - self.lower[i], self.upper[i] - y[i]);
-            let supported = bound_duals[i] > ACTIVE_DUAL;
-            if to_lower <= reach || (supported && to_lower <= to_upper) {
-                y[i] = self.lower[i];
-            } else if to_upper <= reach || supported {
-                y[i] = self.upper[i];
-            } else {
-                free.push(i);
+            match fix[i] {
+                Some(bound) => y[i] = bound,
+                None => free.push(i),
             }
         }
         let mut e = self.evaluate(&y)?;
@@ -458,6 +491,54 @@ impl Problem<'_> {
             e = next;
         }
         Ok(Some((y, e)))
+    }
+}
+
+impl Problem<'_> {
+    /// Where the iterate sits near several bounds at once (a tiny hold next
+    /// to a reached cap trades off against the cap along the constraints, and
+    /// the SQP steps stall there), tries every combination of those bounds
+    /// as the active set and keeps the feasible first-order point with the
+    /// lowest objective.
+    fn polish_combinations(
+        &self,
+        y: &[f64],
+        tolerance: f64,
+    ) -> Result<Option<(Vec<f64>, f64)>, MintimeError> {
+        let near: Vec<(usize, f64)> = (0..y.len())
+            .filter_map(|i| {
+                let (to_lower, to_upper) = (y[i] - self.lower[i], self.upper[i] - y[i]);
+                if to_lower <= COMBINATION_REACH {
+                    Some((i, self.lower[i]))
+                } else if to_upper <= COMBINATION_REACH {
+                    Some((i, self.upper[i]))
+                } else {
+                    None
+                }
+            })
+            .collect();
+        if near.is_empty() || near.len() > MAX_COMBINATION_BOUNDS {
+            return Ok(None);
+        }
+        let mut best: Option<(Vec<f64>, f64, f64)> = None;
+        for mask in 0u32..(1u32 << near.len()) {
+            let mut fix = vec![None; y.len()];
+            for (bit, &(i, bound)) in near.iter().enumerate() {
+                if mask & (1 << bit) != 0 {
+                    fix[i] = Some(bound);
+                }
+            }
+            if let Some((polished, ep)) = self.polish_fixed(y, &fix)? {
+                let v = max_abs(&ep.constraints);
+                if v <= tolerance
+                    && self.is_kkt_point(&polished, &ep)
+                    && best.as_ref().is_none_or(|b| ep.objective < b.2)
+                {
+                    best = Some((polished, v, ep.objective));
+                }
+            }
+        }
+        Ok(best.map(|(p, v, _)| (p, v)))
     }
 }
 
@@ -706,10 +787,48 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
         return Ok(s);
     }
     let problem = Problem::new(request, settings.objective);
+    // The paper's start first; then, if SQP does not converge from it,
+    // starts whose durations are fractions of the problem's time scale
+    // (the paper's 0.1 s does not scale to every move).
+    let time_scale = problem.scale[0];
+    let mut starts = vec![settings.initial_duration];
+    starts.extend(RESTART_FRACTIONS.iter().map(|f| f * time_scale));
+    let mut iterations = 0;
+    let mut last_error = None;
+    for initial_duration in starts {
+        match solve_from(&problem, settings, initial_duration, &mut iterations) {
+            Ok(solution) => return Ok(solution),
+            Err(e @ (MintimeError::NotConverged { .. } | MintimeError::Solver { .. })) => {
+                last_error = Some(e)
+            }
+            Err(other) => return Err(other),
+        }
+    }
+    Err(last_error.unwrap_or(MintimeError::NotConverged {
+        iterations,
+        violation: f64::NAN,
+        step: f64::NAN,
+    }))
+}
+
+/// Fractions of the time scale (the longest time one cap alone implies)
+/// used as the initial durations of the restarts of [`optimize`].
+const RESTART_FRACTIONS: [f64; 3] = [0.15, 0.05, 0.5];
+
+/// SQP from the start whose free durations are all `initial_duration`, the
+/// peaks at their caps and the cruise velocity at `V`; `iterations` counts
+/// the iterations of every start so far.
+fn solve_from(
+    problem: &Problem<'_>,
+    settings: &OptimizeSettings,
+    initial_duration: f64,
+    iterations: &mut usize,
+) -> Result<Solution, MintimeError> {
+    let request = problem.request;
     let layout = &problem.layout;
     let n = layout.len();
 
-    let mut z0 = vec![settings.initial_duration; n];
+    let mut z0 = vec![initial_duration; n];
     for i in 0..layout.peaks {
         z0[layout.peak_up(i)] = request.layers[i].speed_up;
         z0[layout.peak_down(i)] = request.layers[i].braking;
@@ -748,18 +867,40 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
         last_step = max_abs(&d);
         let violation = max_abs(&e.constraints);
         if violation <= POLISH_VIOLATION && last_step <= POLISH_STEP {
-            // candidate active sets: bounds within reach, tightest first
+            // candidate active sets: bounds within reach, tightest first,
+            // each with and without the bounds the QP multipliers support
+            // (a tiny but positive hold next to a reached cap has a small
+            // multiplier in the interior-point solution, and must stay free)
             for reach in POLISH_REACH {
-                if let Some((polished, ep)) = problem.polish(&y, &bound_duals, reach)? {
-                    let v = max_abs(&ep.constraints);
-                    if v <= settings.constraint_tolerance && problem.is_kkt_point(&polished, &ep) {
-                        return finish(&problem, &polished, iteration, v);
+                for use_duals in [true, false] {
+                    let duals = if use_duals { &bound_duals[..] } else { &[][..] };
+                    if let Some((polished, ep)) = problem.polish(&y, duals, reach)? {
+                        let v = max_abs(&ep.constraints);
+                        if v <= settings.constraint_tolerance
+                            && problem.is_kkt_point(&polished, &ep)
+                        {
+                            return finish(problem, &polished, *iterations + iteration, v);
+                        }
                     }
                 }
             }
+            if let Some((polished, v)) =
+                problem.polish_combinations(&y, settings.constraint_tolerance)?
+            {
+                return finish(problem, &polished, *iterations + iteration, v);
+            }
         }
         if violation <= settings.constraint_tolerance && last_step <= settings.step_tolerance {
-            return finish(&problem, &y, iteration, violation);
+            // Converged without the active-set polish: Newton on the
+            // equalities from here (bounds held where touched) removes the
+            // last digits of constraint violation when it can.
+            if let Some((polished, ep)) = problem.polish(&y, &[], 0.0)? {
+                let v = max_abs(&ep.constraints);
+                if v < violation {
+                    return finish(problem, &polished, *iterations + iteration, v);
+                }
+            }
+            return finish(problem, &y, *iterations + iteration, violation);
         }
         penalty = penalty.max(1.1 * max_abs(&lambda) + 1e-3);
         let merit = |ev: &Evaluation| ev.objective + penalty * l1(&ev.constraints);
@@ -806,8 +947,9 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
         y = y_new;
         e = e_new;
     }
+    *iterations += settings.max_iterations;
     Err(MintimeError::NotConverged {
-        iterations: settings.max_iterations,
+        iterations: *iterations,
         violation: max_abs(&e.constraints),
         step: last_step,
     })

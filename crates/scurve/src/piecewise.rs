@@ -27,7 +27,14 @@ use crate::scalar::Scalar;
 #[derive(Clone, Debug, PartialEq)]
 pub struct PiecewisePolynomial<T: Scalar = f64> {
     knots: Vec<T>,
+    /// Segment lengths as given (not recovered from the knots: late short
+    /// segments would lose their low digits to the knots' magnitude).
+    lengths: Vec<T>,
     pieces: Vec<Polynomial<T>>,
+}
+
+fn differences<T: Scalar>(knots: &[T]) -> Vec<T> {
+    knots.windows(2).map(|w| w[1] - w[0]).collect()
 }
 
 /// Where a layer takes an extreme value and what the value is.
@@ -56,13 +63,31 @@ impl<T: Scalar> PiecewisePolynomial<T> {
             }
             previous = value;
         }
-        Ok(Self { knots, pieces })
+        let lengths = differences(&knots);
+        Ok(Self {
+            knots,
+            lengths,
+            pieces,
+        })
     }
 
     /// Built by trusted code that already guarantees the knot invariants.
-    pub(crate) fn from_parts(knots: Vec<T>, pieces: Vec<Polynomial<T>>) -> Self {
-        debug_assert_eq!(knots.len(), pieces.len() + 1);
-        Self { knots, pieces }
+    /// Segment `k` lasts `lengths[k]` exactly; the knots are their running
+    /// sums.
+    pub(crate) fn from_lengths(lengths: Vec<T>, pieces: Vec<Polynomial<T>>) -> Self {
+        debug_assert_eq!(lengths.len(), pieces.len());
+        let mut knots = Vec::with_capacity(lengths.len() + 1);
+        let mut t = T::zero();
+        knots.push(t);
+        for &d in &lengths {
+            t += d;
+            knots.push(t);
+        }
+        Self {
+            knots,
+            lengths,
+            pieces,
+        }
     }
 
     /// The knots `t_0..=t_m`.
@@ -100,9 +125,10 @@ impl<T: Scalar> PiecewisePolynomial<T> {
         interior.partition_point(|k| k.re() <= t)
     }
 
-    /// The length of segment `k` (`t_{k+1} - t_k`).
+    /// The length of segment `k` (`t_{k+1} - t_k`, kept exactly as given
+    /// when built from durations).
     pub fn segment_length(&self, k: usize) -> T {
-        self.knots[k + 1] - self.knots[k]
+        self.lengths[k]
     }
 
     /// The value at `t`.
@@ -126,6 +152,7 @@ impl<T: Scalar> PiecewisePolynomial<T> {
     pub fn derivative(&self) -> Self {
         Self {
             knots: self.knots.clone(),
+            lengths: self.lengths.clone(),
             pieces: self.pieces.iter().map(Polynomial::derivative).collect(),
         }
     }
@@ -143,6 +170,7 @@ impl<T: Scalar> PiecewisePolynomial<T> {
         }
         Self {
             knots: self.knots.clone(),
+            lengths: self.lengths.clone(),
             pieces,
         }
     }

@@ -161,18 +161,14 @@ pub(crate) fn build_layers<T: Scalar>(
     top: T,
     durations: &[T],
 ) -> Vec<PiecewisePolynomial<T>> {
-    let mut knots = Vec::with_capacity(durations.len() + 1);
-    let mut t = T::zero();
-    knots.push(t);
-    for &d in durations {
-        t += d;
-        knots.push(t);
-    }
     let pieces = top_pattern(order)
         .into_iter()
         .map(|s| Polynomial::constant(top.scale(f64::from(s))))
         .collect();
-    let mut layers = vec![PiecewisePolynomial::from_parts(knots, pieces)];
+    let mut layers = vec![PiecewisePolynomial::from_lengths(
+        durations.to_vec(),
+        pieces,
+    )];
     for _ in 0..order {
         let below = layers[layers.len() - 1].antiderivative(T::zero());
         layers.push(below);
@@ -214,10 +210,9 @@ fn build_tables(order: usize, top: f64, durations: &[f64]) -> (Vec<f64>, Vec<Seg
     }
     let mut tables = Vec::with_capacity(durations.len());
     let mut ends = [0.0; MAX_LAYERS];
-    for k in 0..durations.len() {
+    for (k, &length) in durations.iter().enumerate() {
         let mut table = [[0.0; MAX_LAYERS]; MAX_LAYERS];
         table[order][0] = top * top_sign(order, k);
-        let length = knots[k + 1] - knots[k];
         for j in (0..order).rev() {
             table[j][0] = ends[j];
             for i in 0..order - j {
@@ -397,27 +392,38 @@ impl SCurve {
             .iter()
             .map(|table| Polynomial::new(table[k][..=self.order - k].to_vec()))
             .collect();
-        Ok(PiecewisePolynomial::from_parts(self.knots.clone(), pieces))
+        Ok(PiecewisePolynomial::from_lengths(
+            self.durations.clone(),
+            pieces,
+        ))
     }
 
     /// Every layer at time `t` (seconds). `t` is clamped into
     /// `[0, duration]`; a NaN `t` gives NaN values.
     #[inline]
     pub fn state_at(&self, t: f64) -> State {
-        let t = t.clamp(0.0, self.duration());
+        let duration = self.duration();
+        if t >= duration {
+            return self.final_state();
+        }
+        // (not `t.max(0.0)`: a NaN time must give a NaN state)
+        let t = if t < 0.0 { 0.0 } else { t };
         let interior = &self.knots[1..self.durations.len()];
         let k = interior.partition_point(|&knot| knot <= t);
-        self.state_in_segment(k, t)
+        self.state_in_segment(k, t - self.knots[k], t)
     }
 
-    /// The state at the end of the profile.
+    /// The state at the end of the profile: the last segment evaluated at its
+    /// exact duration (not at `duration - t_last`, which rounds to the
+    /// magnitude of the total), so a rest-to-rest profile ends at rest to the
+    /// rounding of its own segments.
     pub fn final_state(&self) -> State {
-        self.state_in_segment(self.durations.len() - 1, self.duration())
+        let last = self.durations.len() - 1;
+        self.state_in_segment(last, self.durations[last], self.duration())
     }
 
     #[inline]
-    fn state_in_segment(&self, k: usize, t: f64) -> State {
-        let tau = t - self.knots()[k];
+    fn state_in_segment(&self, k: usize, tau: f64, t: f64) -> State {
         let table = &self.tables[k];
         let values = match self.order {
             1 => horner_layers::<1>(table, tau),

@@ -1,0 +1,245 @@
+//! Property tests (fixed seeds) for all three planners: caps respected,
+//! rest-to-rest, final position S, every layer below the top continuous;
+//! and for n >= 4, optimize (total duration) agrees with minimum_time.
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use waiter_mintime::{
+    divide_and_concur, minimum_time, optimize, LayerCaps, MintimeError, OptimizeSettings, Request,
+    Solution,
+};
+use waiter_scurve::Section;
+
+fn runner(seed: u8, cases: u32) -> TestRunner {
+    TestRunner::new_with_rng(
+        Config {
+            cases,
+            ..Config::default()
+        },
+        TestRng::from_seed(RngAlgorithm::ChaCha, &[seed; 32]),
+    )
+}
+
+fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
+    (lo.ln()..hi.ln()).prop_map(f64::exp)
+}
+
+fn jerk_limited() -> impl Strategy<Value = Request> {
+    (
+        log_uniform(1e-3, 10.0),
+        log_uniform(0.05, 5.0),
+        log_uniform(0.1, 20.0),
+        log_uniform(0.01, 100.0),
+        log_uniform(1.0, 1e3),
+    )
+        .prop_map(|(s, v, a1, ratio, j)| {
+            Request::jerk_limited(s, v, a1, (a1 / ratio.sqrt()).max(0.05), j)
+        })
+}
+
+/// Checks every property of a planned profile against its request: ends at
+/// rest and at `S` to `tolerance` (relative to each layer's cap and to `S`).
+/// 1e-12 for minimum_time and divide-and-concur; optimize's results are
+/// feasible to its constraint tolerance, 1e-10 (most are polished to ~1e-15).
+fn check_within(
+    request: &Request,
+    solution: &Solution,
+    tolerance: f64,
+) -> Result<(), TestCaseError> {
+    let p = &solution.profile;
+    let n = request.order;
+    let end = p.final_state();
+    // Rest to rest: every layer 1..n-1 is 0 at both ends, position 0 -> S.
+    let start = p.state_at(0.0);
+    for k in 1..n {
+        let scale = cap_of(request, k);
+        prop_assert!(start.layer(k) == 0.0, "layer {k} start");
+        prop_assert!(
+            end.layer(k).abs() <= tolerance * scale,
+            "layer {k} end {}",
+            end.layer(k)
+        );
+    }
+    prop_assert!(start.position() == 0.0);
+    prop_assert!((end.position() - request.distance).abs() <= tolerance * request.distance);
+    // Caps respected, section by section.
+    let v_peak = p.peak(1, Section::SpeedUp).unwrap();
+    prop_assert!(v_peak <= request.velocity * (1.0 + 1e-12));
+    for k in 2..n {
+        let caps = request.layers[k - 2];
+        prop_assert!(p.peak(k, Section::SpeedUp).unwrap() <= caps.speed_up * (1.0 + 1e-12));
+        prop_assert!(p.peak(k, Section::Braking).unwrap() <= caps.braking * (1.0 + 1e-12));
+    }
+    // Continuity of every layer below the top at every knot.
+    for k in 0..n {
+        let layer = p.layer(k).unwrap();
+        let scale = cap_of(request, k).max(request.distance);
+        for seg in 0..layer.segment_count() - 1 {
+            let left = layer.end_value(seg);
+            let right = layer.pieces()[seg + 1].eval(0.0);
+            prop_assert!(
+                (left - right).abs() <= 1e-12 * scale,
+                "layer {k} knot {seg}: {left} vs {right}"
+            );
+        }
+    }
+    Ok(())
+}
+
+fn check(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
+    check_within(request, solution, 1e-12)
+}
+
+fn check_optimized(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
+    check_within(request, solution, waiter_mintime::CONSTRAINT_TOLERANCE)
+}
+
+fn cap_of(request: &Request, layer: usize) -> f64 {
+    match layer {
+        0 => request.distance,
+        1 => request.velocity,
+        k if k < request.order => request.layers[k - 2]
+            .speed_up
+            .max(request.layers[k - 2].braking),
+        _ => request.top,
+    }
+}
+
+#[test]
+fn minimum_time_properties() {
+    runner(31, 512)
+        .run(&jerk_limited(), |request| {
+            let s = minimum_time(&request).unwrap();
+            check(&request, &s)
+        })
+        .unwrap();
+}
+
+#[test]
+fn divide_and_concur_properties_or_a_typed_infeasibility() {
+    runner(32, 512)
+        .run(&jerk_limited(), |request| {
+            match divide_and_concur(&request) {
+                Ok(s) => {
+                    check(&request, &s)?;
+                    // Every cap reached exactly, and it is the optimum then.
+                    prop_assert!(
+                        (s.reached.speed_up[0] - request.layers[0].speed_up).abs()
+                            <= 1e-12 * request.layers[0].speed_up
+                    );
+                    let exact = minimum_time(&request).unwrap();
+                    prop_assert!(
+                        (s.duration() - exact.duration()).abs() <= 1e-9 * exact.duration()
+                    );
+                }
+                Err(MintimeError::Infeasible { value, .. }) => prop_assert!(value < 0.0),
+                Err(other) => return Err(TestCaseError::fail(format!("{other}"))),
+            }
+            Ok(())
+        })
+        .unwrap();
+}
+
+/// `optimize` is a local method: on these random problems it converges
+/// (from the paper's start or a restart) on at least this fraction, and every
+/// profile it returns has all the properties and the minimum duration.
+const OPTIMIZE_CONVERGENCE: f64 = 0.95;
+
+#[test]
+fn optimize_properties_and_agreement_with_minimum_time() {
+    let failures = std::cell::Cell::new(0u32);
+    let cases = 200;
+    runner(33, cases)
+        .run(&jerk_limited(), |request| {
+            match optimize(&request, &OptimizeSettings::default()) {
+                Ok(s) => {
+                    check_optimized(&request, &s)?;
+                    let exact = minimum_time(&request).unwrap();
+                    prop_assert!(
+                        (s.duration() - exact.duration()).abs() <= 1e-6 * exact.duration()
+                    );
+                    prop_assert!(s.constraint_violation.unwrap() <= 1e-10);
+                }
+                Err(MintimeError::NotConverged { .. } | MintimeError::Solver { .. }) => {
+                    failures.set(failures.get() + 1)
+                }
+                Err(other) => return Err(TestCaseError::fail(format!("{other}"))),
+            }
+            Ok(())
+        })
+        .unwrap();
+    let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
+    println!(
+        "optimize converged on {:.1}% of {cases} problems",
+        100.0 * rate
+    );
+    assert!(rate >= OPTIMIZE_CONVERGENCE, "converged on {rate}");
+}
+
+/// Orders 4 and 5: caps of each layer drawn around a consistent scale.
+fn higher_order() -> impl Strategy<Value = Request> {
+    (
+        4usize..=5,
+        log_uniform(0.05, 5.0),
+        log_uniform(0.1, 2.0),
+        log_uniform(0.5, 5.0),
+        log_uniform(0.3, 3.0),
+    )
+        .prop_map(|(order, s, v, a, r)| {
+            let mut layers = Vec::new();
+            let mut cap = a;
+            for _ in 2..order {
+                layers.push(LayerCaps {
+                    speed_up: cap,
+                    braking: cap / r,
+                });
+                cap *= 10.0;
+            }
+            Request {
+                order,
+                distance: s,
+                velocity: v,
+                layers,
+                top: cap,
+            }
+        })
+}
+
+#[test]
+fn higher_orders_minimum_time_and_optimize_agree() {
+    let failures = std::cell::Cell::new(0u32);
+    let cases = 24;
+    runner(34, cases)
+        .run(&higher_order(), |request| {
+            let exact = minimum_time(&request).unwrap();
+            check(&request, &exact)?;
+            match optimize(&request, &OptimizeSettings::default()) {
+                Ok(s) => {
+                    check_optimized(&request, &s)?;
+                    prop_assert!(
+                        (s.duration() - exact.duration()).abs() <= 1e-6 * exact.duration(),
+                        "order {}: optimize {} vs minimum_time {}",
+                        request.order,
+                        s.duration(),
+                        exact.duration()
+                    );
+                }
+                Err(MintimeError::NotConverged { .. } | MintimeError::Solver { .. }) => {
+                    failures.set(failures.get() + 1)
+                }
+                Err(other) => return Err(TestCaseError::fail(format!("{other}"))),
+            }
+            Ok(())
+        })
+        .unwrap();
+    let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
+    println!(
+        "optimize (orders 4-5) converged on {:.1}% of {cases} problems",
+        100.0 * rate
+    );
+    assert!(rate >= HIGHER_ORDER_CONVERGENCE, "converged on {rate}");
+}
+
+/// The same for orders 4 and 5, where SQP stalls more often next to
+/// degenerate vertices.
+const HIGHER_ORDER_CONVERGENCE: f64 = 0.75;
