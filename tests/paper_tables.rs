@@ -1,6 +1,7 @@
 //! The paper's Tables I, IV and V and its Fig. 5-7 inputs, reproduced by all
 //! three planners of `waiter-mintime`.
 
+use waiter::paper::{TABLE_I, TABLE_IV, TABLE_I_DISAGREEING_ROWS, TABLE_V};
 use waiter_mintime::{
     divide_and_concur, minimum_time, optimize, MintimeError, Objective, OptimizeSettings, Request,
     Solution,
@@ -9,24 +10,6 @@ use waiter_mintime::{
 fn total_duration() -> OptimizeSettings {
     OptimizeSettings::default()
 }
-
-/// Table I: J, A1, A2, V, S, Time-1 (divide and concur), Time-2 (optimization).
-const TABLE_I: [[f64; 7]; 10] = [
-    [13.993, 29.524, 39.512, 111.573, 931.040, 14.113, 14.113],
-    [17.379, 18.734, 30.036, 51.912, 298.339, 9.400, 9.400],
-    [15.612, 55.095, 73.073, 342.028, 3384.488, 19.445, 19.444],
-    [14.283, 27.565, 30.816, 66.488, 471.026, 11.413, 11.413],
-    [19.827, 57.953, 70.299, 249.257, 2524.689, 17.287, 17.286],
-    [18.797, 61.521, 70.647, 265.525, 2137.765, 15.604, 15.604],
-    [13.196, 28.042, 41.902, 133.057, 1077.500, 14.709, 14.708],
-    [19.687, 41.873, 53.159, 143.541, 837.230, 11.311, 11.310],
-    [15.271, 27.977, 47.733, 149.203, 1284.563, 15.318, 15.318],
-    [10.680, 10.904, 14.949, 20.925, 114.303, 8.334, 8.332],
-];
-
-/// The rows whose two printed columns differ (the paper calls it numerical
-/// error): 3, 5, 7, 8 and 10 (1-based).
-const TABLE_I_DISAGREEING_ROWS: [usize; 5] = [3, 5, 7, 8, 10];
 
 #[test]
 fn table_i_both_methods_agree_with_each_other_and_the_paper() {
@@ -97,19 +80,7 @@ fn all_methods(request: &Request) -> [Solution; 3] {
 #[test]
 fn table_iv_symmetric_rows() {
     // A1 = A2, T01, T12, T34, total (J = 9, V = 0.3, S = 0.4)
-    let rows = [
-        (0.3, 0.033, 0.967, 0.3, 2.36667),
-        (0.35, 0.039, 0.818, 0.437, 2.22937),
-        (0.4, 0.044, 0.706, 0.539, 2.12778),
-        (0.42, 0.047, 0.668, 0.572, 2.09429),
-        (0.44, 0.049, 0.633, 0.603, 2.06404),
-        (0.46, 0.051, 0.601, 0.63, 2.03662),
-        (0.48, 0.053, 0.572, 0.655, 2.01167),
-        (0.5, 0.056, 0.544, 0.678, 1.98889),
-        (0.51, 0.057, 0.532, 0.688, 1.97824),
-        (0.52, 0.058, 0.519, 0.699, 1.96803),
-    ];
-    for (a, t01, t12, t34, total) in rows {
+    for (a, t01, t12, t34, total, _remark) in TABLE_IV {
         for s in all_methods(&Request::jerk_limited(0.4, 0.3, a, a, 9.0)) {
             assert_row(
                 &s,
@@ -124,23 +95,11 @@ fn table_iv_symmetric_rows() {
 #[test]
 fn table_v_asymmetric_rows() {
     // A1, T01, T12, T34, T45, T56, total (J = 9, A2 = 0.4, V = 0.3, S = 0.4)
-    let rows = [
-        (0.55, 0.061, 0.484, 0.633, 2.03384),
-        (0.62, 0.069, 0.415, 0.660, 2.00694),
-        (0.64, 0.071, 0.398, 0.666, 2.00049),
-        (0.68, 0.076, 0.366, 0.678, 1.98892),
-        (0.70, 0.078, 0.351, 0.683, 1.98373),
-        (0.72, 0.080, 0.337, 0.688, 1.97889),
-        (0.74, 0.082, 0.323, 0.692, 1.97437),
-        (0.75, 0.083, 0.317, 0.694, 1.97222),
-        (0.78, 0.087, 0.298, 0.700, 1.96620),
-        (0.80, 0.089, 0.286, 0.704, 1.96250),
-    ];
-    for (a1, t01, t12, t34, total) in rows {
+    for (a1, t01, t12, t34, t45, t56, total, _remark) in TABLE_V {
         for s in all_methods(&Request::jerk_limited(0.4, 0.3, a1, 0.4, 9.0)) {
             assert_row(
                 &s,
-                [t01, t12, t34, 0.044, 0.706],
+                [t01, t12, t34, t45, t56],
                 total,
                 &format!("Table V A1 = {a1} {:?}", s.method),
             );

@@ -221,7 +221,10 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
         let format: Format = args.format.parse()?;
         let settings = PlanSettings::default();
         let plan = if args.fit {
-            let bar = progress_bar();
+            let bar = progress_bar(
+                (crate::plan::fit_scales().count() + crate::plan::FIT_BISECTIONS) as u64,
+                "fitting",
+            );
             let plan = plan_fit(&robot, &request, &settings, |scale| {
                 if let Some(bar) = &bar {
                     bar.set_message(format!("trying scale {scale:.2}"));
@@ -287,16 +290,53 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
     }
 }
 
-fn progress_bar() -> Option<indicatif::ProgressBar> {
+/// A progress bar on stderr of `len` steps, `None` when stderr is not a
+/// terminal.
+pub fn progress_bar(len: u64, message: &str) -> Option<indicatif::ProgressBar> {
     if !std::io::stderr().is_terminal() {
         return None;
     }
-    let bar = indicatif::ProgressBar::new(
-        (crate::plan::fit_scales().count() + crate::plan::FIT_BISECTIONS) as u64,
-    );
+    let bar = indicatif::ProgressBar::new(len);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    bar.set_message(message.to_string());
     Some(bar)
+}
+
+/// Run `waiter plot`: plan (and verify) like `waiter plan`, then write the
+/// SVG to `--out`.
+///
+/// # Errors
+/// Every [`WaiterError`]; [`WaiterError::InvalidArgument`] without `--out`.
+pub fn run_plot(args: &PlanArgs) -> Result<()> {
+    let Some(path) = &args.out else {
+        return Err(WaiterError::InvalidArgument {
+            name: "--out",
+            value: "none".into(),
+            reason: "waiter plot needs --out FILE.svg".into(),
+        });
+    };
+    let robot = args.robot.robot()?;
+    let request = args.request()?;
+    let settings = PlanSettings::default();
+    let plan = if args.fit {
+        plan_fit(&robot, &request, &settings, |_| {})?
+    } else {
+        plan(&robot, &request, &settings)?
+    };
+    let limits: Vec<f64> = robot
+        .working_chain()
+        .joints()
+        .iter()
+        .map(|j| j.limits.velocity)
+        .collect();
+    crate::figures::write_plan_svg(&plan, &limits, path)?;
+    if args.json {
+        println!("{}", plan_json(&plan));
+    } else {
+        println!("plot        {}", path.display());
+    }
+    Ok(())
 }

@@ -33,9 +33,12 @@
 
 pub mod cli;
 pub mod error;
+pub mod figures;
 pub mod output;
+pub mod paper;
 pub mod plan;
 pub mod profile;
+pub mod reproduce;
 pub mod robot;
 pub mod stability;
 pub mod stream;

@@ -34,6 +34,47 @@ enum Command {
     Ik(IkArgs),
     /// Plan, verify and write a 1 kHz joint-velocity stream for a tray move.
     Plan(Box<waiter::cli::PlanArgs>),
+    /// Plot a planned move (the options of `plan`; `--out` is the SVG file).
+    Plot(Box<waiter::cli::PlanArgs>),
+    /// The paper's tables next to ours, and its figures as SVG.
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(Args)]
+struct ReproduceArgs {
+    /// Print one JSON object with a key per table.
+    #[arg(long)]
+    json: bool,
+    /// Write the figures (SVG) to this directory.
+    #[arg(long, num_args = 0..=1, default_missing_value = "docs/figures", value_name = "DIR")]
+    figures: Option<PathBuf>,
+}
+
+fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
+    let report = waiter::reproduce::report()?;
+    if let Some(dir) = &args.figures {
+        let bar = waiter::cli::progress_bar(41, "Fig. 4 grid");
+        let tick = || {
+            if let Some(b) = &bar {
+                b.inc(1);
+            }
+        };
+        let written = waiter::figures::write_figures(dir, &tick)?;
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        if !args.json {
+            for path in &written {
+                println!("wrote {}", path.display());
+            }
+        }
+    }
+    if args.json {
+        println!("{report}");
+    } else {
+        print!("{}", waiter::reproduce::report_text(&report));
+    }
+    Ok(())
 }
 
 #[derive(Args)]
@@ -314,6 +355,8 @@ fn main() -> ExitCode {
         Command::Fk(args) => run_fk(args),
         Command::Ik(args) => run_ik(args),
         Command::Plan(args) => waiter::cli::run_plan(args),
+        Command::Plot(args) => waiter::cli::run_plot(args),
+        Command::Reproduce(args) => run_reproduce(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

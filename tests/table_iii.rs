@@ -1,22 +1,10 @@
-//! Table III of the paper, reproduced from its printed trial angles.
+//! Table III of the paper, reproduced by waiter-stability from its printed
+//! trial angles (the printed numbers live in `waiter::paper`).
 
+use waiter::paper::{TABLE_III, TABLE_III_AVERAGE};
 use waiter_stability::{LimitSettings, LimitSource, Payload, TrialSummary, PAPER_GRAVITY};
 
-const PLYWOOD: &str = include_str!("../../../robots/payloads/plywood-block.json");
-
-/// Table III as printed: (back angle, front angle, back accel, front accel).
-const TABLE_III: [(f64, f64, f64, f64); 10] = [
-    (0.0930, 0.0596, 0.9149, 0.5850),
-    (0.0834, 0.0548, 0.8204, 0.5380),
-    (0.0858, 0.0584, 0.8440, 0.5732),
-    (0.0882, 0.0596, 0.8676, 0.5850),
-    (0.0911, 0.0584, 0.8960, 0.5732),
-    (0.0906, 0.0560, 0.8912, 0.5498),
-    (0.0834, 0.0524, 0.8204, 0.5146),
-    (0.0858, 0.0548, 0.8440, 0.5380),
-    (0.0870, 0.0584, 0.8558, 0.5732),
-    (0.0858, 0.0584, 0.8440, 0.5732),
-];
+const PLYWOOD: &str = include_str!("../robots/payloads/plywood-block.json");
 
 #[test]
 fn per_trial_accelerations_match_the_printed_ones() {
@@ -38,18 +26,19 @@ fn per_trial_accelerations_match_the_printed_ones() {
         );
     }
     // Averages: the printed 0.8598 / 0.5603 and 0.0874 / 0.0570.
+    let (back_angle, front_angle, back_accel, front_accel) = TABLE_III_AVERAGE;
     assert!(
-        (b.mean_acceleration - 0.8598).abs() < 3e-4,
+        (b.mean_acceleration - back_accel).abs() < 3e-4,
         "{}",
         b.mean_acceleration
     );
     assert!(
-        (f.mean_acceleration - 0.5603).abs() < 3e-4,
+        (f.mean_acceleration - front_accel).abs() < 3e-4,
         "{}",
         f.mean_acceleration
     );
-    assert!((b.mean_angle - 0.0874).abs() < 1.5e-4);
-    assert!((f.mean_angle - 0.0570).abs() < 1.5e-4);
+    assert!((b.mean_angle - back_angle).abs() < 1.5e-4);
+    assert!((f.mean_angle - front_angle).abs() < 1.5e-4);
     // The paper's forward average angle (0.0570) is not the mean of its own
     // printed trials: that mean is 0.05708, which rounds to 0.0571.
     assert!((f.mean_angle - 0.05708).abs() < 1e-12);
@@ -66,8 +55,8 @@ fn plywood_file_gives_the_papers_limits_along_x_and_mirrored_along_minus_x() {
     let settings = LimitSettings::default();
     let r = plywood.limits([1.0, 0.0], &settings).unwrap();
     assert_eq!(r.speed_up.source, LimitSource::Trials);
-    assert!((r.speed_up.critical_acceleration - 0.8598).abs() < 3e-4);
-    assert!((r.braking.critical_acceleration - 0.5603).abs() < 3e-4);
+    assert!((r.speed_up.critical_acceleration - TABLE_III_AVERAGE.2).abs() < 3e-4);
+    assert!((r.braking.critical_acceleration - TABLE_III_AVERAGE.3).abs() < 3e-4);
     assert!((r.limits.braking - 0.7 * r.braking.critical_acceleration).abs() < 1e-15);
     assert!(r.sliding_acceleration.is_none());
     let k = r.stability_index.unwrap();
