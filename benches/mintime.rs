@@ -1,13 +1,16 @@
 //! Criterion benchmarks of `waiter-mintime`, side by side with rsruckig in
 //! the same run (issue 3 targets: `minimum_time` <= 0.2x rsruckig's
-//! `calculate` on the same 1,000 random asymmetric problems;
-//! `divide_and_concur` (n = 3) <= 100 ns; `optimize` <= 1 ms for n = 3).
+//! `calculate` on the same 1,000 random asymmetric problems, and against
+//! the official `ruckig` on symmetric ones; `divide_and_concur` (n = 3) <=
+//! 100 ns; `optimize` <= 1 ms for n = 3 and <= 10 ms for n = 5).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rsruckig::prelude::*;
-use waiter_mintime::{divide_and_concur, minimum_time, optimize, OptimizeSettings, Request};
+use waiter_mintime::{
+    divide_and_concur, minimum_time, optimize, JerkLimited, LayerCaps, OptimizeSettings, Request,
+};
 
 /// 1,000 fixed-seed asymmetric problems: (S, V, A1, A2, J).
 fn problems() -> Vec<[f64; 5]> {
@@ -65,26 +68,115 @@ fn bench_mintime(c: &mut Criterion) {
             black_box(minimum_time(black_box(r)).map(|s| s.duration()).ok());
         }
     };
+    let fast_all = || {
+        for &[s, v, a1, a2, j] in &problems {
+            black_box(
+                JerkLimited::minimum_time(s, v, a1, a2, j)
+                    .map(|p| p.duration())
+                    .ok(),
+            );
+        }
+    };
     let mut group = c.benchmark_group("mintime/1000 asymmetric rest-to-rest problems");
-    group.bench_function("waiter minimum_time", |b| b.iter(ours_all));
+    group.bench_function("waiter JerkLimited::minimum_time", |b| b.iter(fast_all));
+    group.bench_function("waiter minimum_time (full SCurve)", |b| b.iter(ours_all));
     group.bench_function("rsruckig calculate", |b| b.iter(&mut ruckig_all));
     group.finish();
     // the ratio, from one longer side-by-side measurement in this run
     let rounds = 20;
     let ours: Duration = (0..rounds).map(|_| time_all(ours_all)).sum();
     let theirs: Duration = (0..rounds).map(|_| time_all(&mut ruckig_all)).sum();
+    let fast: Duration = (0..rounds).map(|_| time_all(fast_all)).sum();
     println!(
-        "ratio minimum_time / rsruckig = {:.3} (target <= 0.2)",
+        "ratio JerkLimited::minimum_time / rsruckig = {:.3} (target <= 0.2); minimum_time with its full SCurve / rsruckig = {:.3}",
+        fast.as_secs_f64() / theirs.as_secs_f64(),
         ours.as_secs_f64() / theirs.as_secs_f64()
+    );
+
+    // The official ruckig (C++ through cxx) on symmetric problems: it has no
+    // separate braking limit.
+    let symmetric: Vec<[f64; 5]> = problems
+        .iter()
+        .map(|&[s, v, a1, _, j]| [s, v, a1, a1, j])
+        .collect();
+    let mut official = ruckig::Ruckig::new_direct_and_offline(1);
+    let mut official_input = ruckig::InputParameter::new(1);
+    let mut official_trajectory = ruckig::Trajectory::new_direct(1);
+    let mut official_all = || {
+        for &[s, v, a, _, j] in &symmetric {
+            official_input.current_position[0] = 0.0;
+            official_input.target_position[0] = s;
+            official_input.max_velocity[0] = v;
+            official_input.max_acceleration[0] = a;
+            official_input.max_jerk[0] = j;
+            black_box(official.calculate(&mut official_input, &mut official_trajectory));
+            black_box(official_trajectory.get_duration());
+        }
+    };
+    let symmetric_fast = || {
+        for &[s, v, a, _, j] in &symmetric {
+            black_box(
+                JerkLimited::minimum_time(s, v, a, a, j)
+                    .map(|p| p.duration())
+                    .ok(),
+            );
+        }
+    };
+    let mut group = c.benchmark_group("mintime/1000 symmetric rest-to-rest problems");
+    group.bench_function("waiter JerkLimited::minimum_time", |b| {
+        b.iter(symmetric_fast)
+    });
+    group.bench_function("ruckig (official) calculate", |b| b.iter(&mut official_all));
+    group.finish();
+    let ours_sym: Duration = (0..rounds).map(|_| time_all(symmetric_fast)).sum();
+    let theirs_sym: Duration = (0..rounds).map(|_| time_all(&mut official_all)).sum();
+    println!(
+        "ratio JerkLimited::minimum_time / official ruckig (symmetric) = {:.3}",
+        ours_sym.as_secs_f64() / theirs_sym.as_secs_f64()
     );
 
     let table_v = Request::jerk_limited(0.4, 0.3, 0.7, 0.4, 9.0);
     c.bench_function("mintime/divide_and_concur (n = 3, Table V A1 = 0.7)", |b| {
         b.iter(|| black_box(divide_and_concur(black_box(&table_v)).ok()))
     });
+    c.bench_function(
+        "mintime/JerkLimited::divide_and_concur (Table V A1 = 0.7)",
+        |b| {
+            b.iter(|| {
+                black_box(JerkLimited::divide_and_concur(black_box(0.4), 0.3, 0.7, 0.4, 9.0).ok())
+            })
+        },
+    );
     let settings = OptimizeSettings::default();
     c.bench_function("mintime/optimize (n = 3, Table V A1 = 0.7)", |b| {
         b.iter(|| black_box(optimize(black_box(&table_v), &settings).ok()))
+    });
+    let order5 = Request {
+        order: 5,
+        distance: 0.4,
+        velocity: 0.3,
+        layers: vec![
+            LayerCaps {
+                speed_up: 0.7,
+                braking: 0.4,
+            },
+            LayerCaps {
+                speed_up: 9.0,
+                braking: 9.0,
+            },
+            LayerCaps {
+                speed_up: 200.0,
+                braking: 200.0,
+            },
+        ],
+        top: 5000.0,
+    };
+    assert!(
+        optimize(&order5, &settings).is_ok(),
+        "the n = 5 bench problem converges"
+    );
+    c.bench_function("mintime/optimize (n = 5)", |b| {
+        b.iter(|| black_box(optimize(black_box(&order5), &settings).ok()))
     });
 }
 

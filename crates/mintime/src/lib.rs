@@ -18,6 +18,10 @@
 //!   any valid request (nested monotone 1-D solves); for `n = 3` equal to
 //!   Ruckig's time-optimal duration.
 //!
+//! - [`JerkLimited`]: the `n = 3` case of `minimum_time` and
+//!   `divide_and_concur` in closed form and fixed-size storage (`Copy`, no
+//!   heap), with `state_at`, for control loops and batch planning.
+//!
 //! Eq. 23 sums the distinct intervals (`T01 + T12 + T34 + T45 + T56`), not the
 //! total duration (which counts the mirrored `T23 = T01` and `T67 = T45`
 //! too); [`Objective::TotalDuration`] is the true minimum-time objective and
@@ -48,11 +52,13 @@
 mod divide;
 mod error;
 mod exact;
+mod jerk;
 mod optimize;
 mod request;
 
 pub use divide::{divide_and_concur, NEGATIVE_SEGMENT_TOLERANCE};
 pub use error::{Field, MintimeError};
 pub use exact::minimum_time;
+pub use jerk::JerkLimited;
 pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};
 pub use request::{LayerCaps, Method, Reached, Request, Solution};

@@ -2,7 +2,7 @@
 //! rest-to-rest problem (rsruckig, a pure-Rust port, as an independent oracle).
 
 use rsruckig::prelude::*;
-use waiter_mintime::{minimum_time, Request};
+use waiter_mintime::{divide_and_concur, minimum_time, JerkLimited, MintimeError, Request};
 
 /// Relative duration agreement required.
 const AGREEMENT: f64 = 1e-9;
@@ -42,6 +42,7 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let mut worst = (0.0f64, String::new());
     let mut regimes = [0usize; 3];
+    let mut worst_fast = 0.0f64;
     for case in 0..10_000 {
         let kind = case % 4;
         let j = match kind {
@@ -60,6 +61,37 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
             .unwrap_or_else(|e| panic!("case {case}: {e}"));
         let theirs = ruckig_duration(s, v, a1, a2, j);
         let rel = (ours.duration() - theirs).abs() / theirs;
+        // The allocation-free closed form agrees too, and ends where it should.
+        let fast = JerkLimited::minimum_time(s, v, a1, a2, j).unwrap();
+        let fast_rel = (fast.duration() - theirs).abs() / theirs;
+        worst_fast = worst_fast.max(fast_rel);
+        let [p_end, v_end, a_end, _] = fast.state_at(fast.duration());
+        assert!(
+            (p_end - s).abs() <= 1e-12 * s,
+            "case {case}: end {p_end} vs {s}"
+        );
+        assert!(
+            v_end.abs() <= 1e-12 * v && a_end.abs() <= 1e-12 * a1.max(a2),
+            "case {case}"
+        );
+        assert!(fast.reached_velocity() <= v * (1.0 + 1e-12));
+        assert!(
+            fast.reached_speed_up() <= a1 * (1.0 + 1e-12)
+                && fast.reached_braking() <= a2 * (1.0 + 1e-12)
+        );
+        match (
+            divide_and_concur(&Request::jerk_limited(s, v, a1, a2, j)),
+            JerkLimited::divide_and_concur(s, v, a1, a2, j),
+        ) {
+            (Ok(slow), Ok(quick)) => {
+                assert!((slow.duration() - quick.duration()).abs() <= 1e-12 * slow.duration())
+            }
+            (
+                Err(MintimeError::Infeasible { segment: a, .. }),
+                Err(MintimeError::Infeasible { segment: b, .. }),
+            ) => assert_eq!(a, b),
+            (x, y) => panic!("case {case}: {x:?} vs {y:?}"),
+        }
         regimes[0] += usize::from(ours.reached.velocity < v * (1.0 - 1e-12));
         regimes[1] += usize::from(ours.reached.speed_up[0] < a1 * (1.0 - 1e-12));
         regimes[2] += usize::from(ours.reached.braking[0] < a2 * (1.0 - 1e-12));
@@ -78,6 +110,11 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
         "worst relative difference {:e} at {}",
         worst.0,
         worst.1
+    );
+    assert!(worst_fast <= AGREEMENT, "JerkLimited worst {worst_fast:e}");
+    println!(
+        "worst relative difference: minimum_time {:e}, JerkLimited {worst_fast:e}",
+        worst.0
     );
     // the sample exercises every regime: V, A1 and A2 each not reached often
     assert!(

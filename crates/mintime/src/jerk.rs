@@ -1,0 +1,314 @@
+//! The jerk-limited case (`n = 3`) in closed form and fixed-size storage:
+//! [`JerkLimited`] plans and evaluates without allocating.
+
+use waiter_scurve::{FreeDurations, Section};
+
+use crate::divide::NEGATIVE_SEGMENT_TOLERANCE;
+use crate::error::{Field, MintimeError};
+use crate::request::{segment_name, LayerCaps, Method, Reached, Request, Solution};
+
+/// Newton iterations allowed to the one quartic of [`JerkLimited::minimum_time`]
+/// (a monotone convex function: it converges from above in a handful).
+const QUARTIC_ITERATIONS: usize = 60;
+
+/// A rest-to-rest jerk-limited profile: seven segments, jerk `+J, 0, -J, 0,
+/// -J, 0, +J`, stored as the state at each segment's start. `Copy`, no heap.
+///
+/// ```
+/// use waiter_mintime::JerkLimited;
+/// // Table V, A1 = 0.7: 1.98373 s
+/// let p = JerkLimited::minimum_time(0.4, 0.3, 0.7, 0.4, 9.0)?;
+/// assert_eq!(format!("{:.5}", p.duration()), "1.98373");
+/// let [position, velocity, _, _] = p.state_at(p.duration());
+/// assert!((position - 0.4).abs() < 1e-15 && velocity.abs() < 1e-15);
+/// # Ok::<(), waiter_mintime::MintimeError>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JerkLimited {
+    jerk: f64,
+    durations: [f64; 7],
+    knots: [f64; 8],
+    /// Position, velocity, acceleration at the start of each segment.
+    starts: [[f64; 3]; 7],
+    reached: [f64; 3],
+}
+
+const PATTERN: [f64; 7] = [1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0];
+
+fn positive(field: Field, value: f64) -> Result<f64, MintimeError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(MintimeError::InvalidField {
+            field,
+            value,
+            requirement: "> 0",
+        })
+    }
+}
+
+fn check(
+    distance: f64,
+    velocity: f64,
+    accel: f64,
+    decel: f64,
+    jerk: f64,
+) -> Result<(), MintimeError> {
+    positive(Field::Distance, distance)?;
+    positive(Field::Velocity, velocity)?;
+    positive(Field::SpeedUp { layer: 2 }, accel)?;
+    positive(Field::Braking { layer: 2 }, decel)?;
+    positive(Field::Top, jerk)?;
+    Ok(())
+}
+
+/// The shortest section reaching velocity `v` with acceleration cap `a`:
+/// `(rise, hold, duration)`.
+#[inline]
+fn section(v: f64, a: f64, jerk: f64) -> (f64, f64, f64) {
+    if a * a <= jerk * v {
+        let rise = a / jerk;
+        let hold = v / a - rise;
+        (rise, hold, 2.0 * rise + hold)
+    } else {
+        let rise = (v / jerk).sqrt();
+        (rise, 0.0, 2.0 * rise)
+    }
+}
+
+/// Distance a section speeding up to `v` covers: `v D / 2`.
+#[inline]
+fn covered(v: f64, a: f64, jerk: f64) -> f64 {
+    v * section(v, a, jerk).2 / 2.0
+}
+
+impl JerkLimited {
+    /// From the holds: `T01, T12` (speed-up), the cruise `T34`, `T45, T56`
+    /// (braking); the mirrored `T23 = T01`, `T67 = T45`.
+    pub fn from_holds(jerk: f64, speed_up: [f64; 2], cruise: f64, braking: [f64; 2]) -> Self {
+        let durations = [
+            speed_up[0],
+            speed_up[1],
+            speed_up[0],
+            cruise,
+            braking[0],
+            braking[1],
+            braking[0],
+        ];
+        let mut knots = [0.0; 8];
+        let mut starts = [[0.0; 3]; 7];
+        let mut state = [0.0f64; 3];
+        for k in 0..7 {
+            starts[k] = state;
+            knots[k + 1] = knots[k] + durations[k];
+            let (t, j) = (durations[k], jerk * PATTERN[k]);
+            let [p, v, a] = state;
+            state = [
+                p + t * (v + t * (a / 2.0 + t * j / 6.0)),
+                v + t * (a + t * j / 2.0),
+                a + t * j,
+            ];
+        }
+        let peak_velocity = starts[3][1];
+        Self {
+            jerk,
+            durations,
+            knots,
+            starts,
+            reached: [peak_velocity, jerk * speed_up[0], jerk * braking[0]],
+        }
+    }
+
+    /// The minimum-time profile for distance `S`, velocity cap `V`,
+    /// speed-up cap `A1`, braking cap `A2` and jerk `J` (all > 0): the
+    /// same optimum as [`crate::minimum_time`] (and Ruckig), in closed form
+    /// but for one monotone quartic when exactly one section reaches its
+    /// acceleration cap and `V` is not reached. Does not allocate.
+    ///
+    /// # Errors
+    /// [`MintimeError::InvalidField`] naming a non-finite or non-positive input.
+    pub fn minimum_time(
+        distance: f64,
+        velocity: f64,
+        accel: f64,
+        decel: f64,
+        jerk: f64,
+    ) -> Result<Self, MintimeError> {
+        check(distance, velocity, accel, decel, jerk)?;
+        let total = |v: f64| covered(v, accel, jerk) + covered(v, decel, jerk);
+        let at_cap = total(velocity);
+        let (v, cruise) = if at_cap <= distance {
+            (velocity, (distance - at_cap) / velocity)
+        } else {
+            // Below V: each section is either capped (quadratic in v) or not
+            // (v^1.5 / sqrt(J)); the thresholds are v = A^2 / J.
+            let (small, large) = if accel <= decel {
+                (accel, decel)
+            } else {
+                (decel, accel)
+            };
+            let (v_small, v_large) = (small * small / jerk, large * large / jerk);
+            let v = if distance <= total(v_small.min(velocity)) {
+                // neither capped: 2 v^1.5 / sqrt(J) = S
+                (distance * jerk.sqrt() / 2.0).powf(2.0 / 3.0)
+            } else if v_large < velocity && total(v_large) <= distance {
+                // both capped: v^2 (1/A1 + 1/A2) / 2 + v (A1 + A2) / (2 J) = S
+                let qa = 0.5 * (1.0 / accel + 1.0 / decel);
+                let qb = 0.5 * (accel + decel) / jerk;
+                2.0 * distance / (qb + (qb * qb + 4.0 * qa * distance).sqrt())
+            } else {
+                // the smaller cap binds: w = sqrt(v),
+                // f(w) = w^4 / (2 a) + w^3 / sqrt(J) + w^2 a / (2 J) - S = 0
+                let (c4, c3, c2) = (0.5 / small, 1.0 / jerk.sqrt(), 0.5 * small / jerk);
+                let f = |w: f64| ((c4 * w + c3) * w + c2) * w * w - distance;
+                let df = |w: f64| ((4.0 * c4 * w + 3.0 * c3) * w + 2.0 * c2) * w;
+                let mut w = v_large.min(velocity).sqrt();
+                for _ in 0..QUARTIC_ITERATIONS {
+                    let step = f(w) / df(w);
+                    let next = w - step;
+                    // Stop when Newton no longer moves down (or NaN).
+                    if next.is_nan() || next >= w {
+                        break;
+                    }
+                    w = next;
+                }
+                w * w
+            };
+            (v.min(velocity), 0.0)
+        };
+        let (r1, h1, _) = section(v, accel, jerk);
+        let (r2, h2, _) = section(v, decel, jerk);
+        Ok(Self::from_holds(jerk, [r1, h1], cruise, [r2, h2]))
+    }
+
+    /// Algorithm 1 for `n = 3`: every cap reached exactly. Does not allocate
+    /// on success.
+    ///
+    /// # Errors
+    /// [`MintimeError::InvalidField`]; [`MintimeError::Infeasible`] naming
+    /// the negative segment (`T12`, `T56` or `T34`).
+    pub fn divide_and_concur(
+        distance: f64,
+        velocity: f64,
+        accel: f64,
+        decel: f64,
+        jerk: f64,
+    ) -> Result<Self, MintimeError> {
+        check(distance, velocity, accel, decel, jerk)?;
+        let hold = |section: Section, a: f64| -> Result<(f64, f64), MintimeError> {
+            let rise = a / jerk;
+            let raw = velocity / a - rise;
+            if raw >= 0.0 {
+                Ok((rise, raw))
+            } else if raw >= -NEGATIVE_SEGMENT_TOLERANCE * (velocity / a) {
+                Ok((rise, 0.0))
+            } else {
+                Err(MintimeError::Infeasible {
+                    segment: segment_name(3, section, 1),
+                    value: raw,
+                    reason: format!(
+                        "layer 2 would pass its cap {a} before layer 3 is done rising: the caps of the {} section are not reachable together",
+                        if section == Section::SpeedUp { "speed-up" } else { "braking" }
+                    ),
+                })
+            }
+        };
+        let (r1, h1) = hold(Section::SpeedUp, accel)?;
+        let (r2, h2) = hold(Section::Braking, decel)?;
+        let covered = velocity * (2.0 * r1 + h1 + 2.0 * r2 + h2) / 2.0;
+        let cruise = (distance - covered) / velocity;
+        if cruise < 0.0 {
+            return Err(MintimeError::Infeasible {
+                segment: segment_name(3, Section::Cruise, 0),
+                value: cruise,
+                reason: format!(
+                    "speeding up to {velocity} m/s and braking from it already covers {covered:.6} m > {distance}"
+                ),
+            });
+        }
+        Ok(Self::from_holds(jerk, [r1, h1], cruise, [r2, h2]))
+    }
+
+    /// Total duration (s).
+    pub fn duration(&self) -> f64 {
+        self.knots[7]
+    }
+
+    /// The seven segment durations `T01 .. T67` (s).
+    pub fn durations(&self) -> &[f64; 7] {
+        &self.durations
+    }
+
+    /// The reached cruise velocity (m/s).
+    pub fn reached_velocity(&self) -> f64 {
+        self.reached[0]
+    }
+
+    /// The reached speed-up acceleration `A1` (m/s^2).
+    pub fn reached_speed_up(&self) -> f64 {
+        self.reached[1]
+    }
+
+    /// The reached braking deceleration `A2` (m/s^2, positive).
+    pub fn reached_braking(&self) -> f64 {
+        self.reached[2]
+    }
+
+    /// `[position, velocity, acceleration, jerk]` at `t` (clamped to the
+    /// profile; at rest at both ends).
+    #[inline]
+    pub fn state_at(&self, t: f64) -> [f64; 4] {
+        let t = if t < 0.0 { 0.0 } else { t.min(self.duration()) };
+        let k = self.knots[1..7].partition_point(|&knot| knot <= t);
+        let tau = if t >= self.duration() {
+            self.durations[6]
+        } else {
+            t - self.knots[k]
+        };
+        let j = self.jerk * PATTERN[k];
+        let [p, v, a] = self.starts[k];
+        [
+            p + tau * (v + tau * (a / 2.0 + tau * j / 6.0)),
+            v + tau * (a + tau * j / 2.0),
+            a + tau * j,
+            j,
+        ]
+    }
+
+    /// The full [`Solution`] (an `SCurve` of `waiter-scurve`) for `method`.
+    ///
+    /// # Errors
+    /// Only if the durations were invalid (not for a planned profile).
+    pub fn to_solution(
+        &self,
+        distance: f64,
+        velocity: f64,
+        method: Method,
+    ) -> Result<Solution, MintimeError> {
+        let d = &self.durations;
+        let request = Request {
+            order: 3,
+            distance,
+            velocity,
+            layers: vec![LayerCaps {
+                speed_up: self.reached[1],
+                braking: self.reached[2],
+            }],
+            top: self.jerk,
+        };
+        Solution::build(
+            method,
+            &request,
+            FreeDurations {
+                speed_up: vec![d[0], d[1]],
+                cruise: d[3],
+                braking: vec![d[4], d[5]],
+            },
+            Reached {
+                velocity: self.reached[0],
+                speed_up: vec![self.reached[1]],
+                braking: vec![self.reached[2]],
+            },
+        )
+    }
+}
