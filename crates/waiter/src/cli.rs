@@ -246,44 +246,47 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
     match result {
         Ok(plan) => {
             if args.json {
-                println!("{}", plan_json(&plan));
+                outln!("{}", plan_json(&plan));
             } else {
                 let v = &plan.verification;
-                println!(
+                outln!(
                     "move        {:.3} s, {} ticks at 1 kHz",
                     plan.duration(),
                     plan.ticks()
                 );
-                println!(
+                outln!(
                     "limits      speed-up {:.4} m/s^2, braking {:.4} m/s^2",
-                    plan.limits.speed_up, plan.limits.braking
+                    plan.limits.speed_up,
+                    plan.limits.braking
                 );
-                println!(
+                outln!(
                     "profile     {} {:.5} s",
                     plan.solution.method.name(),
                     plan.solution.duration()
                 );
-                println!(
+                outln!(
                     "tray error  {:.3e} m, {:.3e} rad",
-                    v.max_position_error_m, v.max_orientation_error_rad
+                    v.max_position_error_m,
+                    v.max_orientation_error_rad
                 );
-                println!(
+                outln!(
                     "payload     {:?}, max tilt {:.2e} rad",
-                    v.payload, v.max_tilt_rad
+                    v.payload,
+                    v.max_tilt_rad
                 );
                 if plan.fit_scale < 1.0 {
-                    println!("fit scale   {:.4}", plan.fit_scale);
+                    outln!("fit scale   {:.4}", plan.fit_scale);
                 }
                 match &args.out {
-                    Some(path) => println!("stream      {}", path.display()),
-                    None => println!("stream      not written (give --out FILE)"),
+                    Some(path) => outln!("stream      {}", path.display()),
+                    None => outln!("stream      not written (give --out FILE)"),
                 }
             }
             Ok(())
         }
         Err(e) => {
             if args.json {
-                println!("{}", error_json(&e));
+                outln!("{}", error_json(&e));
             }
             Err(e)
         }
@@ -334,9 +337,9 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
         .collect();
     crate::figures::write_plan_svg(&plan, &limits, path)?;
     if args.json {
-        println!("{}", plan_json(&plan));
+        outln!("{}", plan_json(&plan));
     } else {
-        println!("plot        {}", path.display());
+        outln!("plot        {}", path.display());
     }
     Ok(())
 }

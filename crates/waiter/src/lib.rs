@@ -31,6 +31,25 @@
 //!   path outside the crate: publishing needs them copied in.
 #![warn(missing_docs)]
 
+/// `println!` that ignores a closed stdout (`waiter plan --json | head`)
+/// instead of panicking.
+#[macro_export]
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` that ignores a closed stdout.
+#[macro_export]
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 pub mod cli;
 pub mod error;
 pub mod figures;

@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand};
 use waiter::error::{Result, WaiterError, EXIT_INVALID};
 use waiter::profile::{parse_method, plan_profile, profile_json, write_samples_csv, DEFAULT_RATE};
 use waiter::robot::{fk_json, ik_json, solve_ik};
+use waiter::{out, outln};
 use waiter_mintime::{LayerCaps, Request};
 
 #[derive(Parser)]
@@ -65,14 +66,14 @@ fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
         }
         if !args.json {
             for path in &written {
-                println!("wrote {}", path.display());
+                outln!("wrote {}", path.display());
             }
         }
     }
     if args.json {
-        println!("{report}");
+        outln!("{report}");
     } else {
-        print!("{}", waiter::reproduce::report_text(&report));
+        out!("{}", waiter::reproduce::report_text(&report));
     }
     Ok(())
 }
@@ -253,20 +254,22 @@ fn run_profile(args: &ProfileArgs) -> Result<()> {
         write_samples_csv(&solution.profile, args.rate, path)?;
     }
     if args.json {
-        println!("{}", profile_json(&solution));
+        outln!("{}", profile_json(&solution));
     } else {
-        println!("method      {}", solution.method.name());
-        println!("duration    {:.6} s", solution.duration());
-        println!("durations   {:?}", solution.profile.durations());
-        println!(
+        outln!("method      {}", solution.method.name());
+        outln!("duration    {:.6} s", solution.duration());
+        outln!("durations   {:?}", solution.profile.durations());
+        outln!(
             "reached     v = {:.6} m/s, speed-up {:?}, braking {:?}",
-            solution.reached.velocity, solution.reached.speed_up, solution.reached.braking
+            solution.reached.velocity,
+            solution.reached.speed_up,
+            solution.reached.braking
         );
         if let Some(i) = solution.iterations {
-            println!("iterations  {i}");
+            outln!("iterations  {i}");
         }
         if let Some(path) = &args.samples {
-            println!("samples     {}", path.display());
+            outln!("samples     {}", path.display());
         }
     }
     Ok(())
@@ -277,28 +280,29 @@ fn run_stability(args: &StabilityArgs) -> Result<()> {
     let direction = waiter::cli::fixed::<2>("--direction", &args.direction.0)?;
     let report = waiter::stability::limits(&payload, direction, args.margin)?;
     if args.json {
-        println!("{}", waiter::stability::stability_json(&report));
+        outln!("{}", waiter::stability::stability_json(&report));
     } else {
-        println!("payload            {}", payload.name());
-        println!(
+        outln!("payload            {}", payload.name());
+        outln!(
             "speed-up tipping   {:.4} rad -> {:.4} m/s^2 ({:?})",
             report.speed_up.tipping_angle,
             report.speed_up.critical_acceleration,
             report.speed_up.source
         );
-        println!(
+        outln!(
             "braking tipping    {:.4} rad -> {:.4} m/s^2 ({:?})",
             report.braking.tipping_angle,
             report.braking.critical_acceleration,
             report.braking.source
         );
         match report.sliding_acceleration {
-            Some(s) => println!("sliding            {s:.4} m/s^2"),
-            None => println!("sliding            unknown (no friction)"),
+            Some(s) => outln!("sliding            {s:.4} m/s^2"),
+            None => outln!("sliding            unknown (no friction)"),
         }
-        println!(
+        outln!(
             "limits             speed-up {:.4} m/s^2, braking {:.4} m/s^2",
-            report.limits.speed_up, report.limits.braking
+            report.limits.speed_up,
+            report.limits.braking
         );
     }
     Ok(())
@@ -308,12 +312,13 @@ fn run_fk(args: &FkArgs) -> Result<()> {
     let robot = args.robot.robot()?;
     let value = fk_json(&robot, &args.q.0)?;
     if args.json {
-        println!("{value}");
+        outln!("{value}");
     } else {
         for (name, pose) in value.as_object().into_iter().flatten() {
-            println!(
+            outln!(
                 "{name:7} position {}  quaternion (w,x,y,z) {}",
-                pose["position"], pose["quaternion"]
+                pose["position"],
+                pose["quaternion"]
             );
         }
     }
@@ -335,14 +340,15 @@ fn run_ik(args: &IkArgs) -> Result<()> {
         args.seed.as_ref().map(|s| s.0.as_slice()),
     )?;
     if args.json {
-        println!("{}", ik_json(&q, &report));
+        outln!("{}", ik_json(&q, &report));
     } else {
-        println!("q          {q:?}");
-        println!(
+        outln!("q          {q:?}");
+        outln!(
             "residual   {:.3e} m, {:.3e} rad",
-            report.position_error, report.orientation_error
+            report.position_error,
+            report.orientation_error
         );
-        println!("iterations {}", report.iterations);
+        outln!("iterations {}", report.iterations);
     }
     Ok(())
 }

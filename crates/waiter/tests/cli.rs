@@ -389,3 +389,18 @@ fn tiny_payload_limits_are_refused() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    // `waiter reproduce | head -1`: the reader goes away early.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
+        .arg("reproduce")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_ne!(out.status.code(), Some(101), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+}
