@@ -30,7 +30,7 @@ pub fn plan_profile(
     if effort_weight.is_some() && method != Method::Optimize {
         return Err(WaiterError::InvalidArgument {
             name: "--effort-weight",
-            value: format!("{effort_weight:?}"),
+            value: effort_weight.map(|w| w.to_string()).unwrap_or_default(),
             reason: "only the optimize method has a time/effort weight".into(),
         });
     }
