@@ -55,6 +55,7 @@
 //!   exactly zero; extrema are unaffected (they are sign changes of the slope).
 #![warn(missing_docs)]
 
+mod curvature;
 mod error;
 mod piecewise;
 mod polynomial;
@@ -62,6 +63,7 @@ mod profile;
 mod scalar;
 pub mod sensitivity;
 
+pub use curvature::{quantities_with_hessians, CurvedQuantities, SecondOrder, MAX_FREE_DURATIONS};
 pub use error::ScurveError;
 pub use piecewise::{Extremum, PiecewisePolynomial};
 pub use polynomial::{bracketed_root, Polynomial};
