@@ -232,7 +232,7 @@ mod tests {
             .map(|case| {
                 // some holds exactly zero, as at the optimizer's vertices
                 let mut hold = |s: usize| {
-                    if (case + s) % 5 == 0 {
+                    if (case + s).is_multiple_of(5) {
                         0.0
                     } else {
                         0.5 * unit()
