@@ -9,7 +9,9 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use waiter_scurve::{constraint_quantities, FreeDurations, Section};
+use waiter_scurve::{
+    quantities_with_hessians, FreeDurations, SecondOrder, Section, MAX_FREE_DURATIONS,
+};
 
 use crate::error::{Field, MintimeError};
 use crate::exact::minimum_time;
@@ -98,8 +100,20 @@ const MIN_STEP: f64 = 1e-12;
 /// Weight of the elastic slacks of the QP subproblem: large enough that they
 /// are zero whenever the linearised constraints can be met.
 const QP_PENALTY: f64 = 1e6;
-/// Bound on each scaled component of a QP step.
-const QP_RADIUS: f64 = 1e3;
+/// The widest trust box: bound on each scaled component of a QP step (the
+/// scaled variables are O(1) at the caps). The box shrinks to twice an
+/// accepted backtracked step and doubles after full steps that reach it.
+const QP_RADIUS: f64 = 10.0;
+/// The smallest trust box the QP steps shrink to.
+const MIN_RADIUS: f64 = 1e-9;
+/// A vanishing QP step counts as convergence only inside a trust box at
+/// least this wide (a tinier box makes every step tiny).
+const CONVERGED_RADIUS: f64 = 1e-2;
+/// The QP model's eigenvalues are at least this times the largest one's
+/// magnitude...
+const CURVATURE_FLOOR: f64 = 1e-8;
+/// ... or this times [`CURVATURE_FLOOR`] when all are smaller.
+const MIN_CURVATURE_SCALE: f64 = 1e-3;
 /// Newton iterations allowed to the feasibility phase.
 const RESTORE_ITERATIONS: usize = 100;
 
@@ -158,6 +172,8 @@ struct Evaluation {
     gradient: Vec<f64>,
     constraints: Vec<f64>,
     jacobian: Vec<Vec<f64>>,
+    /// Each constraint's Hessian with respect to the scaled durations.
+    curvature: Vec<[[f64; MAX_FREE_DURATIONS]; MAX_FREE_DURATIONS]>,
 }
 
 struct Problem<'a> {
@@ -166,6 +182,8 @@ struct Problem<'a> {
     objective: Objective,
     /// Physical value of one unit of each scaled variable.
     scale: Vec<f64>,
+    /// The time scale: the longest time one cap alone implies.
+    time: f64,
     lower: Vec<f64>,
     upper: Vec<f64>,
     objective_scale: f64,
@@ -187,6 +205,33 @@ impl<'a> Problem<'a> {
                 .max((request.distance / request.top_magnitude()).powf(1.0 / request.order as f64));
         }
         let mut scale = vec![time; layout.len()];
+        if request.order >= 2 {
+            // each hold by the time its layer takes to reach its cap at the
+            // cap of the layer above, h_s ~ cap_{n-1-s} / cap_{n-s}: the
+            // innermost rise of a high order is orders of magnitude shorter
+            // than the move, and one time scale for all would leave the QP
+            // badly conditioned
+            let n = request.order;
+            let cap = |k: usize, up: bool| -> f64 {
+                if k == n {
+                    request.top_magnitude()
+                } else if k == 1 {
+                    request.velocity
+                } else {
+                    let c = request.layers[k - 2];
+                    if up {
+                        c.speed_up
+                    } else {
+                        c.braking
+                    }
+                }
+            };
+            for s in 0..layout.holds {
+                let k = n - 1 - s;
+                scale[s] = cap(k, true) / cap(k + 1, true);
+                scale[layout.holds + 1 + s] = cap(k, false) / cap(k + 1, false);
+            }
+        }
         let mut upper = vec![f64::INFINITY; layout.len()];
         for i in 0..layout.peaks {
             scale[layout.peak_up(i)] = request.layers[i].speed_up;
@@ -202,6 +247,7 @@ impl<'a> Problem<'a> {
         };
         Self {
             request,
+            time,
             lower: vec![0.0; layout.len()],
             upper,
             layout,
@@ -215,83 +261,67 @@ impl<'a> Problem<'a> {
         let l = &self.layout;
         let z: Vec<f64> = y.iter().zip(&self.scale).map(|(a, b)| a * b).collect();
         let free = l.free(&z);
-        let q = constraint_quantities(l.order, self.request.top_magnitude(), &free)?;
+        let q = quantities_with_hessians(l.order, self.request.top_magnitude(), &free)?;
         let n = l.len();
         let d = l.durations();
-        // d(quantity)/d(scaled duration variable): the first 2h+1 gradient
-        // entries of waiter-scurve are the free durations in our order.
-        let duration_gradient = |g: &[f64]| -> Vec<f64> {
-            let mut out = vec![0.0; n];
-            for i in 0..d {
-                out[i] = g[i] * self.scale[i];
-            }
-            out
-        };
         let mut constraints = Vec::with_capacity(l.constraints());
         let mut jacobian = Vec::with_capacity(l.constraints());
-        let mut push = |value: f64, mut row: Vec<f64>, var: Option<usize>, norm: f64| {
-            let mut value = value;
+        let mut curvature = Vec::with_capacity(l.constraints());
+        // One constraint `(quantity - z[var]) / norm`, its gradient and
+        // Hessian with respect to the scaled variables (the quantities
+        // depend on the durations only; every duration has the time scale).
+        let mut push = |quantity: &SecondOrder, var: Option<usize>, norm: f64| {
+            let mut value = quantity.value;
+            let mut row = vec![0.0; n];
+            for i in 0..d {
+                row[i] = quantity.gradient[i] * self.scale[i] / norm;
+            }
             if let Some(v) = var {
                 value -= z[v];
-                row[v] -= self.scale[v];
+                row[v] -= self.scale[v] / norm;
+            }
+            let mut h = [[0.0; MAX_FREE_DURATIONS]; MAX_FREE_DURATIONS];
+            for i in 0..d {
+                for j in 0..d {
+                    h[i][j] = quantity.hessian[i][j] * self.scale[i] * self.scale[j] / norm;
+                }
             }
             constraints.push(value / norm);
-            jacobian.push(row.into_iter().map(|r| r / norm).collect::<Vec<_>>());
+            jacobian.push(row);
+            curvature.push(h);
+        };
+        let peak = |layer: usize, section: Section| {
+            q.peak(layer, section)
+                .expect("layers 1..order of a supported order have peaks")
         };
         for i in 0..l.peaks {
             let layer = i + 2;
-            let up = &q.speed_up_peaks[layer];
             push(
-                up.value,
-                duration_gradient(&up.gradient),
+                peak(layer, Section::SpeedUp),
                 Some(l.peak_up(i)),
                 self.scale[l.peak_up(i)],
             );
-            let down = &q.braking_peaks[layer];
             push(
-                down.value,
-                duration_gradient(&down.gradient),
+                peak(layer, Section::Braking),
                 Some(l.peak_down(i)),
                 self.scale[l.peak_down(i)],
             );
         }
         let v = self.request.velocity;
-        let cruise_velocity = if l.holds == 0 {
-            // order 1: the top layer is the velocity itself
-            None
-        } else {
-            Some(&q.speed_up_peaks[1])
-        };
-        match cruise_velocity {
-            Some(reached) => push(
-                reached.value,
-                duration_gradient(&reached.gradient),
-                Some(l.velocity()),
-                v,
-            ),
-            None => push(z[l.velocity()] - v, vec![0.0; n], None, v),
-        }
-        let final_velocity = &q.final_values[1.min(q.final_values.len() - 1)];
-        if l.holds == 0 {
-            push(0.0, vec![0.0; n], None, v);
-        } else {
-            push(
-                final_velocity.value,
-                duration_gradient(&final_velocity.gradient),
-                None,
-                v,
-            );
-        }
-        let position = q.final_position();
-        push(
-            position.value - self.request.distance,
-            duration_gradient(&position.gradient),
-            None,
-            self.request.distance,
-        );
+        push(peak(1, Section::SpeedUp), Some(l.velocity()), v);
+        push(&q.final_velocity, None, v);
+        let mut position = q.final_position;
+        position.value -= self.request.distance;
+        push(&position, None, self.request.distance);
 
         let (objective, gradient) = match self.objective {
-            Objective::TotalDuration => (q.duration.value, duration_gradient(&q.duration.gradient)),
+            Objective::TotalDuration => {
+                let mut g = vec![0.0; n];
+                for i in 0..d {
+                    g[i] = q.duration.gradient[i] * self.scale[i];
+                }
+                (q.duration.value, g)
+            }
             Objective::DistinctIntervals => {
                 let mut g = vec![0.0; n];
                 for (i, gi) in g.iter_mut().enumerate().take(d) {
@@ -323,71 +353,98 @@ impl<'a> Problem<'a> {
                 .collect(),
             constraints,
             jacobian,
+            curvature,
         })
     }
 
-    /// Solves the elastic (S-l1) QP subproblem inside the trust box
-    /// `|d_i| <= radius`:
-    /// `min 1/2 d'Bd + g'd + penalty * sum(p + q)` subject to
-    /// `J d - p + q = -c`, `p, q >= 0`, `lower <= y + d <= upper`,
-    /// with Clarabel. It is always feasible. Returns the step, the equality
-    /// multipliers and each variable's bound multiplier.
+    /// Solves the QP subproblem inside the trust box `|d_i| <= radius`:
+    /// `min 1/2 d'Bd + g'd` subject to `J d = -c` and
+    /// `lower <= y + d <= upper`, with Clarabel. When Clarabel finds that
+    /// linearisation inconsistent with the box, or cannot solve it, the
+    /// elastic (S-l1) form is solved instead, which is always feasible:
+    /// `+ penalty * sum(p + q)` with `J d - p + q = -c`, `p, q >= 0`.
+    /// Returns the step, the equality multipliers and each variable's bound
+    /// multiplier.
     fn subproblem(
         &self,
         y: &[f64],
         b: &[Vec<f64>],
         e: &Evaluation,
-        penalty: f64,
+        radius: f64,
+        iteration: usize,
+    ) -> Result<QpStep, MintimeError> {
+        match self.solve_qp(y, b, e, None, radius, iteration) {
+            Ok(step) => Ok(step),
+            Err(MintimeError::Solver { .. }) => {
+                self.solve_qp(y, b, e, Some(QP_PENALTY), radius, iteration)
+            }
+            Err(other) => Err(other),
+        }
+    }
+
+    /// One Clarabel solve of the QP subproblem, elastic when `penalty` is
+    /// given.
+    fn solve_qp(
+        &self,
+        y: &[f64],
+        b: &[Vec<f64>],
+        e: &Evaluation,
+        penalty: Option<f64>,
         radius: f64,
         iteration: usize,
     ) -> Result<QpStep, MintimeError> {
         let n = y.len();
         let m = e.constraints.len();
-        let width = n + 2 * m;
-        let p = dense_to_csc(
-            width,
-            width,
-            |r, c| {
-                if r <= c && c < n {
-                    b[r][c]
-                } else {
-                    0.0
+        let slacks = if penalty.is_some() { 2 * m } else { 0 };
+        let width = n + slacks;
+        // columns of P (upper triangle) and A, built column by column
+        let mut p_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); width];
+        for c in 0..n {
+            for r in 0..=c {
+                if b[r][c] != 0.0 {
+                    p_cols[c].push((r, b[r][c]));
                 }
-            },
-        );
+            }
+        }
         let mut q = e.gradient.clone();
-        q.resize(width, penalty);
-        let mut rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
+        q.resize(width, penalty.unwrap_or(0.0));
+        // rows: m equalities, n lower bounds, n upper bounds, the slacks
+        let rows = m + 2 * n + slacks;
+        let mut a_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); width];
+        let mut rhs = Vec::with_capacity(rows);
         for (k, (row, &c)) in e.jacobian.iter().zip(&e.constraints).enumerate() {
-            let mut entries: Vec<(usize, f64)> = row.iter().copied().enumerate().collect();
-            entries.push((n + k, -1.0));
-            entries.push((n + m + k, 1.0));
-            rows.push((entries, -c));
+            for (i, &v) in row.iter().enumerate() {
+                if v != 0.0 {
+                    a_cols[i].push((k, v));
+                }
+            }
+            if penalty.is_some() {
+                a_cols[n + k].push((k, -1.0));
+                a_cols[n + m + k].push((k, 1.0));
+            }
+            rhs.push(-c);
         }
         // lower bounds: -d <= y - max(lower, y - radius)
         for i in 0..n {
             let lo = self.lower[i].max(y[i] - radius);
-            rows.push((vec![(i, -1.0)], (y[i] - lo).max(0.0)));
+            a_cols[i].push((m + i, -1.0));
+            rhs.push((y[i] - lo).max(0.0));
         }
         // upper bounds: d <= min(upper, y + radius) - y
         for i in 0..n {
             let hi = self.upper[i].min(y[i] + radius);
-            rows.push((vec![(i, 1.0)], (hi - y[i]).max(0.0)));
+            a_cols[i].push((m + n + i, 1.0));
+            rhs.push((hi - y[i]).max(0.0));
         }
-        for k in 0..2 * m {
-            rows.push((vec![(n + k, -1.0)], 0.0));
+        for k in 0..slacks {
+            a_cols[n + k].push((m + 2 * n + k, -1.0));
+            rhs.push(0.0);
         }
-        let a = dense_to_csc(rows.len(), width, |r, c| {
-            rows[r]
-                .0
-                .iter()
-                .find(|(col, _)| *col == c)
-                .map_or(0.0, |(_, v)| *v)
-        });
-        let rhs: Vec<f64> = rows.iter().map(|r| r.1).collect();
+        let p = columns_to_csc(width, p_cols);
+        let a = columns_to_csc(rows, a_cols);
         let cones = [
             SupportedConeT::ZeroConeT(m),
-            SupportedConeT::NonnegativeConeT(rows.len() - m),
+            SupportedConeT::NonnegativeConeT(rows - m),
         ];
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
@@ -543,6 +600,26 @@ impl Problem<'_> {
 }
 
 impl Problem<'_> {
+    /// Multiplies every duration by the one factor that makes the final
+    /// position `S`: the position is homogeneous of degree `n` in the
+    /// durations (each `A_d` of degree `d`, each section duration of degree
+    /// 1), so the factor is `(S / position)^(1/n)`. The peaks and the cruise
+    /// velocity are left where they are.
+    fn stretch_to_distance(&self, mut y: Vec<f64>) -> Result<Vec<f64>, MintimeError> {
+        let e = self.evaluate(&y)?;
+        // the last constraint is (position - S) / S
+        let covered = 1.0 + e.constraints[e.constraints.len() - 1];
+        if covered > 0.0 && covered.is_finite() {
+            let factor = covered.powf(-1.0 / self.layout.order as f64);
+            for v in &mut y[..self.layout.durations()] {
+                *v *= factor;
+            }
+        }
+        Ok(y)
+    }
+}
+
+impl Problem<'_> {
     /// Damped minimal-norm Newton steps on `c(y) = 0` (variables on a lower
     /// bound held there), halving each step until `||c||_1` decreases. Returns
     /// the best point found; the SQP phase takes it from there.
@@ -642,28 +719,166 @@ impl Problem<'_> {
     }
 }
 
+impl Problem<'_> {
+    /// `y + alpha d`, clamped to the bounds.
+    fn step(&self, y: &[f64], d: &[f64], alpha: f64) -> Vec<f64> {
+        y.iter()
+            .zip(d)
+            .enumerate()
+            .map(|(i, (yi, di))| (yi + alpha * di).clamp(self.lower[i], self.upper[i]))
+            .collect()
+    }
+
+    /// The full step `full` corrected by the least-norm step back onto the
+    /// linearised constraints, `J d_c = -c(full)` with the current Jacobian
+    /// on the variables off their bounds; `None` when that is singular.
+    fn second_order_correction(
+        &self,
+        e: &Evaluation,
+        full: &[f64],
+        e_full: &Evaluation,
+    ) -> Result<Option<(Vec<f64>, Evaluation)>, MintimeError> {
+        let free: Vec<usize> = (0..full.len())
+            .filter(|&i| full[i] > self.lower[i] && full[i] < self.upper[i])
+            .collect();
+        let Some(dc) = least_norm_step(&e.jacobian, &e_full.constraints, &free, full.len()) else {
+            return Ok(None);
+        };
+        let trial = self.step(full, &dc, 1.0);
+        let et = self.evaluate(&trial)?;
+        Ok(Some((trial, et)))
+    }
+
+    /// The objective's own Hessian in the scaled variables (zero but for
+    /// eq. 24, whose Hessian is diagonal and constant).
+    fn objective_hessian(&self) -> Vec<Vec<f64>> {
+        let l = &self.layout;
+        let n = l.len();
+        let mut h = vec![vec![0.0; n]; n];
+        if let Objective::TimeEffort { weight } = self.objective {
+            for i in 0..n {
+                let curvature = if i < l.durations() {
+                    2.0
+                } else if l.peaks > 0 && (i == l.peak_up(0) || i == l.peak_down(0)) {
+                    2.0 * weight
+                } else {
+                    0.0
+                };
+                h[i][i] = curvature * self.scale[i] * self.scale[i] / self.objective_scale;
+            }
+        }
+        h
+    }
+
+    /// The QP model: the exact Hessian of the Lagrangian `f + lambda' c` in
+    /// the scaled variables (the constraints are curved in the durations
+    /// only), with the eigenvalues of its duration block raised to
+    /// [`CURVATURE_FLOOR`] times the largest magnitude so that the QP is
+    /// convex, as Clarabel requires.
+    fn model_hessian(&self, e: &Evaluation, lambda: &[f64]) -> Vec<Vec<f64>> {
+        let d = self.layout.durations();
+        let mut w = self.objective_hessian();
+        let mut block = vec![vec![0.0; d]; d];
+        for i in 0..d {
+            for j in 0..d {
+                block[i][j] = w[i][j]
+                    + e.curvature
+                        .iter()
+                        .zip(lambda)
+                        .map(|(h, l)| l * h[i][j])
+                        .sum::<f64>();
+            }
+        }
+        let (values, vectors) = symmetric_eigen(block);
+        let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let floor = CURVATURE_FLOOR * largest.max(MIN_CURVATURE_SCALE);
+        let raised: Vec<f64> = values.iter().map(|&v| v.max(floor)).collect();
+        for i in 0..d {
+            for j in 0..d {
+                w[i][j] = (0..d)
+                    .map(|k| vectors[i][k] * raised[k] * vectors[j][k])
+                    .sum();
+            }
+        }
+        w
+    }
+}
+
+/// Eigenvalues and eigenvectors (columns) of a symmetric matrix by cyclic
+/// Jacobi rotations.
+fn symmetric_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let n = a.len();
+    let mut v: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect();
+    for _sweep in 0..50 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
+        let diag: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
+        if off <= 1e-30 * diag.max(f64::MIN_POSITIVE) {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (akp, akq) = (a[k][p], a[k][q]);
+                    a[k][p] = c * akp - s * akq;
+                    a[k][q] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[p][k], a[q][k]);
+                    a[p][k] = c * apk - s * aqk;
+                    a[q][k] = s * apk + c * aqk;
+                }
+                for k in 0..n {
+                    let (vkp, vkq) = (v[k][p], v[k][q]);
+                    v[k][p] = c * vkp - s * vkq;
+                    v[k][q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| a[i][i]).collect(), v)
+}
+
 /// The least-norm Newton step on the variables `free` for `c + J d = 0`:
 /// `d_F = J_F' w` with `(J_F J_F') w = -c`; `None` when that is singular.
 fn minimal_norm_step(e: &Evaluation, free: &[usize], n: usize) -> Option<Vec<f64>> {
-    let m = e.constraints.len();
+    least_norm_step(&e.jacobian, &e.constraints, free, n)
+}
+
+/// The least-norm solution on the variables `free` of `c + J d = 0`.
+fn least_norm_step(
+    jacobian: &[Vec<f64>],
+    constraints: &[f64],
+    free: &[usize],
+    n: usize,
+) -> Option<Vec<f64>> {
+    let m = constraints.len();
     let mut normal: Vec<Vec<f64>> = (0..m)
         .map(|r| {
             (0..m)
-                .map(|c| {
-                    free.iter()
-                        .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
-                        .sum()
-                })
+                .map(|c| free.iter().map(|&i| jacobian[r][i] * jacobian[c][i]).sum())
                 .collect()
         })
         .collect();
-    let mut w: Vec<f64> = e.constraints.iter().map(|c| -c).collect();
+    let mut w: Vec<f64> = constraints.iter().map(|c| -c).collect();
     if !solve_dense(&mut normal, &mut w) {
         return None;
     }
     let mut d = vec![0.0; n];
     for &i in free {
-        d[i] = (0..m).map(|r| e.jacobian[r][i] * w[r]).sum();
+        d[i] = (0..m).map(|r| jacobian[r][i] * w[r]).sum();
     }
     Some(d)
 }
@@ -704,18 +919,17 @@ fn solve_dense(a: &mut [Vec<f64>], b: &mut [f64]) -> bool {
     true
 }
 
-fn dense_to_csc(rows: usize, cols: usize, at: impl Fn(usize, usize) -> f64) -> CscMatrix<f64> {
-    let mut colptr = Vec::with_capacity(cols + 1);
+/// A CSC matrix from its columns' `(row, value)` entries (rows ascending).
+fn columns_to_csc(rows: usize, columns: Vec<Vec<(usize, f64)>>) -> CscMatrix<f64> {
+    let mut colptr = Vec::with_capacity(columns.len() + 1);
     let mut rowval = Vec::new();
     let mut nzval = Vec::new();
     colptr.push(0);
-    for c in 0..cols {
-        for r in 0..rows {
-            let v = at(r, c);
-            if v != 0.0 {
-                rowval.push(r);
-                nzval.push(v);
-            }
+    let cols = columns.len();
+    for column in columns {
+        for (r, v) in column {
+            rowval.push(r);
+            nzval.push(v);
         }
         colptr.push(rowval.len());
     }
@@ -752,12 +966,16 @@ fn lagrangian_gradient(e: &Evaluation, lambda: &[f64]) -> Vec<f64> {
 /// is at most its cap, the speed-up section ends at `v_c`, the braking
 /// section at rest, the final position is `S`, durations are non-negative).
 ///
-/// Solved by SQP: each quadratic subproblem (a damped-BFGS model of the
-/// Lagrangian, the constraints linearised with the exact gradients of
-/// `waiter-scurve`) goes to Clarabel; steps are accepted by an l1 merit
-/// function with backtracking. The start is the paper's
-/// `x0 = [A1peak, A2peak, 0.1, ...]` (plus `v_c = V`). Every Clarabel status
-/// other than solved is an error.
+/// Solved by SQP: each quadratic subproblem (the Lagrangian's exact
+/// Hessian, convexified, and the constraints linearised, both from the
+/// closed-form quantities of `waiter-scurve`'s
+/// [`quantities_with_hessians`]) goes to Clarabel, in its elastic form when
+/// the linearisation is inconsistent; steps are accepted by an l1 merit
+/// function with a second-order correction and backtracking. The start is
+/// the paper's `x0 = [A1peak, A2peak, 0.1, ...]` (plus `v_c = V`), first
+/// with its durations stretched by one factor to cover `S`, then as printed,
+/// then restarts at fractions of the problem's time scale. Every Clarabel
+/// status other than solved (after the elastic retry) is an error.
 ///
 /// ```
 /// use waiter_mintime::{optimize, OptimizeSettings, Request};
@@ -787,16 +1005,26 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
         return Ok(s);
     }
     let problem = Problem::new(request, settings.objective);
-    // The paper's start first; then, if SQP does not converge from it,
-    // starts whose durations are fractions of the problem's time scale
-    // (the paper's 0.1 s does not scale to every move).
-    let time_scale = problem.scale[0];
-    let mut starts = vec![settings.initial_duration];
-    starts.extend(RESTART_FRACTIONS.iter().map(|f| f * time_scale));
+    // The paper's start first, its durations stretched by one factor to
+    // cover S (a high-order profile of 0.1 s holds is far off), then as
+    // printed; then, if SQP does not converge from those, starts whose
+    // durations are fractions of the problem's time scale.
+    let time_scale = problem.time;
+    let mut starts = vec![
+        (settings.initial_duration, true),
+        (settings.initial_duration, false),
+    ];
+    starts.extend(RESTART_FRACTIONS.iter().map(|f| (f * time_scale, false)));
     let mut iterations = 0;
     let mut last_error = None;
-    for initial_duration in starts {
-        match solve_from(&problem, settings, initial_duration, &mut iterations) {
+    for (initial_duration, stretch) in starts {
+        match solve_from(
+            &problem,
+            settings,
+            initial_duration,
+            stretch,
+            &mut iterations,
+        ) {
             Ok(solution) => return Ok(solution),
             Err(e @ (MintimeError::NotConverged { .. } | MintimeError::Solver { .. })) => {
                 last_error = Some(e)
@@ -815,13 +1043,15 @@ pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Soluti
 /// used as the initial durations of the restarts of [`optimize`].
 const RESTART_FRACTIONS: [f64; 3] = [0.15, 0.05, 0.5];
 
-/// SQP from the start whose free durations are all `initial_duration`, the
-/// peaks at their caps and the cruise velocity at `V`; `iterations` counts
-/// the iterations of every start so far.
+/// SQP from the start whose free durations are all `initial_duration`
+/// (stretched by one common factor to cover `S` when `stretch`), the peaks
+/// at their caps and the cruise velocity at `V`; `iterations` counts the
+/// iterations of every start so far.
 fn solve_from(
     problem: &Problem<'_>,
     settings: &OptimizeSettings,
     initial_duration: f64,
+    stretch: bool,
     iterations: &mut usize,
 ) -> Result<Solution, MintimeError> {
     let request = problem.request;
@@ -836,34 +1066,25 @@ fn solve_from(
     z0[layout.velocity()] = request.velocity;
     let mut y: Vec<f64> = z0.iter().zip(&problem.scale).map(|(a, b)| a / b).collect();
 
-    // The BFGS model starts from the objective's own (diagonal) Hessian where
-    // it has one (eq. 24 is quadratic), plus the identity.
-    let mut b: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-        .collect();
-    if let Objective::TimeEffort { weight } = settings.objective {
-        let d = layout.durations();
-        for i in 0..n {
-            let curvature = if i < d {
-                2.0
-            } else if layout.peaks > 0 && (i == layout.peak_up(0) || i == layout.peak_down(0)) {
-                2.0 * weight
-            } else {
-                0.0
-            };
-            b[i][i] += curvature * problem.scale[i] * problem.scale[i] / problem.objective_scale;
-        }
-    }
     // Phase 1: from the paper's start, damped minimal-norm Newton steps on
-    // the constraints alone (position is cubic in the durations, so the
-    // linearisation at 0.1 s is poor); phase 2: SQP from there.
+    // the constraints alone (the position is a degree-n polynomial in the
+    // durations, so the linearisation at 0.1 s is poor); phase 2: SQP.
+    if stretch {
+        y = problem.stretch_to_distance(y)?;
+    }
     y = problem.restore(y)?;
     let mut penalty: f64 = 1.0;
     let mut e = problem.evaluate(&y)?;
     let mut last_step = f64::INFINITY;
+    // The first model is the objective's own Hessian plus the identity; then
+    // the Lagrangian's exact Hessian at the last QP's multipliers.
+    let mut b = problem.objective_hessian();
+    for (i, row) in b.iter_mut().enumerate() {
+        row[i] += 1.0;
+    }
+    let mut radius = QP_RADIUS;
     for iteration in 1..=settings.max_iterations {
-        let (d, lambda, bound_duals) =
-            problem.subproblem(&y, &b, &e, QP_PENALTY, QP_RADIUS, iteration)?;
+        let (d, lambda, bound_duals) = problem.subproblem(&y, &b, &e, radius, iteration)?;
         last_step = max_abs(&d);
         let violation = max_abs(&e.constraints);
         if violation <= POLISH_VIOLATION && last_step <= POLISH_STEP {
@@ -891,6 +1112,12 @@ fn solve_from(
             }
         }
         if violation <= settings.constraint_tolerance && last_step <= settings.step_tolerance {
+            if radius < CONVERGED_RADIUS {
+                // the step is small because the trust box is, not because
+                // the iterate converged: widen the box and solve again
+                radius = QP_RADIUS;
+                continue;
+            }
             // Converged without the active-set polish: Newton on the
             // equalities from here (bounds held where touched) removes the
             // last digits of constraint violation when it can.
@@ -906,46 +1133,36 @@ fn solve_from(
         let merit = |ev: &Evaluation| ev.objective + penalty * l1(&ev.constraints);
         let phi = merit(&e);
         let slope = dot(&e.gradient, &d) - penalty * l1(&e.constraints);
-        let mut alpha = 1.0;
-        let (y_new, e_new) = loop {
-            let trial: Vec<f64> = y
-                .iter()
-                .zip(&d)
-                .enumerate()
-                .map(|(i, (yi, di))| (yi + alpha * di).clamp(problem.lower[i], problem.upper[i]))
-                .collect();
-            let et = problem.evaluate(&trial)?;
-            if merit(&et) <= phi + ARMIJO * alpha * slope.min(0.0) || alpha < MIN_STEP {
-                break (trial, et);
+        let sufficient =
+            |ev: &Evaluation, alpha: f64| merit(ev) <= phi + ARMIJO * alpha * slope.min(0.0);
+        let full = problem.step(&y, &d, 1.0);
+        let e_full = problem.evaluate(&full)?;
+        let (y_new, e_new, alpha) = if sufficient(&e_full, 1.0) {
+            (full, e_full, 1.0)
+        } else if let Some((yc, ec)) = problem.second_order_correction(&e, &full, &e_full)? {
+            // the full step with the second-order correction (against the
+            // Maratos effect: the constraints' curvature can make the merit
+            // function reject a good step)
+            if sufficient(&ec, 1.0) {
+                (yc, ec, 1.0)
+            } else {
+                backtrack(problem, &y, &d, &sufficient)?
             }
-            alpha *= 0.5;
+        } else {
+            backtrack(problem, &y, &d, &sufficient)?
         };
-        // damped BFGS (Powell) on the Lagrangian's smooth part
-        let s: Vec<f64> = y_new.iter().zip(&y).map(|(a, b)| a - b).collect();
-        let grad_new = lagrangian_gradient(&e_new, &lambda);
-        let grad_old = lagrangian_gradient(&e, &lambda);
-        let mut r: Vec<f64> = grad_new.iter().zip(&grad_old).map(|(a, b)| a - b).collect();
-        let bs: Vec<f64> = b.iter().map(|row| dot(row, &s)).collect();
-        let sbs = dot(&s, &bs);
-        if sbs > 1e-300 {
-            let sr = dot(&s, &r);
-            if sr < 0.2 * sbs {
-                let theta = 0.8 * sbs / (sbs - sr);
-                for (ri, bsi) in r.iter_mut().zip(&bs) {
-                    *ri = theta * *ri + (1.0 - theta) * bsi;
-                }
-            }
-            let sr = dot(&s, &r);
-            if sr > 1e-300 {
-                for i in 0..n {
-                    for j in 0..n {
-                        b[i][j] += r[i] * r[j] / sr - bs[i] * bs[j] / sbs;
-                    }
-                }
-            }
+        // The trust box follows the steps the merit function accepts: a
+        // clipped (near-zero) curvature sends the QP step to the box's edge,
+        // and a box fixed at QP_RADIUS had the line search cut such steps
+        // by 2^-10 at every iteration.
+        if alpha < 1.0 {
+            radius = (2.0 * alpha * last_step).clamp(MIN_RADIUS, QP_RADIUS);
+        } else if last_step >= 0.5 * radius {
+            radius = (2.0 * radius).min(QP_RADIUS);
         }
         y = y_new;
         e = e_new;
+        b = problem.model_hessian(&e, &lambda);
     }
     *iterations += settings.max_iterations;
     Err(MintimeError::NotConverged {
@@ -953,6 +1170,25 @@ fn solve_from(
         violation: max_abs(&e.constraints),
         step: last_step,
     })
+}
+
+/// Halves the step until the merit function decreases sufficiently (or the
+/// step is below [`MIN_STEP`], when it is taken anyway).
+fn backtrack(
+    problem: &Problem<'_>,
+    y: &[f64],
+    d: &[f64],
+    sufficient: &dyn Fn(&Evaluation, f64) -> bool,
+) -> Result<(Vec<f64>, Evaluation, f64), MintimeError> {
+    let mut alpha = 0.5;
+    loop {
+        let trial = problem.step(y, d, alpha);
+        let et = problem.evaluate(&trial)?;
+        if sufficient(&et, alpha) || alpha < MIN_STEP {
+            return Ok((trial, et, alpha));
+        }
+        alpha *= 0.5;
+    }
 }
 
 fn finish(
@@ -987,4 +1223,103 @@ fn finish(
     solution.iterations = Some(iterations);
     solution.constraint_violation = Some(violation);
     Ok(solution)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Jacobi rotations: `A = V diag(values) V'` with `V` orthonormal.
+    #[test]
+    fn symmetric_eigen_reconstructs_the_matrix() {
+        let n = 9;
+        let a: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        let (i, j) = (i.min(j) as f64, i.max(j) as f64);
+                        (1.0 + i * 0.7 - j * 0.3).sin() * 10f64.powf(i - 4.0)
+                    })
+                    .collect()
+            })
+            .collect();
+        let (values, v) = symmetric_eigen(a.clone());
+        let scale = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for i in 0..n {
+            for j in 0..n {
+                let back: f64 = (0..n).map(|k| v[i][k] * values[k] * v[j][k]).sum();
+                assert!((back - a[i][j]).abs() <= 1e-12 * scale, "A[{i}][{j}]");
+                let dot: f64 = (0..n).map(|k| v[k][i] * v[k][j]).sum();
+                let identity = if i == j { 1.0 } else { 0.0 };
+                assert!((dot - identity).abs() <= 1e-12, "V'V[{i}][{j}]");
+            }
+        }
+        // indefinite: the test matrix has eigenvalues of both signs
+        assert!(values.iter().any(|&x| x < 0.0) && values.iter().any(|&x| x > 0.0));
+    }
+
+    /// The QP model is the Lagrangian's Hessian where that is convex and is
+    /// positive semidefinite always.
+    #[test]
+    fn model_hessian_is_the_convexified_lagrangian_hessian() {
+        let request = Request {
+            order: 5,
+            distance: 0.4,
+            velocity: 0.3,
+            layers: vec![
+                crate::LayerCaps {
+                    speed_up: 0.7,
+                    braking: 0.4,
+                },
+                crate::LayerCaps {
+                    speed_up: 9.0,
+                    braking: 9.0,
+                },
+                crate::LayerCaps {
+                    speed_up: 200.0,
+                    braking: 200.0,
+                },
+            ],
+            top: 5000.0,
+        };
+        let problem = Problem::new(&request, Objective::TotalDuration);
+        let n = problem.layout.len();
+        let y: Vec<f64> = (0..n).map(|i| 0.2 + 0.05 * i as f64).collect();
+        let e = problem.evaluate(&y).unwrap();
+        let d = problem.layout.durations();
+        for lambda in [
+            vec![1.0; e.constraints.len()],
+            vec![-1.0; e.constraints.len()],
+        ] {
+            let w = problem.model_hessian(&e, &lambda);
+            let block: Vec<Vec<f64>> = (0..d).map(|i| w[i][..d].to_vec()).collect();
+            let (values, _) = symmetric_eigen(block);
+            let largest = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(values.iter().all(|&v| v >= -1e-12 * largest), "{values:?}");
+            // the exact Hessian, where it is positive definite, is kept
+            let mut exact = vec![vec![0.0; d]; d];
+            for i in 0..d {
+                for j in 0..d {
+                    exact[i][j] = e
+                        .curvature
+                        .iter()
+                        .zip(&lambda)
+                        .map(|(h, l)| l * h[i][j])
+                        .sum();
+                }
+            }
+            let (exact_values, _) = symmetric_eigen(exact.clone());
+            if exact_values.iter().all(|&v| v > CURVATURE_FLOOR * largest) {
+                for i in 0..d {
+                    for j in 0..d {
+                        assert!((w[i][j] - exact[i][j]).abs() <= 1e-10 * largest);
+                    }
+                }
+            }
+            // peaks and the cruise velocity enter the constraints linearly
+            for i in d..n {
+                assert!(w[i].iter().all(|&x| x == 0.0));
+            }
+        }
+    }
 }

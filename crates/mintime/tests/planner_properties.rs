@@ -142,8 +142,9 @@ fn divide_and_concur_properties_or_a_typed_infeasibility() {
 
 /// `optimize` is a local method: on these random problems it converges
 /// (from the paper's start or a restart) on at least this fraction, and every
-/// profile it returns has all the properties and the minimum duration.
-const OPTIMIZE_CONVERGENCE: f64 = 0.95;
+/// profile it returns has all the properties and the minimum duration. (A
+/// sweep of 2,000 such problems with two seeds left 1 unconverged.)
+const OPTIMIZE_CONVERGENCE: f64 = 0.99;
 
 #[test]
 fn optimize_properties_and_agreement_with_minimum_time() {
@@ -176,10 +177,10 @@ fn optimize_properties_and_agreement_with_minimum_time() {
     assert!(rate >= OPTIMIZE_CONVERGENCE, "converged on {rate}");
 }
 
-/// Orders 4 and 5: caps of each layer drawn around a consistent scale.
+/// Orders 4 to 6: caps of each layer drawn around a consistent scale.
 fn higher_order() -> impl Strategy<Value = Request> {
     (
-        4usize..=5,
+        4usize..=6,
         log_uniform(0.05, 5.0),
         log_uniform(0.1, 2.0),
         log_uniform(0.5, 5.0),
@@ -208,7 +209,7 @@ fn higher_order() -> impl Strategy<Value = Request> {
 #[test]
 fn higher_orders_minimum_time_and_optimize_agree() {
     let failures = std::cell::Cell::new(0u32);
-    let cases = 24;
+    let cases = 48;
     runner(34, cases)
         .run(&higher_order(), |request| {
             let exact = minimum_time(&request).unwrap();
@@ -234,12 +235,12 @@ fn higher_orders_minimum_time_and_optimize_agree() {
         .unwrap();
     let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
     println!(
-        "optimize (orders 4-5) converged on {:.1}% of {cases} problems",
+        "optimize (orders 4-6) converged on {:.1}% of {cases} problems",
         100.0 * rate
     );
     assert!(rate >= HIGHER_ORDER_CONVERGENCE, "converged on {rate}");
 }
 
-/// The same for orders 4 and 5, where SQP stalls more often next to
-/// degenerate vertices.
-const HIGHER_ORDER_CONVERGENCE: f64 = 0.75;
+/// The same for orders 4 to 6 (a sweep of 1,800 such problems with two
+/// seeds left 1 unconverged).
+const HIGHER_ORDER_CONVERGENCE: f64 = 0.97;
