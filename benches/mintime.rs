@@ -42,6 +42,20 @@ fn time_all(mut f: impl FnMut()) -> Duration {
     start.elapsed()
 }
 
+/// `median(time of a) / median(time of b)` over `rounds` interleaved runs:
+/// interleaving keeps clock-frequency drift out of the ratio, the median
+/// keeps one preempted run out of it.
+fn median_ratio(mut a: impl FnMut(), mut b: impl FnMut(), rounds: usize) -> f64 {
+    let (mut ta, mut tb) = (Vec::with_capacity(rounds), Vec::with_capacity(rounds));
+    for _ in 0..rounds {
+        ta.push(time_all(&mut a));
+        tb.push(time_all(&mut b));
+    }
+    ta.sort();
+    tb.sort();
+    ta[rounds / 2].as_secs_f64() / tb[rounds / 2].as_secs_f64()
+}
+
 fn bench_mintime(c: &mut Criterion) {
     let problems = problems();
     let requests: Vec<Request> = problems
@@ -82,15 +96,12 @@ fn bench_mintime(c: &mut Criterion) {
     group.bench_function("waiter minimum_time (full SCurve)", |b| b.iter(ours_all));
     group.bench_function("rsruckig calculate", |b| b.iter(&mut ruckig_all));
     group.finish();
-    // the ratio, from one longer side-by-side measurement in this run
-    let rounds = 20;
-    let ours: Duration = (0..rounds).map(|_| time_all(ours_all)).sum();
-    let theirs: Duration = (0..rounds).map(|_| time_all(&mut ruckig_all)).sum();
-    let fast: Duration = (0..rounds).map(|_| time_all(fast_all)).sum();
+    // the ratios, from interleaved side-by-side measurements in this run
+    let rounds = 51;
+    let fast = median_ratio(fast_all, &mut ruckig_all, rounds);
+    let ours = median_ratio(ours_all, &mut ruckig_all, rounds);
     println!(
-        "ratio JerkLimited::minimum_time / rsruckig = {:.3} (target <= 0.2); minimum_time with its full SCurve / rsruckig = {:.3}",
-        fast.as_secs_f64() / theirs.as_secs_f64(),
-        ours.as_secs_f64() / theirs.as_secs_f64()
+        "ratio JerkLimited::minimum_time / rsruckig = {fast:.3} (target <= 0.2); minimum_time with its full SCurve / rsruckig = {ours:.3}"
     );
 
     // The official ruckig (C++ through cxx) on symmetric problems: it has no
@@ -128,11 +139,9 @@ fn bench_mintime(c: &mut Criterion) {
     });
     group.bench_function("ruckig (official) calculate", |b| b.iter(&mut official_all));
     group.finish();
-    let ours_sym: Duration = (0..rounds).map(|_| time_all(symmetric_fast)).sum();
-    let theirs_sym: Duration = (0..rounds).map(|_| time_all(&mut official_all)).sum();
+    let symmetric_ratio = median_ratio(symmetric_fast, &mut official_all, rounds);
     println!(
-        "ratio JerkLimited::minimum_time / official ruckig (symmetric) = {:.3}",
-        ours_sym.as_secs_f64() / theirs_sym.as_secs_f64()
+        "ratio JerkLimited::minimum_time / official ruckig (symmetric) = {symmetric_ratio:.3}"
     );
 
     let table_v = Request::jerk_limited(0.4, 0.3, 0.7, 0.4, 9.0);

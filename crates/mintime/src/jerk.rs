@@ -10,6 +10,9 @@ use crate::request::{segment_name, LayerCaps, Method, Reached, Request, Solution
 /// Newton iterations allowed to the one quartic of [`JerkLimited::minimum_time`]
 /// (a monotone convex function: it converges from above in a handful).
 const QUARTIC_ITERATIONS: usize = 60;
+/// A Newton step on the quartic at most this fraction of the root ends the
+/// iteration: the next step would be below its square, ~1e-16.
+const QUARTIC_CONVERGED: f64 = 1e-8;
 
 /// A rest-to-rest jerk-limited profile: seven segments, jerk `+J, 0, -J, 0,
 /// -J, 0, +J`, stored as the state at each segment's start. `Copy`, no heap.
@@ -150,7 +153,8 @@ impl JerkLimited {
             let (v_small, v_large) = (small * small / jerk, large * large / jerk);
             let v = if distance <= total(v_small.min(velocity)) {
                 // neither capped: 2 v^1.5 / sqrt(J) = S
-                (distance * jerk.sqrt() / 2.0).powf(2.0 / 3.0)
+                let root = (distance * jerk.sqrt() / 2.0).cbrt();
+                root * root
             } else if v_large < velocity && total(v_large) <= distance {
                 // both capped: v^2 (1/A1 + 1/A2) / 2 + v (A1 + A2) / (2 J) = S
                 let qa = 0.5 * (1.0 / accel + 1.0 / decel);
@@ -162,15 +166,26 @@ impl JerkLimited {
                 let (c4, c3, c2) = (0.5 / small, 1.0 / jerk.sqrt(), 0.5 * small / jerk);
                 let f = |w: f64| ((c4 * w + c3) * w + c2) * w * w - distance;
                 let df = |w: f64| ((4.0 * c4 * w + 3.0 * c3) * w + 2.0 * c2) * w;
-                let mut w = v_large.min(velocity).sqrt();
+                // Every term is positive, so the root is below both
+                // sqrt(min(A_large^2 / J, V)) and (S / c4)^(1/4): Newton
+                // from the smaller descends monotonically (f is convex).
+                let mut w = v_large
+                    .min(velocity)
+                    .sqrt()
+                    .min((distance / c4).sqrt().sqrt());
                 for _ in 0..QUARTIC_ITERATIONS {
                     let step = f(w) / df(w);
                     let next = w - step;
-                    // Stop when Newton no longer moves down (or NaN).
+                    // Stop when Newton no longer moves down (or NaN)...
                     if next.is_nan() || next >= w {
                         break;
                     }
                     w = next;
+                    // ... or after a step this small: convergence is
+                    // quadratic, so the error left is ~1e-16 of w.
+                    if step <= QUARTIC_CONVERGED * w {
+                        break;
+                    }
                 }
                 w * w
             };
