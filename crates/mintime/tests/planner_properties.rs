@@ -38,9 +38,8 @@ fn jerk_limited() -> impl Strategy<Value = Request> {
 }
 
 /// Checks every property of a planned profile against its request: ends at
-/// rest and at `S` to `tolerance` (relative to each layer's cap and to `S`).
-/// 1e-12 for minimum_time and divide-and-concur; optimize's results are
-/// feasible to its constraint tolerance, 1e-10 (most are polished to ~1e-15).
+/// rest and at `S` to `tolerance` (relative to each layer's cap and to `S`),
+/// caps respected, every layer below the top continuous at every knot.
 fn check_within(
     request: &Request,
     solution: &Solution,
@@ -86,12 +85,30 @@ fn check_within(
     Ok(())
 }
 
-fn check(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
-    check_within(request, solution, 1e-12)
+/// Rest-to-rest and final position hold to 1e-12 of the caps and `S`...
+const REST_TOLERANCE: f64 = 1e-12;
+/// ... except that an order-6 profile integrated over its 63 segments (eq. 17)
+/// rounds to a few 1e-12 of the velocity cap (the closed-form quantities the
+/// planners solve agree to ~1e-15).
+const REST_TOLERANCE_ORDER_6: f64 = 1e-11;
+
+fn rest_tolerance(order: usize) -> f64 {
+    if order >= 6 {
+        REST_TOLERANCE_ORDER_6
+    } else {
+        REST_TOLERANCE
+    }
 }
 
+fn check(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
+    check_within(request, solution, rest_tolerance(request.order))
+}
+
+/// `optimize`'s results: polished onto the constraints, they meet the same
+/// tolerance as the exact planners (its own acceptance threshold is
+/// `CONSTRAINT_TOLERANCE`, 1e-10, but no result of these seeds needs it).
 fn check_optimized(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
-    check_within(request, solution, waiter_mintime::CONSTRAINT_TOLERANCE)
+    check_within(request, solution, rest_tolerance(request.order))
 }
 
 fn cap_of(request: &Request, layer: usize) -> f64 {
