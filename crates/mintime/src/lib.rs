@@ -45,8 +45,9 @@
 //! - [`minimum_time`] is the optimum *of that family*; for `n = 3` the family
 //!   contains the true jerk-limited optimum, for `n >= 4` the unrestricted
 //!   optimum may be asymmetric within a section.
-//! - [`optimize`] is a local method: it converges to the optimum from the
-//!   paper's start on the tested inputs, not provably on all.
+//! - [`optimize`] is a local method: it converges to the optimum on the
+//!   paper's inputs and on all but ~1 in 2,500 random ones (see
+//!   `examples/optimize_sweep.rs`), not provably on all.
 #![warn(missing_docs)]
 
 mod divide;

@@ -26,6 +26,10 @@
 //!   reached in each section and the total duration, each with its exact
 //!   gradient with respect to the free durations and the top magnitude, by
 //!   running the same construction on [`Dual`] numbers.
+//! - [`quantities_with_hessians`]: the same quantities of a mirrored profile
+//!   in closed form (the block recursion of the paper's pulse pattern,
+//!   eq. 7), with exact gradients and Hessians, for Newton-type optimizers
+//!   (eq. 22).
 //!
 //! Units are SI: seconds for durations, metres (or radians) for position.
 //!
@@ -50,7 +54,10 @@
 //! - Profiles start from rest at position 0; start and end states other than
 //!   rest are not represented.
 //! - Gradients are provided for mirrored profiles (the paper's free
-//!   durations), not for arbitrary per-segment durations.
+//!   durations), not for arbitrary per-segment durations; Hessians only with
+//!   respect to the durations (not the top magnitude).
+//! - Integrating an order-6 or -7 profile over its 63-127 segments rounds its
+//!   final velocity to a few 1e-12 of the peak, not 1e-15.
 //! - Real roots of even multiplicity are reported only where a polynomial is
 //!   exactly zero; extrema are unaffected (they are sign changes of the slope).
 #![warn(missing_docs)]

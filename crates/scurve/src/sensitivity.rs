@@ -110,6 +110,11 @@ impl ConstraintQuantities {
 /// magnitude `top` and free durations `free`, with exact gradients with
 /// respect to every free duration and the top magnitude.
 ///
+/// Where a section's innermost hold is 0, all its peaks are 0 and their
+/// gradients here are 0: the largest magnitude has no derivative there.
+/// [`crate::quantities_with_hessians`] gives the one-sided derivative (and
+/// Hessians) in closed form.
+///
 /// ```
 /// use waiter_scurve::{constraint_quantities, FreeDurations, Variable};
 /// let free = FreeDurations { speed_up: vec![0.1, 0.5], cruise: 0.2, braking: vec![0.05, 0.9] };
