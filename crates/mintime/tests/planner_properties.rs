@@ -85,30 +85,18 @@ fn check_within(
     Ok(())
 }
 
-/// Rest-to-rest and final position hold to 1e-12 of the caps and `S`...
+/// Rest-to-rest and final position hold to this fraction of the caps and `S`.
 const REST_TOLERANCE: f64 = 1e-12;
-/// ... except that an order-6 profile integrated over its 63 segments (eq. 17)
-/// rounds to a few 1e-12 of the velocity cap (the closed-form quantities the
-/// planners solve agree to ~1e-15).
-const REST_TOLERANCE_ORDER_6: f64 = 1e-11;
-
-fn rest_tolerance(order: usize) -> f64 {
-    if order >= 6 {
-        REST_TOLERANCE_ORDER_6
-    } else {
-        REST_TOLERANCE
-    }
-}
 
 fn check(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
-    check_within(request, solution, rest_tolerance(request.order))
+    check_within(request, solution, REST_TOLERANCE)
 }
 
 /// `optimize`'s results: polished onto the constraints, they meet the same
 /// tolerance as the exact planners (its own acceptance threshold is
 /// `CONSTRAINT_TOLERANCE`, 1e-10, but no result of these seeds needs it).
 fn check_optimized(request: &Request, solution: &Solution) -> Result<(), TestCaseError> {
-    check_within(request, solution, rest_tolerance(request.order))
+    check_within(request, solution, REST_TOLERANCE)
 }
 
 fn cap_of(request: &Request, layer: usize) -> f64 {
@@ -194,10 +182,10 @@ fn optimize_properties_and_agreement_with_minimum_time() {
     assert!(rate >= OPTIMIZE_CONVERGENCE, "converged on {rate}");
 }
 
-/// Orders 4 to 6: caps of each layer drawn around a consistent scale.
+/// Orders 4 to 7: caps of each layer drawn around a consistent scale.
 fn higher_order() -> impl Strategy<Value = Request> {
     (
-        4usize..=6,
+        4usize..=7,
         log_uniform(0.05, 5.0),
         log_uniform(0.1, 2.0),
         log_uniform(0.5, 5.0),
@@ -252,12 +240,12 @@ fn higher_orders_minimum_time_and_optimize_agree() {
         .unwrap();
     let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
     println!(
-        "optimize (orders 4-6) converged on {:.1}% of {cases} problems",
+        "optimize (orders 4-7) converged on {:.1}% of {cases} problems",
         100.0 * rate
     );
     assert!(rate >= HIGHER_ORDER_CONVERGENCE, "converged on {rate}");
 }
 
-/// The same for orders 4 to 6 (a sweep of 1,800 such problems with two
-/// seeds left 1 unconverged).
+/// The same for orders 4 to 7 (a sweep of 2,400 such problems with two
+/// seeds left 1 unconverged, at order 6).
 const HIGHER_ORDER_CONVERGENCE: f64 = 0.97;

@@ -56,8 +56,6 @@
 //! - Gradients are provided for mirrored profiles (the paper's free
 //!   durations), not for arbitrary per-segment durations; Hessians only with
 //!   respect to the durations (not the top magnitude).
-//! - Integrating an order-6 or -7 profile over its 63-127 segments rounds its
-//!   final velocity to a few 1e-12 of the peak, not 1e-15.
 //! - Real roots of even multiplicity are reported only where a polynomial is
 //!   exactly zero; extrema are unaffected (they are sign changes of the slope).
 #![warn(missing_docs)]

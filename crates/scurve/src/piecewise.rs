@@ -161,9 +161,19 @@ impl<T: Scalar> PiecewisePolynomial<T> {
     /// the previous segment's end value (eq. 17), so it is continuous at
     /// every knot.
     pub fn antiderivative(&self, start: T) -> Self {
+        self.antiderivative_resetting(start, None)
+    }
+
+    /// [`Self::antiderivative`], but segment `reset` (if any) starts from 0
+    /// instead of the previous segment's end value: for a construction that
+    /// knows the integral is exactly 0 there and must not carry rounding.
+    pub(crate) fn antiderivative_resetting(&self, start: T, reset: Option<usize>) -> Self {
         let mut pieces = Vec::with_capacity(self.pieces.len());
         let mut constant = start;
         for (k, p) in self.pieces.iter().enumerate() {
+            if Some(k) == reset {
+                constant = T::zero();
+            }
             let q = p.antiderivative(constant);
             constant = q.eval(self.segment_length(k));
             pieces.push(q);

@@ -169,12 +169,28 @@ pub(crate) fn build_layers<T: Scalar>(
         durations.to_vec(),
         pieces,
     )];
-    for _ in 0..order {
-        let below = layers[layers.len() - 1].antiderivative(T::zero());
+    let cruise = cruise_segment(order);
+    for built in 1..=order {
+        // the layer `order - built`; layers 2..n-1 restart from exactly 0 at
+        // the cruise (see `cruise_segment`)
+        let reset = (order - built >= 2).then_some(cruise).flatten();
+        let below = layers[layers.len() - 1].antiderivative_resetting(T::zero(), reset);
         layers.push(below);
     }
     layers.reverse();
     layers
+}
+
+/// The cruise segment of an order-`order` profile (`None` for order 1).
+///
+/// The speed-up section returns every layer `2..n-1` to zero exactly (the
+/// block recursion: `block(d)` returns every layer above `n - d` to zero),
+/// so at the start of the cruise those layers are exactly 0. Integration
+/// leaves a rounding residue there that the cruise's `t^k / k!` would
+/// amplify (a 10 s cruise turned 1e-16 of snap into 1e-12 of the final
+/// velocity at order 6); both constructions restart those layers from 0.
+fn cruise_segment(order: usize) -> Option<usize> {
+    (order >= 2).then(|| (1usize << (order - 1)) - 1)
 }
 
 /// The sign of the top layer on segment `k` of an order-`order` profile
@@ -210,7 +226,13 @@ fn build_tables(order: usize, top: f64, durations: &[f64]) -> (Vec<f64>, Vec<Seg
     }
     let mut tables = Vec::with_capacity(durations.len());
     let mut ends = [0.0; MAX_LAYERS];
+    let cruise = cruise_segment(order);
     for (k, &length) in durations.iter().enumerate() {
+        if Some(k) == cruise {
+            for end in ends.iter_mut().take(order).skip(2) {
+                *end = 0.0;
+            }
+        }
         let mut table = [[0.0; MAX_LAYERS]; MAX_LAYERS];
         table[order][0] = top * top_sign(order, k);
         for j in (0..order).rev() {
@@ -551,6 +573,42 @@ mod tests {
             let generic = build_layers(order, 3.7, &durations);
             for (k, layer) in generic.iter().enumerate() {
                 assert_eq!(&p.layer(k).unwrap(), layer, "order {order} layer {k}");
+            }
+        }
+    }
+
+    /// Layers 2..n-1 are exactly 0 through the cruise, so a long cruise does
+    /// not amplify the speed-up section's rounding into the final state.
+    #[test]
+    fn long_cruise_keeps_the_higher_layers_at_zero() {
+        for order in 3..=MAX_ORDER {
+            let m = section_free_count(order);
+            let free = FreeDurations {
+                speed_up: (0..m).map(|s| 0.043 + 0.011 * s as f64).collect(),
+                cruise: 27.08,
+                braking: (0..m).map(|s| 0.031 + 0.007 * s as f64).collect(),
+            };
+            let mut braking = free.braking.clone();
+            // the braking section removes exactly the cruise velocity when
+            // it mirrors the speed-up section
+            braking.copy_from_slice(&free.speed_up);
+            let free = FreeDurations { braking, ..free };
+            let p = SCurve::from_free_durations(order, 3873.3, &free).unwrap();
+            let cruise = Section::Cruise.segments(order).start;
+            let mid = 0.5 * (p.knots()[cruise] + p.knots()[cruise + 1]);
+            let state = p.state_at(mid);
+            for k in 2..order {
+                assert_eq!(state.layer(k), 0.0, "order {order} layer {k}");
+            }
+            let v = p.peak(1, Section::SpeedUp).unwrap();
+            let end = p.final_state();
+            for k in 1..order {
+                let scale = p.peak(k, Section::SpeedUp).unwrap();
+                assert!(
+                    end.layer(k).abs() <= 1e-13 * scale,
+                    "order {order} layer {k} ends at {} (peak {scale}, v {v})",
+                    end.layer(k)
+                );
             }
         }
     }
