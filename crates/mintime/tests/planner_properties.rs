@@ -5,8 +5,8 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use waiter_mintime::{
-    divide_and_concur, minimum_time, optimize, LayerCaps, MintimeError, OptimizeSettings, Request,
-    Solution,
+    divide_and_concur, minimum_time, optimize, LayerCaps, MintimeError, Objective,
+    OptimizeSettings, Request, Solution,
 };
 use waiter_scurve::Section;
 
@@ -249,3 +249,53 @@ fn higher_orders_minimum_time_and_optimize_agree() {
 /// The same for orders 4 to 7 (a sweep of 2,400 such problems with two
 /// seeds left 1 unconverged, at order 6).
 const HIGHER_ORDER_CONVERGENCE: f64 = 0.97;
+
+/// The sum eq. 23 minimises: every distinct free interval once.
+fn distinct_intervals(s: &Solution) -> f64 {
+    s.free.speed_up.iter().sum::<f64>() + s.free.cruise + s.free.braking.iter().sum::<f64>()
+}
+
+/// Eq. 23 as printed (the distinct intervals): optimize's profile has all the
+/// properties, a distinct-interval sum no larger than the minimum-time
+/// profile's, and a total duration no shorter (both optima over the same
+/// feasible set). For n = 3 the two optima coincide on every case here: a
+/// section's distinct sum `v / (J T01)` and duration `T01 + v / (J T01)`
+/// both want the longest rise the cap and `T12 >= 0` allow.
+#[test]
+fn optimize_distinct_intervals_objective() {
+    let failures = std::cell::Cell::new(0u32);
+    let cases = 64;
+    let settings = OptimizeSettings {
+        objective: Objective::DistinctIntervals,
+        ..OptimizeSettings::default()
+    };
+    runner(35, cases)
+        .run(&jerk_limited(), |request| {
+            match optimize(&request, &settings) {
+                Ok(s) => {
+                    check_optimized(&request, &s)?;
+                    let exact = minimum_time(&request).unwrap();
+                    let tolerance = 1e-9 * exact.duration();
+                    prop_assert!(
+                        distinct_intervals(&s) <= distinct_intervals(&exact) + tolerance,
+                        "eq. 23 sum {} vs minimum time's {}",
+                        distinct_intervals(&s),
+                        distinct_intervals(&exact)
+                    );
+                    prop_assert!(s.duration() >= exact.duration() - tolerance);
+                }
+                Err(MintimeError::NotConverged { .. } | MintimeError::Solver { .. }) => {
+                    failures.set(failures.get() + 1)
+                }
+                Err(other) => return Err(TestCaseError::fail(format!("{other}"))),
+            }
+            Ok(())
+        })
+        .unwrap();
+    let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
+    println!(
+        "optimize (eq. 23) converged on {:.1}% of {cases} problems",
+        100.0 * rate
+    );
+    assert!(rate >= OPTIMIZE_CONVERGENCE, "converged on {rate}");
+}
