@@ -3,8 +3,10 @@
 //! compared with `minimum_time`.
 //!
 //! ```text
-//! cargo run --release -p waiter-mintime --example optimize_sweep [SEED]
+//! cargo run --release -p waiter-mintime --example optimize_sweep [SEED] [--show]
 //! ```
+//!
+//! `--show` also prints every request that fails or ends off the optimum.
 //!
 //! Prints per order: cases, failures by error, results whose duration is
 //! off `minimum_time`'s by more than 1e-6 relative ("wrong", with the worst
@@ -19,6 +21,7 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(0);
+    let show = std::env::args().any(|a| a == "--show");
     let mut state = 0x2545_f491_4f6c_dd1du64 ^ seed;
     let mut unit = move || {
         state ^= state << 13;
@@ -75,10 +78,16 @@ fn main() {
                     worst = worst.max(relative);
                     if relative > 1e-6 {
                         wrong += 1;
+                        if show {
+                            println!("off by {relative:.1e}: {request:?}");
+                        }
                     }
                 }
                 Err(error) => {
                     failed += 1;
+                    if show {
+                        println!("{error}: {request:?}");
+                    }
                     let kind: String = error.to_string().chars().take(40).collect();
                     *errors.entry(kind).or_default() += 1;
                 }

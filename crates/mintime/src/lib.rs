@@ -46,7 +46,7 @@
 //!   contains the true jerk-limited optimum, for `n >= 4` the unrestricted
 //!   optimum may be asymmetric within a section.
 //! - [`optimize`] is a local method: it converges to the optimum on the
-//!   paper's inputs and on all but ~1 in 2,500 random ones (see
+//!   paper's inputs and on all but ~1 in 1,700 random ones (see
 //!   `examples/optimize_sweep.rs`), not provably on all.
 #![warn(missing_docs)]
 

@@ -148,7 +148,7 @@ fn divide_and_concur_properties_or_a_typed_infeasibility() {
 /// `optimize` is a local method: on these random problems it converges
 /// (from the paper's start or a restart) on at least this fraction, and every
 /// profile it returns has all the properties and the minimum duration. (A
-/// sweep of 2,000 such problems with two seeds left 1 unconverged.)
+/// sweep of 4,000 such problems with four seeds left 3 unconverged.)
 const OPTIMIZE_CONVERGENCE: f64 = 0.99;
 
 #[test]
@@ -246,8 +246,8 @@ fn higher_orders_minimum_time_and_optimize_agree() {
     assert!(rate >= HIGHER_ORDER_CONVERGENCE, "converged on {rate}");
 }
 
-/// The same for orders 4 to 7 (a sweep of 2,400 such problems with two
-/// seeds left 1 unconverged, at order 6).
+/// The same for orders 4 to 7 (a sweep of 4,800 such problems with four
+/// seeds left 3 unconverged, at orders 6 and 7).
 const HIGHER_ORDER_CONVERGENCE: f64 = 0.97;
 
 /// The sum eq. 23 minimises: every distinct free interval once.
