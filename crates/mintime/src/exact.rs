@@ -3,6 +3,7 @@
 use waiter_scurve::{bracketed_root, FreeDurations, Section, MAX_ORDER};
 
 use crate::error::MintimeError;
+use crate::jerk::JerkLimited;
 use crate::request::{levels, Method, Reached, Request, Solution};
 
 /// The shortest mirrored section of `caps.len() + 1` levels whose last level
@@ -84,6 +85,35 @@ fn solve_increasing(mut f: impl FnMut(f64) -> f64, lo: f64, hi: f64) -> f64 {
 /// ```
 pub fn minimum_time(request: &Request) -> Result<Solution, MintimeError> {
     request.validate()?;
+    if request.order == 3 {
+        // The jerk-limited case in closed form (the nested solves below give
+        // the same profile: see this module's tests).
+        let caps = request.layers[0];
+        let p = JerkLimited::minimum_time(
+            request.distance,
+            request.velocity,
+            caps.speed_up,
+            caps.braking,
+            request.top,
+        )?;
+        let d = p.durations();
+        let free = FreeDurations {
+            speed_up: vec![d[0], d[1]],
+            cruise: d[3],
+            braking: vec![d[4], d[5]],
+        };
+        let reached = Reached {
+            velocity: p.reached_velocity(),
+            speed_up: vec![p.reached_speed_up()],
+            braking: vec![p.reached_braking()],
+        };
+        return Solution::build(Method::MinimumTime, request, free, reached);
+    }
+    nested_minimum_time(request)
+}
+
+/// [`minimum_time`] by the nested monotone solves, for any order.
+fn nested_minimum_time(request: &Request) -> Result<Solution, MintimeError> {
     let order = request.order;
     let top = request.top_magnitude();
     let free_levels = levels(order);
@@ -156,6 +186,47 @@ mod tests {
         assert!((r - 2f64.cbrt()).abs() <= 4.0 * f64::EPSILON);
         let r = solve_increasing(|x| (x - 1e-9).max(-1.0), 0.0, 1.0);
         assert!((r - 1e-9).abs() <= 1e-24);
+    }
+
+    /// For n = 3 `minimum_time` takes the closed form of `JerkLimited`; the
+    /// nested solves every other order uses give the same profile.
+    #[test]
+    fn nested_solves_equal_the_closed_form_at_order_3() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut unit = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut log_uniform = move |lo: f64, hi: f64| (lo.ln() + unit() * (hi / lo).ln()).exp();
+        for case in 0..2000 {
+            let a1 = log_uniform(0.1, 20.0);
+            let request = Request::jerk_limited(
+                log_uniform(1e-4, 10.0),
+                log_uniform(0.05, 5.0),
+                a1,
+                a1 / log_uniform(0.01, 100.0),
+                log_uniform(1.0, 1e5),
+            );
+            let closed = minimum_time(&request).unwrap();
+            let nested = nested_minimum_time(&request).unwrap();
+            let scale = closed.duration();
+            assert!(
+                (closed.duration() - nested.duration()).abs() <= 1e-12 * scale,
+                "case {case}: {} vs {}",
+                closed.duration(),
+                nested.duration()
+            );
+            for (a, b) in closed
+                .profile
+                .durations()
+                .iter()
+                .zip(nested.profile.durations())
+            {
+                assert!((a - b).abs() <= 1e-9 * scale, "case {case}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]
