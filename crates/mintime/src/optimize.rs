@@ -290,9 +290,11 @@ impl<'a> Problem<'a> {
             jacobian.push(row);
             curvature.push(h);
         };
-        let peak = |layer: usize, section: Section| {
-            q.peak(layer, section)
-                .expect("layers 1..order of a supported order have peaks")
+        // layers 1..order-1 (index layer - 1) exist for every order >= 2
+        let (up, down) = (q.peaks(Section::SpeedUp), q.peaks(Section::Braking));
+        let peak = |layer: usize, section: Section| match section {
+            Section::Braking => &down[layer - 1],
+            _ => &up[layer - 1],
         };
         for i in 0..l.peaks {
             let layer = i + 2;

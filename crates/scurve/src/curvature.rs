@@ -138,6 +138,16 @@ impl CurvedQuantities {
         };
         layer.checked_sub(1).and_then(|i| peaks.get(i))
     }
+
+    /// The reached peaks of layers `1..order` in `section`, indexed by
+    /// `layer - 1` (see [`Self::peak`]); empty for the cruise section.
+    pub fn peaks(&self, section: Section) -> &[SecondOrder] {
+        match section {
+            Section::SpeedUp => &self.speed_up_peaks,
+            Section::Braking => &self.braking_peaks,
+            Section::Cruise => &[],
+        }
+    }
 }
 
 /// The section recursion: `(A_1..A_m` as peaks of layers `n-1..1`, the
