@@ -224,16 +224,16 @@ fn build_tables(order: usize, top: f64, durations: &[f64]) -> (Vec<f64>, Vec<Seg
         t += d;
         knots.push(t);
     }
-    let mut tables = Vec::with_capacity(durations.len());
+    // zeroed in one allocation and filled in place (no per-segment copy)
+    let mut tables = vec![[[0.0; MAX_LAYERS]; MAX_LAYERS]; durations.len()];
     let mut ends = [0.0; MAX_LAYERS];
     let cruise = cruise_segment(order);
-    for (k, &length) in durations.iter().enumerate() {
+    for ((k, &length), table) in durations.iter().enumerate().zip(tables.iter_mut()) {
         if Some(k) == cruise {
             for end in ends.iter_mut().take(order).skip(2) {
                 *end = 0.0;
             }
         }
-        let mut table = [[0.0; MAX_LAYERS]; MAX_LAYERS];
         table[order][0] = top * top_sign(order, k);
         for j in (0..order).rev() {
             table[j][0] = ends[j];
@@ -249,7 +249,6 @@ fn build_tables(order: usize, top: f64, durations: &[f64]) -> (Vec<f64>, Vec<Seg
             }
             ends[j] = acc;
         }
-        tables.push(table);
     }
     (knots, tables)
 }
