@@ -151,20 +151,28 @@ fn divide_and_concur_properties_or_a_typed_infeasibility() {
 /// sweep of 4,000 such problems with four seeds left 3 unconverged.)
 const OPTIMIZE_CONVERGENCE: f64 = 0.99;
 
-#[test]
-fn optimize_properties_and_agreement_with_minimum_time() {
+/// Runs `optimize` with `settings` on `cases` problems of `strategy` (fixed
+/// `seed`): `before` checks every problem, `after` every profile `optimize`
+/// returns; `NotConverged` and Clarabel statuses count against the
+/// convergence rate, which must be at least `threshold`; any other error
+/// fails.
+fn optimize_cases(
+    label: &str,
+    (seed, cases): (u8, u32),
+    strategy: impl Strategy<Value = Request>,
+    settings: &OptimizeSettings,
+    threshold: f64,
+    before: impl Fn(&Request) -> Result<(), TestCaseError>,
+    after: impl Fn(&Request, &Solution) -> Result<(), TestCaseError>,
+) {
     let failures = std::cell::Cell::new(0u32);
-    let cases = 200;
-    runner(33, cases)
-        .run(&jerk_limited(), |request| {
-            match optimize(&request, &OptimizeSettings::default()) {
+    runner(seed, cases)
+        .run(&strategy, |request| {
+            before(&request)?;
+            match optimize(&request, settings) {
                 Ok(s) => {
                     check_optimized(&request, &s)?;
-                    let exact = minimum_time(&request).unwrap();
-                    prop_assert!(
-                        (s.duration() - exact.duration()).abs() <= 1e-6 * exact.duration()
-                    );
-                    prop_assert!(s.constraint_violation.unwrap() <= 1e-10);
+                    after(&request, &s)?;
                 }
                 Err(MintimeError::NotConverged { .. } | MintimeError::Solver { .. }) => {
                     failures.set(failures.get() + 1)
@@ -176,10 +184,28 @@ fn optimize_properties_and_agreement_with_minimum_time() {
         .unwrap();
     let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
     println!(
-        "optimize converged on {:.1}% of {cases} problems",
+        "optimize ({label}) converged on {:.1}% of {cases} problems",
         100.0 * rate
     );
-    assert!(rate >= OPTIMIZE_CONVERGENCE, "converged on {rate}");
+    assert!(rate >= threshold, "{label}: converged on {rate}");
+}
+
+#[test]
+fn optimize_properties_and_agreement_with_minimum_time() {
+    optimize_cases(
+        "order 3",
+        (33, 200),
+        jerk_limited(),
+        &OptimizeSettings::default(),
+        OPTIMIZE_CONVERGENCE,
+        |_| Ok(()),
+        |request, s| {
+            let exact = minimum_time(request).unwrap();
+            prop_assert!((s.duration() - exact.duration()).abs() <= 1e-6 * exact.duration());
+            prop_assert!(s.constraint_violation.unwrap() <= 1e-10);
+            Ok(())
+        },
+    );
 }
 
 /// Orders 4 to 7: caps of each layer drawn around a consistent scale.
@@ -213,37 +239,25 @@ fn higher_order() -> impl Strategy<Value = Request> {
 
 #[test]
 fn higher_orders_minimum_time_and_optimize_agree() {
-    let failures = std::cell::Cell::new(0u32);
-    let cases = 48;
-    runner(34, cases)
-        .run(&higher_order(), |request| {
-            let exact = minimum_time(&request).unwrap();
-            check(&request, &exact)?;
-            match optimize(&request, &OptimizeSettings::default()) {
-                Ok(s) => {
-                    check_optimized(&request, &s)?;
-                    prop_assert!(
-                        (s.duration() - exact.duration()).abs() <= 1e-6 * exact.duration(),
-                        "order {}: optimize {} vs minimum_time {}",
-                        request.order,
-                        s.duration(),
-                        exact.duration()
-                    );
-                }
-                Err(MintimeError::NotConverged { .. } | MintimeError::Solver { .. }) => {
-                    failures.set(failures.get() + 1)
-                }
-                Err(other) => return Err(TestCaseError::fail(format!("{other}"))),
-            }
+    optimize_cases(
+        "orders 4-7",
+        (34, 48),
+        higher_order(),
+        &OptimizeSettings::default(),
+        HIGHER_ORDER_CONVERGENCE,
+        |request| check(request, &minimum_time(request).unwrap()),
+        |request, s| {
+            let exact = minimum_time(request).unwrap();
+            prop_assert!(
+                (s.duration() - exact.duration()).abs() <= 1e-6 * exact.duration(),
+                "order {}: optimize {} vs minimum_time {}",
+                request.order,
+                s.duration(),
+                exact.duration()
+            );
             Ok(())
-        })
-        .unwrap();
-    let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
-    println!(
-        "optimize (orders 4-7) converged on {:.1}% of {cases} problems",
-        100.0 * rate
+        },
     );
-    assert!(rate >= HIGHER_ORDER_CONVERGENCE, "converged on {rate}");
 }
 
 /// The same for orders 4 to 7 (a sweep of 4,800 such problems with four
@@ -263,39 +277,28 @@ fn distinct_intervals(s: &Solution) -> f64 {
 /// both want the longest rise the cap and `T12 >= 0` allow.
 #[test]
 fn optimize_distinct_intervals_objective() {
-    let failures = std::cell::Cell::new(0u32);
-    let cases = 64;
     let settings = OptimizeSettings {
         objective: Objective::DistinctIntervals,
         ..OptimizeSettings::default()
     };
-    runner(35, cases)
-        .run(&jerk_limited(), |request| {
-            match optimize(&request, &settings) {
-                Ok(s) => {
-                    check_optimized(&request, &s)?;
-                    let exact = minimum_time(&request).unwrap();
-                    let tolerance = 1e-9 * exact.duration();
-                    prop_assert!(
-                        distinct_intervals(&s) <= distinct_intervals(&exact) + tolerance,
-                        "eq. 23 sum {} vs minimum time's {}",
-                        distinct_intervals(&s),
-                        distinct_intervals(&exact)
-                    );
-                    prop_assert!(s.duration() >= exact.duration() - tolerance);
-                }
-                Err(MintimeError::NotConverged { .. } | MintimeError::Solver { .. }) => {
-                    failures.set(failures.get() + 1)
-                }
-                Err(other) => return Err(TestCaseError::fail(format!("{other}"))),
-            }
+    optimize_cases(
+        "eq. 23",
+        (35, 64),
+        jerk_limited(),
+        &settings,
+        OPTIMIZE_CONVERGENCE,
+        |_| Ok(()),
+        |request, s| {
+            let exact = minimum_time(request).unwrap();
+            let tolerance = 1e-9 * exact.duration();
+            prop_assert!(
+                distinct_intervals(s) <= distinct_intervals(&exact) + tolerance,
+                "eq. 23 sum {} vs minimum time's {}",
+                distinct_intervals(s),
+                distinct_intervals(&exact)
+            );
+            prop_assert!(s.duration() >= exact.duration() - tolerance);
             Ok(())
-        })
-        .unwrap();
-    let rate = 1.0 - f64::from(failures.get()) / f64::from(cases);
-    println!(
-        "optimize (eq. 23) converged on {:.1}% of {cases} problems",
-        100.0 * rate
+        },
     );
-    assert!(rate >= OPTIMIZE_CONVERGENCE, "converged on {rate}");
 }
