@@ -329,6 +329,25 @@ impl Geometry {
         })
     }
 
+    /// The inertia tensor about the centre of mass divided by the mass
+    /// (m^2), payload frame: each part's central inertia plus the parallel
+    /// axis term `m (|d|^2 E - d d^T)`.
+    pub fn inertia_per_mass(&self) -> [[f64; 3]; 3] {
+        let mut k = [[0.0; 3]; 3];
+        for p in &self.parts {
+            let own = p.central_inertia();
+            let d: [f64; 3] = std::array::from_fn(|i| p.position[i] - self.centre_of_mass[i]);
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            for i in 0..3 {
+                for j in 0..3 {
+                    let diagonal = if i == j { own[i] + p.mass * d2 } else { 0.0 };
+                    k[i][j] += (diagonal - p.mass * d[i] * d[j]) / self.mass;
+                }
+            }
+        }
+        k
+    }
+
     /// Moment of inertia about the horizontal axis through the centre of
     /// mass perpendicular to `direction`, i.e. for rocking in the vertical
     /// plane that contains the move (kg m^2).

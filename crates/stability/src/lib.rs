@@ -18,6 +18,15 @@
 //!   [`Payload::limits`] -> [`LimitReport`] with [`TrayLimits`] for a move
 //!   direction: the smaller of tipping, sliding and the drag-corrected limit
 //!   `g tan(theta*) - F_drag / m`, times a safety margin.
+//! - [`BalanceCondition`] ([`Payload::balance`]): the general balance
+//!   condition for any tray orientation, acceleration and rotation
+//!   ([`TrayMotion`], in the payload frame): the zero-moment point of the
+//!   contact inside the [`SupportRegion`] (the footprint's edges intersected
+//!   with the trials' lines), the contact force inside the friction cone,
+//!   and a positive normal load. Eqs. 3-6 are its level-tray,
+//!   one-direction case, and [`Payload::limits`] is computed from it, so
+//!   the limits are continuous in the direction and never above what the
+//!   trials or the geometry support.
 //! - [`simulate`]: rocking of a rigid [`Block`] under any tray acceleration
 //!   `a(t)`, with impacts and overturning -> [`Verdict`].
 //!
@@ -38,8 +47,16 @@
 //! ```
 //!
 //! # Limitations
-//! - Quasi-static tipping of a rigid body on a flat, level, rigid tray; no
-//!   vibration, compliance, or tray rotation (eq. 6's assumptions).
+//! - Quasi-static balance of a rigid body on a flat, rigid tray: the
+//!   balance condition says when the object starts to move, not how it
+//!   moves afterwards; no vibration or compliance.
+//! - Inclined-plane trials measure the levers along the payload's `x` axis
+//!   only; sideways levers come from the parts. A payload of trials and no
+//!   parts is covered only in directions with an `x` component (its limit
+//!   grows as `1 / |cos|` off the axis) and cannot be judged on a rotating
+//!   tray.
+//! - Drag ([`Drag`]) lowers [`Payload::limits`] only; the balance
+//!   condition does not model it.
 //! - Parts are axis-aligned boxes and vertical cylinders; a cylinder's
 //!   contact face enters the footprint as an inscribed polygon of
 //!   [`CIRCLE_VERTICES`] vertices (conservative by at most 2.9e-7 of its radius).
@@ -51,6 +68,7 @@
 //!   tipping limits (conservative while braking).
 #![warn(missing_docs)]
 
+mod balance;
 mod error;
 mod geometry;
 mod index;
@@ -60,6 +78,10 @@ mod polygon;
 mod rocking;
 mod trials;
 
+pub use balance::{
+    BalanceCondition, BalanceState, Imbalance, MassDistribution, Reach, SupportLine, SupportRegion,
+    TrayMotion,
+};
 pub use error::{Result, StabilityError};
 pub use geometry::{
     Geometry, Part, Shape, Support, CIRCLE_VERTICES, CONTACT_TOLERANCE, OVERLAP_TOLERANCE,
@@ -67,7 +89,7 @@ pub use geometry::{
 pub use index::{stability_index, MAX_STABILITY_INDEX};
 pub use limits::{
     Drag, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
-    AIR_DENSITY, DEFAULT_SAFETY_MARGIN, TRIAL_DIRECTION_TOLERANCE,
+    AIR_DENSITY, DEFAULT_SAFETY_MARGIN,
 };
 pub use payload::Payload;
 pub use polygon::ConvexPolygon;

@@ -13,10 +13,6 @@ pub const DEFAULT_SAFETY_MARGIN: f64 = 0.7;
 /// Sea-level air density (kg/m^3), the default for aerodynamic drag.
 pub const AIR_DENSITY: f64 = 1.225;
 
-/// A direction counts as the trials' `x` axis when its unit vector's `y`
-/// component is at most this.
-pub const TRIAL_DIRECTION_TOLERANCE: f64 = 1e-9;
-
 /// Which statistic of the inclined-plane trials sets the tipping angle.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TrialStatistic {

@@ -2,11 +2,11 @@
 
 use serde::Deserialize;
 
+use crate::balance::{BalanceCondition, MassDistribution, SupportLine, SupportRegion};
 use crate::error::{non_negative, positive, Result, StabilityError};
 use crate::geometry::{unit, Geometry, Part, Shape};
 use crate::limits::{
     combine, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
-    TRIAL_DIRECTION_TOLERANCE,
 };
 use crate::rocking::Block;
 use crate::trials::{TippingTrials, TrialSummary};
@@ -177,73 +177,115 @@ impl Payload {
         self.geometry.as_ref()
     }
 
-    /// The trials' summaries mapped to (speed-up, braking) for `u`, when the
-    /// payload has trials and `u` is along `+x` or `-x`.
-    fn trial_limits(
-        &self,
-        u: [f64; 2],
-        settings: &LimitSettings,
-    ) -> Result<Option<(TippingLimit, TippingLimit)>> {
-        let Some(trials) = &self.trials else {
-            return Ok(None);
-        };
-        if u[1].abs() > TRIAL_DIRECTION_TOLERANCE {
-            return Ok(None);
+    /// The balance condition of this payload ([`BalanceCondition`]): the
+    /// support region from the footprint's edges (with parts) intersected
+    /// with the trials' two lines along `x` (with trials), the friction
+    /// coefficient, and the mass distribution (with parts).
+    ///
+    /// The trials' lines use the statistic `settings.trial_statistic` of
+    /// the per-trial accelerations `g tan(theta)` at `settings.gravity`.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] for a bad setting.
+    pub fn balance(&self, settings: &LimitSettings) -> Result<BalanceCondition> {
+        settings.validate()?;
+        let gravity = settings.gravity;
+        let mut lines = Vec::new();
+        if let Some(geometry) = &self.geometry {
+            let c = geometry.centre_of_mass();
+            let h = c[2];
+            let vertices = geometry.footprint().vertices();
+            let n = vertices.len();
+            for i in 0..n {
+                let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+                let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                let length = ex.hypot(ey);
+                if length == 0.0 {
+                    continue;
+                }
+                // Outward normal of a counter-clockwise edge, and the
+                // distance from the centre of mass's ground point to it.
+                let outward = [ey / length, -ex / length];
+                let lever = (outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1])).max(0.0);
+                // p = c - h sigma: the zero-moment point reaches this edge
+                // when (-outward) . sigma = lever / h.
+                lines.push(SupportLine {
+                    normal: [-outward[0], -outward[1]],
+                    critical: gravity * lever / h,
+                    source: LimitSource::Geometry,
+                });
+            }
         }
-        let (backward, forward) = trials.summarize(settings.gravity)?;
-        let pick = |s: &TrialSummary| {
-            let (angle, acceleration) = match settings.trial_statistic {
-                TrialStatistic::Mean => (s.mean_angle, s.mean_acceleration),
-                TrialStatistic::MostConservative => (s.min_angle, s.min_acceleration),
+        if let Some(trials) = &self.trials {
+            let (backward, forward) = trials.summarize(gravity)?;
+            let pick = |s: &TrialSummary| match settings.trial_statistic {
+                TrialStatistic::Mean => s.mean_acceleration,
+                TrialStatistic::MostConservative => s.min_acceleration,
             };
-            TippingLimit {
-                tipping_angle: angle,
-                critical_acceleration: acceleration,
+            // Speeding up along +x tips the object backward (towards -x):
+            // sigma_x <= tan(theta_back); braking: -sigma_x <= tan(theta_front).
+            lines.push(SupportLine {
+                normal: [1.0, 0.0],
+                critical: pick(&backward),
                 source: LimitSource::Trials,
+            });
+            lines.push(SupportLine {
+                normal: [-1.0, 0.0],
+                critical: pick(&forward),
+                source: LimitSource::Trials,
+            });
+        }
+        let region = SupportRegion::new(lines, gravity)?;
+        let mass = self.geometry.as_ref().map(|g| MassDistribution {
+            centre_of_mass: g.centre_of_mass(),
+            inertia_per_mass: g.inertia_per_mass(),
+        });
+        BalanceCondition::new(region, self.friction, mass)
+    }
+
+    /// The static tipping limits (speed-up, braking) along the unit `u`
+    /// from the support region; an unbounded side is not covered.
+    fn tipping_limits(
+        &self,
+        region: &SupportRegion,
+        u: [f64; 2],
+    ) -> Result<(TippingLimit, TippingLimit)> {
+        let limit = |v: [f64; 2]| -> Result<TippingLimit> {
+            let reach = region.reach(v)?;
+            match reach.source {
+                Some(source) if reach.critical.is_finite() => Ok(TippingLimit {
+                    tipping_angle: (reach.critical / region.gravity()).atan(),
+                    critical_acceleration: reach.critical,
+                    source,
+                }),
+                _ => Err(StabilityError::DirectionNotCovered { x: u[0], y: u[1] }),
             }
         };
-        // Speeding up along +x tips the object backward (towards -x).
-        Ok(Some(if u[0] > 0.0 {
-            (pick(&backward), pick(&forward))
-        } else {
-            (pick(&forward), pick(&backward))
-        }))
+        // Speeding up along u loads the object along +u (it leans back).
+        Ok((limit(u)?, limit([-u[0], -u[1]])?))
     }
 
     /// The limits for a move along the horizontal `direction` (payload
-    /// frame; normalised here).
+    /// frame; normalised here), on a level tray.
     ///
-    /// Tipping angles come from the trials when `direction` is along `+-x`
-    /// (they were measured there), otherwise from the geometry. The limit of
+    /// The tipping limits are how far the support region
+    /// ([`Payload::balance`]) reaches along `+direction` (speed-up) and
+    /// `-direction` (braking): along the trials' axis exactly the trials'
+    /// statistic (Table III), elsewhere never above what the trials and the
+    /// geometry each support, and continuous in the direction. The limit of
     /// each section is `margin * min(g tan(theta*) - F_drag / m, g mu)`,
     /// never below 0.
     ///
     /// # Errors
     /// [`StabilityError::InvalidValue`] for a bad direction or setting,
-    /// [`StabilityError::DirectionNotCovered`] for a direction off the
-    /// trials' axis without parts, [`StabilityError::MassUnknown`] for drag
+    /// [`StabilityError::DirectionNotCovered`] for a direction that no
+    /// support line bounds (off the trials' axis without parts, a payload
+    /// of trials only sideways), [`StabilityError::MassUnknown`] for drag
     /// without parts.
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<LimitReport> {
-        settings.validate()?;
+        let balance = self.balance(settings)?;
         let u = unit(direction)?;
-        let (speed_up, braking) = match (self.trial_limits(u, settings)?, &self.geometry) {
-            (Some(pair), _) => pair,
-            (None, Some(geometry)) => {
-                let support = geometry.support(u)?;
-                let limit = |b: f64| TippingLimit {
-                    tipping_angle: (b / support.height).atan(),
-                    critical_acceleration: settings.gravity * b / support.height,
-                    source: LimitSource::Geometry,
-                };
-                (limit(support.rear), limit(support.front))
-            }
-            (None, None) => {
-                return Err(StabilityError::DirectionNotCovered {
-                    x: direction[0],
-                    y: direction[1],
-                })
-            }
-        };
+        let (speed_up, braking) = self.tipping_limits(balance.region(), u)?;
         let force = settings.drag.force()?;
         let drag_deceleration = if force > 0.0 {
             match &self.geometry {
@@ -281,8 +323,11 @@ impl Payload {
     /// The rigid block that [`crate::simulate`] rocks for a move along
     /// `direction`.
     ///
-    /// Where the trials set the tipping angles, the block is the equivalent
-    /// one they imply: with `t_b = a_speed_up / g`, `t_f = a_braking / g` and
+    /// For a payload with trials, the block is the equivalent one its
+    /// support region implies along `direction` (in every direction, so
+    /// that the block changes continuously with it): with
+    /// `t_b = a_speed_up / g`, `t_f = a_braking / g` from
+    /// [`Payload::limits`]'s static tipping limits and
     /// the footprint length `L` along the move (from the parts, else
     /// `footprint_length`), `h = L / (t_b + t_f)`, `b_rear = h t_b`,
     /// `b_front = h t_f`, a uniform block of length `L` and height `2 h`
@@ -298,7 +343,9 @@ impl Payload {
             ..LimitSettings::default()
         };
         let u = unit(direction)?;
-        if let Some((speed_up, braking)) = self.trial_limits(u, &settings)? {
+        if self.trials.is_some() {
+            let region = self.balance(&settings)?;
+            let (speed_up, braking) = self.tipping_limits(region.region(), u)?;
             let length = match (&self.geometry, self.footprint_length) {
                 (Some(g), _) => {
                     let s = g.support(u)?;

@@ -1,0 +1,554 @@
+//! The general balance condition of an object resting on a moving tray:
+//! the zero-moment point of the contact inside the support region and the
+//! contact force inside the friction cone, for any tray orientation,
+//! acceleration and rotation (docs/math.md, "The balance condition").
+//!
+//! Eqs. 3-6 are its special case: a level tray accelerating horizontally
+//! along one direction.
+//!
+//! Everything is expressed in the payload frame `P`: origin on the tray
+//! surface, `z` along the tray normal, `x` the payload's own `x` axis (the
+//! axis of its inclined-plane trials).
+//!
+//! The condition is written on the *normalised load* `sigma = (c - p) / h`,
+//! with `p` the zero-moment point on the tray, `c` the centre of mass's
+//! ground point and `h` its height:
+//!
+//! ```text
+//! f     = a_c - g_P                    contact force per unit mass (m/s^2)
+//! a_c   = a_o + al x c + w x (w x c)   centre-of-mass acceleration
+//! tau   = K al + w x (K w)             moment about the centre of mass per unit mass, K = I_c / m
+//! sigma = ((f_x + tau_y / h) / f_z, (f_y - tau_x / h) / f_z)
+//! ```
+//!
+//! The object keeps still while `f_z > 0` (it presses on the tray), `sigma`
+//! lies in the [`SupportRegion`] (the footprint seen from the centre of mass,
+//! intersected with what the trials measured), and `|f_xy| <= mu f_z`.
+//! A level tray accelerating at `a` horizontally gives `sigma = a / g`, so
+//! the region's extent along a direction is `tan(theta*)` of eq. 5.
+
+use crate::error::{Result, StabilityError};
+use crate::limits::LimitSource;
+
+/// A line of the support region: `normal . sigma <= critical / gravity`,
+/// i.e. the load that tips the object about one edge, as an acceleration
+/// of a level tray along `normal`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SupportLine {
+    /// Unit normal in the load plane (payload frame).
+    pub normal: [f64; 2],
+    /// The critical level-tray acceleration along `normal` (m/s^2, >= 0):
+    /// `g b / h` for a footprint edge `b` away from the centre of mass, or
+    /// a trial's `g tan(theta*)`.
+    pub critical: f64,
+    /// Which description of the payload this line comes from.
+    pub source: LimitSource,
+}
+
+/// The set of normalised loads `sigma` the object tolerates without
+/// tipping: the intersection of half-planes [`SupportLine`]. Convex, and
+/// contains `sigma = 0` (the object stands at rest on a level tray).
+///
+/// Built by [`crate::Payload::balance`]: the footprint's edges (from the
+/// geometry) and, with inclined-plane trials, the two lines
+/// `sigma_x <= tan(theta_back)` and `-sigma_x <= tan(theta_front)`. A
+/// direction's limit is therefore never above what either the trials or
+/// the geometry support, and it changes continuously with the direction.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SupportRegion {
+    lines: Vec<SupportLine>,
+    gravity: f64,
+}
+
+/// How far the region reaches along a direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reach {
+    /// The largest level-tray acceleration along the direction (m/s^2);
+    /// infinite when no line bounds it.
+    pub critical: f64,
+    /// The source of the binding line (`None` when unbounded).
+    pub source: Option<LimitSource>,
+}
+
+impl SupportRegion {
+    /// A region from its lines, at gravity `gravity` (m/s^2).
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] for a non-positive gravity, a line
+    /// with a zero or non-finite normal, or a negative or non-finite
+    /// critical acceleration.
+    pub fn new(lines: Vec<SupportLine>, gravity: f64) -> Result<Self> {
+        crate::error::positive("gravity", gravity)?;
+        let mut unit_lines = Vec::with_capacity(lines.len());
+        for (i, line) in lines.into_iter().enumerate() {
+            let norm = line.normal[0].hypot(line.normal[1]);
+            crate::error::check(
+                &format!("support line {i} normal"),
+                norm,
+                norm > 0.0,
+                "> 0 in length",
+            )?;
+            crate::error::non_negative(&format!("support line {i} critical"), line.critical)?;
+            unit_lines.push(SupportLine {
+                normal: [line.normal[0] / norm, line.normal[1] / norm],
+                ..line
+            });
+        }
+        Ok(Self {
+            lines: unit_lines,
+            gravity,
+        })
+    }
+
+    /// The lines.
+    pub fn lines(&self) -> &[SupportLine] {
+        &self.lines
+    }
+
+    /// The gravity the critical accelerations are given at (m/s^2).
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+
+    /// The gauge of `sigma`: the smallest `s >= 0` with `sigma` in `s`
+    /// times the region. 1 on its boundary (the static tipping limit),
+    /// `margin` on the boundary of the region shrunk by a safety margin;
+    /// infinite outside a line through the origin, NaN for a NaN load.
+    /// Allocation-free.
+    pub fn gauge(&self, sigma: [f64; 2]) -> f64 {
+        if !(sigma[0].is_finite() && sigma[1].is_finite()) {
+            return f64::NAN;
+        }
+        let mut gauge = 0.0f64;
+        for line in &self.lines {
+            let towards = line.normal[0] * sigma[0] + line.normal[1] * sigma[1];
+            if towards > 0.0 {
+                let used = towards * self.gravity / line.critical;
+                gauge = gauge.max(if used.is_nan() { f64::INFINITY } else { used });
+            }
+        }
+        gauge
+    }
+
+    /// How far the region reaches along `direction` (normalised here): the
+    /// critical level-tray acceleration along it, the smallest
+    /// `critical / (normal . u)` over the lines facing `u`.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] for a zero or non-finite direction.
+    pub fn reach(&self, direction: [f64; 2]) -> Result<Reach> {
+        let u = crate::geometry::unit(direction)?;
+        let mut best = Reach {
+            critical: f64::INFINITY,
+            source: None,
+        };
+        for line in &self.lines {
+            let towards = line.normal[0] * u[0] + line.normal[1] * u[1];
+            if towards > 0.0 {
+                let critical = line.critical / towards;
+                if critical < best.critical {
+                    best = Reach {
+                        critical,
+                        source: Some(line.source),
+                    };
+                }
+            }
+        }
+        Ok(best)
+    }
+}
+
+/// The mass distribution the rotation terms need: the centre of mass and
+/// the inertia about it per unit mass, in the payload frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassDistribution {
+    /// Centre of mass `c` (m), `c_z = h > 0`.
+    pub centre_of_mass: [f64; 3],
+    /// Inertia about the centre of mass divided by the mass (m^2),
+    /// symmetric.
+    pub inertia_per_mass: [[f64; 3]; 3],
+}
+
+/// The tray's motion as the payload sees it: every vector in the payload
+/// frame `P` (SI units, radians).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrayMotion {
+    /// Gravity in `P`: `R^T (0, 0, -g)` for the payload frame's
+    /// orientation `R` in the world (m/s^2).
+    pub gravity: [f64; 3],
+    /// Acceleration of the payload frame's origin (m/s^2).
+    pub acceleration: [f64; 3],
+    /// Angular velocity of the tray (rad/s).
+    pub angular_velocity: [f64; 3],
+    /// Angular acceleration of the tray (rad/s^2).
+    pub angular_acceleration: [f64; 3],
+}
+
+impl TrayMotion {
+    /// A level, non-rotating tray accelerating at `acceleration` (payload
+    /// frame, m/s^2) under gravity `gravity` (m/s^2, positive).
+    pub fn level(acceleration: [f64; 3], gravity: f64) -> Self {
+        Self {
+            gravity: [0.0, 0.0, -gravity],
+            acceleration,
+            ..Self::default()
+        }
+    }
+
+    /// The motion in the payload frame from world-frame quantities:
+    /// `rotation` is the payload frame's orientation in the world
+    /// (row-major, columns the frame's axes), `gravity` the magnitude
+    /// along world `-z`. Allocation-free.
+    pub fn from_world(
+        rotation: &[[f64; 3]; 3],
+        acceleration: [f64; 3],
+        angular_velocity: [f64; 3],
+        angular_acceleration: [f64; 3],
+        gravity: f64,
+    ) -> Self {
+        let to_payload = |v: [f64; 3]| -> [f64; 3] {
+            // R^T v: the frame's axes are R's columns.
+            let mut out = [0.0; 3];
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = rotation[0][i] * v[0] + rotation[1][i] * v[1] + rotation[2][i] * v[2];
+            }
+            out
+        };
+        Self {
+            gravity: to_payload([0.0, 0.0, -gravity]),
+            acceleration: to_payload(acceleration),
+            angular_velocity: to_payload(angular_velocity),
+            angular_acceleration: to_payload(angular_acceleration),
+        }
+    }
+
+    fn rotates(&self) -> bool {
+        self.angular_velocity
+            .iter()
+            .chain(&self.angular_acceleration)
+            .any(|&x| x != 0.0)
+    }
+}
+
+/// What the balance condition finds for one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BalanceState {
+    /// Contact force per unit mass `f = a_c - g_P` (m/s^2); `f_z` is the
+    /// normal load, positive while the object presses on the tray.
+    pub contact_force: [f64; 3],
+    /// The normalised load `sigma = (c - p) / h`.
+    pub load: [f64; 2],
+    /// The zero-moment point `p` on the tray (m, payload frame); `None`
+    /// without a mass distribution.
+    pub zero_moment_point: Option<[f64; 2]>,
+    /// The gauge of `load` in the support region: 1 at the static tipping
+    /// limit; infinite once `f_z <= 0`.
+    pub tipping_usage: f64,
+    /// `|f_xy| / (mu f_z)`: 1 at the onset of sliding; `None` without a
+    /// friction coefficient.
+    pub sliding_usage: Option<f64>,
+}
+
+/// Why the object does not stay put.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Imbalance {
+    /// `f_z <= 0`: the tray falls away from the object (or the load is
+    /// NaN).
+    LiftsOff,
+    /// The zero-moment point leaves the (margin-shrunk) support region.
+    TipsOver,
+    /// The contact force leaves the (margin-shrunk) friction cone.
+    Slides,
+}
+
+impl BalanceState {
+    /// `Ok` while `f_z > 0`, the tipping usage is at most `bound` and the
+    /// sliding usage (when known) too; `bound` is the safety margin (1 =
+    /// the static limits). NaN fails.
+    ///
+    /// # Errors
+    /// The first [`Imbalance`] in the order lift-off, tipping, sliding.
+    pub fn within(&self, bound: f64) -> std::result::Result<(), Imbalance> {
+        // Each test is written so that NaN fails it.
+        let pressing = self.contact_force[2] > 0.0;
+        if !pressing {
+            return Err(Imbalance::LiftsOff);
+        }
+        let upright = self.tipping_usage <= bound;
+        if !upright {
+            return Err(Imbalance::TipsOver);
+        }
+        match self.sliding_usage {
+            Some(s) if s.is_nan() || s > bound => Err(Imbalance::Slides),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The balance condition of one payload: its support region, friction and
+/// (when known) mass distribution. Immutable; [`Self::evaluate`] does not
+/// allocate.
+///
+/// ```
+/// use waiter_stability::{Payload, TrayMotion};
+/// let json = r#"{"name": "cube", "friction": 0.5,
+///   "parts": [{"box": {"size": [0.1, 0.1, 0.1]}, "mass": 1.0, "position": [0, 0, 0.05]}]}"#;
+/// let cube = Payload::from_json(json)?;
+/// let balance = cube.balance(&Default::default())?;
+/// // Level tray, 2 m/s^2 along x: load 2 / 9.81 against b / h = 1.
+/// let state = balance.evaluate(&TrayMotion::level([2.0, 0.0, 0.0], 9.81))?;
+/// assert!((state.tipping_usage - 2.0 / 9.81).abs() < 1e-15);
+/// assert!((state.sliding_usage.unwrap() - 2.0 / (0.5 * 9.81)).abs() < 1e-15);
+/// // The zero-moment point moves back by h a / g.
+/// let p = state.zero_moment_point.unwrap();
+/// assert!((p[0] + 0.05 * 2.0 / 9.81).abs() < 1e-15);
+/// assert!(state.within(1.0).is_ok());
+/// # Ok::<(), waiter_stability::StabilityError>(())
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct BalanceCondition {
+    region: SupportRegion,
+    friction: Option<f64>,
+    mass: Option<MassDistribution>,
+}
+
+impl BalanceCondition {
+    /// A condition from its parts (see [`crate::Payload::balance`]).
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] for a negative or non-finite
+    /// friction, a centre of mass not above the tray or a non-finite
+    /// inertia.
+    pub fn new(
+        region: SupportRegion,
+        friction: Option<f64>,
+        mass: Option<MassDistribution>,
+    ) -> Result<Self> {
+        if let Some(mu) = friction {
+            crate::error::non_negative("friction", mu)?;
+        }
+        if let Some(m) = &mass {
+            for (i, &c) in m.centre_of_mass.iter().enumerate() {
+                crate::error::finite(&format!("centre_of_mass[{i}]"), c)?;
+            }
+            crate::error::positive("centre_of_mass[2]", m.centre_of_mass[2])?;
+            for row in &m.inertia_per_mass {
+                for &k in row {
+                    crate::error::finite("inertia_per_mass", k)?;
+                }
+            }
+        }
+        Ok(Self {
+            region,
+            friction,
+            mass,
+        })
+    }
+
+    /// The support region.
+    pub fn region(&self) -> &SupportRegion {
+        &self.region
+    }
+
+    /// The static friction coefficient, if known.
+    pub fn friction(&self) -> Option<f64> {
+        self.friction
+    }
+
+    /// The mass distribution, if known (payloads with parts).
+    pub fn mass_distribution(&self) -> Option<&MassDistribution> {
+        self.mass.as_ref()
+    }
+
+    /// The balance state under `motion`. Allocation-free.
+    ///
+    /// # Errors
+    /// [`StabilityError::MassUnknown`] for a rotating tray when the payload
+    /// has no parts (the rotation terms need the centre of mass and the
+    /// inertia).
+    pub fn evaluate(&self, motion: &TrayMotion) -> Result<BalanceState> {
+        let (c, k) = match &self.mass {
+            Some(m) => (m.centre_of_mass, m.inertia_per_mass),
+            None if motion.rotates() => {
+                return Err(StabilityError::MassUnknown {
+                    what: "the balance condition on a rotating tray",
+                })
+            }
+            None => ([0.0; 3], [[0.0; 3]; 3]),
+        };
+        let w = motion.angular_velocity;
+        let al = motion.angular_acceleration;
+        let centripetal = cross(w, cross(w, c));
+        let tangential = cross(al, c);
+        let mut f = [0.0; 3];
+        for i in 0..3 {
+            f[i] = motion.acceleration[i] + tangential[i] + centripetal[i] - motion.gravity[i];
+        }
+        let kw = mat_vec(&k, w);
+        let k_al = mat_vec(&k, al);
+        let gyro = cross(w, kw);
+        let tau = [k_al[0] + gyro[0], k_al[1] + gyro[1], k_al[2] + gyro[2]];
+        let h = c[2];
+        let (mx, my) = if h > 0.0 {
+            (tau[1] / h, -tau[0] / h)
+        } else {
+            (0.0, 0.0)
+        };
+        let load = [(f[0] + mx) / f[2], (f[1] + my) / f[2]];
+        let tipping_usage = if f[2] > 0.0 {
+            self.region.gauge(load)
+        } else if f[2].is_nan() {
+            f64::NAN
+        } else {
+            f64::INFINITY
+        };
+        let shear = f[0].hypot(f[1]);
+        let sliding_usage = self.friction.map(|mu| {
+            if shear == 0.0 && f[2] > 0.0 {
+                0.0
+            } else if f[2] > 0.0 {
+                shear / (mu * f[2])
+            } else if f[2].is_nan() || shear.is_nan() {
+                f64::NAN
+            } else {
+                f64::INFINITY
+            }
+        });
+        let zero_moment_point = self
+            .mass
+            .as_ref()
+            .map(|_| [c[0] - h * load[0], c[1] - h * load[1]]);
+        Ok(BalanceState {
+            contact_force: f,
+            load,
+            zero_moment_point,
+            tipping_usage,
+            sliding_usage,
+        })
+    }
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn mat_vec(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(b: f64, h: f64, g: f64) -> SupportRegion {
+        let lines = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]
+            .map(|normal| SupportLine {
+                normal,
+                critical: g * b / h,
+                source: LimitSource::Geometry,
+            })
+            .to_vec();
+        SupportRegion::new(lines, g).unwrap()
+    }
+
+    #[test]
+    fn gauge_and_reach_of_a_square() {
+        let r = square(0.05, 0.1, 9.81);
+        assert!((r.gauge([0.25, 0.0]) - 0.5).abs() < 1e-15);
+        assert!((r.gauge([0.25, -0.5]) - 1.0).abs() < 1e-15);
+        assert_eq!(r.gauge([0.0, 0.0]), 0.0);
+        assert!(r.gauge([f64::NAN, 0.0]).is_nan());
+        let d = 30f64.to_radians();
+        let reach = r.reach([d.cos(), d.sin()]).unwrap();
+        assert!((reach.critical - 9.81 * 0.5 / d.cos()).abs() < 1e-14);
+        assert_eq!(reach.source, Some(LimitSource::Geometry));
+        assert!(r.reach([0.0, 0.0]).is_err());
+    }
+
+    #[test]
+    fn an_unbounded_direction_has_infinite_reach() {
+        let strip = SupportRegion::new(
+            vec![SupportLine {
+                normal: [2.0, 0.0],
+                critical: 1.0,
+                source: LimitSource::Trials,
+            }],
+            9.81,
+        )
+        .unwrap();
+        assert_eq!(strip.lines()[0].normal, [1.0, 0.0]);
+        assert!(strip.reach([0.0, 1.0]).unwrap().critical.is_infinite());
+        assert!(strip.reach([-1.0, 0.0]).unwrap().source.is_none());
+    }
+
+    #[test]
+    fn bad_lines_are_refused() {
+        let bad = |normal: [f64; 2], critical: f64| {
+            SupportRegion::new(
+                vec![SupportLine {
+                    normal,
+                    critical,
+                    source: LimitSource::Geometry,
+                }],
+                9.81,
+            )
+        };
+        assert!(bad([0.0, 0.0], 1.0).is_err());
+        assert!(bad([f64::NAN, 1.0], 1.0).is_err());
+        assert!(bad([1.0, 0.0], -1.0).is_err());
+        assert!(SupportRegion::new(vec![], 0.0).is_err());
+    }
+
+    #[test]
+    fn vertical_acceleration_scales_the_load_and_free_fall_lifts_off() {
+        let b = BalanceCondition::new(square(0.05, 0.1, 9.81), Some(0.5), None).unwrap();
+        let up = b
+            .evaluate(&TrayMotion::level([1.0, 0.0, 9.81], 9.81))
+            .unwrap();
+        // (g + a_z) = 2 g: half the load of a level tray.
+        assert!((up.load[0] - 1.0 / (2.0 * 9.81)).abs() < 1e-15);
+        let fall = b
+            .evaluate(&TrayMotion::level([0.0, 0.0, -9.81], 9.81))
+            .unwrap();
+        assert_eq!(fall.within(1.0), Err(Imbalance::LiftsOff));
+        let nan = b
+            .evaluate(&TrayMotion::level([f64::NAN, 0.0, 0.0], 9.81))
+            .unwrap();
+        assert!(nan.within(1.0).is_err());
+    }
+
+    #[test]
+    fn a_rotating_tray_needs_the_mass_distribution() {
+        let b = BalanceCondition::new(square(0.05, 0.1, 9.81), None, None).unwrap();
+        let spin = TrayMotion {
+            angular_velocity: [0.0, 0.0, 1.0],
+            ..TrayMotion::level([0.0; 3], 9.81)
+        };
+        assert!(matches!(
+            b.evaluate(&spin),
+            Err(StabilityError::MassUnknown { .. })
+        ));
+    }
+
+    #[test]
+    fn from_world_rotates_gravity_into_the_payload_frame() {
+        // Payload frame tilted by 0.1 rad about world x.
+        let (s, c) = 0.1f64.sin_cos();
+        let r = [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]];
+        let m = TrayMotion::from_world(&r, [0.0; 3], [0.0; 3], [0.0; 3], 9.81);
+        assert!((m.gravity[1] + 9.81 * s).abs() < 1e-15);
+        assert!((m.gravity[2] + 9.81 * c).abs() < 1e-15);
+        // At rest on that tilt the load is tan(0.1) sideways.
+        let b = BalanceCondition::new(square(0.05, 0.1, 9.81), None, None).unwrap();
+        let state = b.evaluate(&m).unwrap();
+        assert!((state.load[1] - 0.1f64.tan()).abs() < 1e-15);
+    }
+}
