@@ -433,6 +433,23 @@ impl Chain {
         self.links.len()
     }
 
+    /// An upper bound on the distance from the base origin to the tip (m):
+    /// the lengths of every fixed offset on the path (rotations do not
+    /// change lengths) plus each prismatic joint's largest travel.
+    pub fn reach(&self) -> f64 {
+        self.joints
+            .iter()
+            .map(|j| {
+                let travel = match j.kind {
+                    JointKind::Prismatic => j.limits.lower.abs().max(j.limits.upper.abs()),
+                    _ => 0.0,
+                };
+                j.origin.translation.norm() + travel
+            })
+            .sum::<f64>()
+            + self.tip_offset.translation.norm()
+    }
+
     /// The fixed transform from the last moving joint's frame to the tip.
     pub fn tip_offset(&self) -> &Frame {
         &self.tip_offset

@@ -114,6 +114,17 @@ pub enum KinematicsError {
         /// What it must be.
         requirement: &'static str,
     },
+    /// An inverse-kinematics target lies beyond anything the chain can
+    /// reach from its base ([`crate::Chain::reach`]).
+    #[error("the target is {distance:.6e} m from the base `{base}`: out of reach (the chain reaches at most {reach:.4} m)")]
+    OutOfReach {
+        /// The base link.
+        base: String,
+        /// Distance of the target from the base origin (m).
+        distance: f64,
+        /// [`crate::Chain::reach`] (m).
+        reach: f64,
+    },
     /// Inverse kinematics did not reach the tolerance.
     #[error("inverse kinematics did not converge in {iterations} iterations: residual {position_error:.3e} m, {orientation_error:.3e} rad")]
     NotConverged {

@@ -141,7 +141,8 @@ impl InverseKinematics {
     ///
     /// # Errors
     /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
-    /// for bad slices or a non-finite target,
+    /// for bad slices or a non-finite target, [`KinematicsError::OutOfReach`]
+    /// for a target beyond [`Chain::reach`],
     /// [`KinematicsError::NotConverged`] with the residual when the
     /// tolerance is not reached.
     pub fn solve(
@@ -176,6 +177,21 @@ impl InverseKinematics {
                     value: *value,
                 });
             }
+        }
+        // Scaled so that 1e300 does not overflow to infinity.
+        let scale = t.amax();
+        let distance = if scale > 0.0 {
+            scale * (t / scale).norm()
+        } else {
+            0.0
+        };
+        let reach = chain.reach();
+        if distance > reach {
+            return Err(KinematicsError::OutOfReach {
+                base: chain.base().to_string(),
+                distance,
+                reach,
+            });
         }
         let goal = Frame::from_isometry(target);
         q.copy_from_slice(seed);

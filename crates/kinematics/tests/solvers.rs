@@ -49,10 +49,22 @@ fn ik_failures_are_typed() {
     let tray = panda::tray_chain().unwrap();
     let mut ik = InverseKinematics::new(&tray, IkSettings::default()).unwrap();
     let mut q = [0.0; 7];
+    // Beyond the chain's reach (the sum of its offsets, 1.369 m): refused
+    // before iterating.
     let far = Isometry3::translation(2.0, 0.0, 0.5);
-    let err = ik.solve(&tray, &far, &READY, &mut q).unwrap_err();
-    match err {
-        KinematicsError::NotConverged { position_error, .. } => assert!(position_error > 0.5),
+    match ik.solve(&tray, &far, &READY, &mut q).unwrap_err() {
+        KinematicsError::OutOfReach {
+            distance, reach, ..
+        } => {
+            assert!((distance - 2.0f64.hypot(0.5)).abs() < 1e-12);
+            assert!((reach - tray.reach()).abs() < 1e-15 && reach > 1.3 && reach < 1.4);
+        }
+        other => panic!("{other}"),
+    }
+    // Within that bound but past the shoulder: iterated, not converged.
+    let beyond = Isometry3::translation(1.2, 0.0, 0.4);
+    match ik.solve(&tray, &beyond, &READY, &mut q).unwrap_err() {
+        KinematicsError::NotConverged { position_error, .. } => assert!(position_error > 0.1),
         other => panic!("{other}"),
     }
     assert!(tray.within_limits(&q));
