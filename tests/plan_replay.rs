@@ -49,8 +49,8 @@ fn default_plan_passes_an_independent_replay() {
     let stretch = profile.duration() / (steps as f64 * dt);
     assert_eq!(
         ticks,
-        steps + 2,
-        "the profile's whole ticks plus the two rest commands"
+        steps + 3,
+        "the rest command, the profile's whole ticks, and the two rest commands"
     );
     assert!((plan.duration() - (ticks - 1) as f64 * dt).abs() < 1e-12);
 
@@ -73,7 +73,8 @@ fn default_plan_passes_an_independent_replay() {
         }
         arm.set_joint_positions_unchecked(&q);
         let pose = arm.end_transform();
-        let t = (tick.min(steps) as f64 * dt * stretch).min(profile.duration());
+        // The profile starts at tick 1, after the command at rest.
+        let t = (tick.saturating_sub(1).min(steps) as f64 * dt * stretch).min(profile.duration());
         let s = profile.state_at(t).position();
         let p = pose.translation.vector;
         let error = ((p.x - p0.x).powi(2) + (p.y - p0.y - s).powi(2) + (p.z - p0.z).powi(2)).sqrt();

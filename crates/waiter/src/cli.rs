@@ -102,10 +102,13 @@ pub struct PlanArgs {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub payload_yaw: f64,
     /// Start configuration q1,...,q7 (default: the ready pose).
-    #[arg(long, value_parser = parse_list, allow_negative_numbers = true)]
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub start: Option<Numbers>,
+    /// The largest tray tilt from level accepted at the start pose (rad).
+    #[arg(long, default_value_t = crate::plan::LEVEL_TOLERANCE, allow_negative_numbers = true)]
+    pub max_start_tilt: f64,
     /// Horizontal move DX,DY in the base frame (m).
-    #[arg(long = "move", value_parser = parse_list, default_value = "0,0.4", allow_negative_numbers = true)]
+    #[arg(long = "move", value_parser = parse_list, default_value = "0,0.4", allow_hyphen_values = true)]
     pub displacement: Numbers,
     /// Velocity cap (m/s).
     #[arg(long, default_value_t = DEFAULT_VELOCITY, allow_negative_numbers = true)]
@@ -159,6 +162,7 @@ impl PlanArgs {
             payload: crate::stability::load_payload(self.payload.as_deref())?,
             payload_yaw: self.payload_yaw,
             start: self.start.as_ref().map(|s| s.0.clone()),
+            max_start_tilt: self.max_start_tilt,
             displacement,
             velocity: self.velocity,
             jerk: self.jerk,
@@ -186,6 +190,7 @@ pub fn plan_json(plan: &Plan) -> Value {
             "joint_limit_usage": v.joint_limit_usage,
             "max_tray_acceleration": v.max_tray_acceleration,
             "max_tray_deceleration": v.max_tray_deceleration,
+            "balance": v.balance,
             "payload": v.payload,
             "max_tilt_rad": v.max_tilt_rad,
         },
@@ -268,6 +273,16 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                     "tray error  {:.3e} m, {:.3e} rad",
                     v.max_position_error_m,
                     v.max_orientation_error_rad
+                );
+                outln!(
+                    "balance     tipping {:.3}, sliding {}, of the static limits (allowed {:.3})",
+                    v.balance.max_tipping_usage,
+                    v.balance
+                        .max_sliding_usage
+                        .map_or("not judged (no friction)".to_string(), |s| format!(
+                            "{s:.3}"
+                        )),
+                    v.balance.bound
                 );
                 outln!(
                     "payload     {:?}, max tilt {:.2e} rad",

@@ -4,6 +4,9 @@ use waiter_kinematics::KinematicsError;
 use waiter_mintime::MintimeError;
 use waiter_stability::StabilityError;
 
+/// Exit status for an I/O or internal failure.
+pub const EXIT_IO: u8 = 1;
+
 /// Exit status for invalid input.
 pub const EXIT_INVALID: u8 = 2;
 
@@ -27,11 +30,25 @@ pub struct CheckFailure {
 
 impl std::fmt::Display for CheckFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.check.starts_with("payload") {
+        if self.check.ends_with("rocking simulation") {
             return write!(
                 f,
                 "{} from tick {} (max tilt {:.3e} rad)",
                 self.check, self.tick, self.value
+            );
+        }
+        if self.check == "payload lifts off" {
+            return write!(
+                f,
+                "{} at tick {}: normal load {:.4e} m/s^2",
+                self.check, self.tick, self.value
+            );
+        }
+        if self.check == "payload tips over" || self.check == "payload slides" {
+            return write!(
+                f,
+                "{} at tick {}: load {:.4} of its static limit, above the {:.4} allowed (the safety margin)",
+                self.check, self.tick, self.value, self.limit
             );
         }
         write!(f, "{} check failed", self.check)?;
@@ -99,10 +116,13 @@ pub enum WaiterError {
 }
 
 impl WaiterError {
-    /// The command line's exit status: 2 for invalid input, 3 for an
-    /// infeasible request or a failed verification.
+    /// The command line's exit status: 1 for an I/O or internal failure, 2
+    /// for invalid input, 3 for an infeasible request or a failed
+    /// verification.
     pub fn exit_code(&self) -> u8 {
         match self {
+            WaiterError::Io { .. } => EXIT_IO,
+            WaiterError::Kinematics(KinematicsError::Io { .. }) => EXIT_IO,
             WaiterError::Mintime(
                 MintimeError::Infeasible { .. }
                 | MintimeError::NotConverged { .. }

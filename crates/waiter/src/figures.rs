@@ -217,7 +217,7 @@ pub fn heat_map_svg(
         let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let root = root.titled(title, ("sans-serif", 20)).map_err(plot_error)?;
-        let (map, bar) = root.split_horizontally(660);
+        let (map, bar) = root.split_horizontally(640);
         let (lo, hi) = values
             .iter()
             .flatten()
@@ -232,8 +232,8 @@ pub fn heat_map_svg(
         let dy = ys.get(1).map_or(1.0, |y| y - ys[0]);
         let mut chart = ChartBuilder::on(&map)
             .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
             .build_cartesian_2d(
                 (xs[0] - dx / 2.0)..(xs[xs.len() - 1] + dx / 2.0),
                 (ys[0] - dy / 2.0)..(ys[ys.len() - 1] + dy / 2.0),
@@ -243,6 +243,8 @@ pub fn heat_map_svg(
             .configure_mesh()
             .x_desc(axes.0)
             .y_desc(axes.1)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
             .disable_mesh()
             .draw()
             .map_err(plot_error)?;
@@ -260,16 +262,21 @@ pub fn heat_map_svg(
         let mut bar_chart = ChartBuilder::on(&bar)
             .margin(10)
             .margin_top(40)
-            .y_label_area_size(60)
+            .y_label_area_size(90)
             .x_label_area_size(40)
             .build_cartesian_2d(0.0..1.0, lo..hi)
             .map_err(plot_error)?;
+        // Readable at the figure's 800 px width: 16 px tick labels with two
+        // decimals, an 18 px caption.
         bar_chart
             .configure_mesh()
             .disable_x_axis()
             .disable_mesh()
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{v:.2}"))
+            .y_label_style(("sans-serif", 16))
             .y_desc(bar_label)
-            .axis_desc_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 18))
             .draw()
             .map_err(plot_error)?;
         bar_chart

@@ -127,7 +127,7 @@ struct StabilityArgs {
     #[arg(long)]
     payload: Option<PathBuf>,
     /// Horizontal move direction X,Y in the payload frame.
-    #[arg(long, value_parser = waiter::cli::parse_list, default_value = "1,0", allow_negative_numbers = true)]
+    #[arg(long, value_parser = waiter::cli::parse_list, default_value = "1,0", allow_hyphen_values = true)]
     direction: waiter::cli::Numbers,
     /// Safety margin in (0, 1] (default 0.7).
     #[arg(long, allow_negative_numbers = true)]
@@ -140,7 +140,7 @@ struct StabilityArgs {
 #[derive(Args)]
 struct FkArgs {
     /// Joint positions q1,...,qn (rad or m).
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
     q: waiter::cli::Numbers,
     #[command(flatten)]
     robot: waiter::cli::RobotArgs,
@@ -152,13 +152,13 @@ struct FkArgs {
 #[derive(Args)]
 struct IkArgs {
     /// Target position X,Y,Z (m, base frame).
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
     position: waiter::cli::Numbers,
     /// Target orientation R,P,Y (rad, URDF fixed axes); default: as at the seed.
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
     rpy: Option<waiter::cli::Numbers>,
     /// Seed q1,...,qn (default: the ready pose).
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_negative_numbers = true)]
+    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
     seed: Option<waiter::cli::Numbers>,
     #[command(flatten)]
     robot: waiter::cli::RobotArgs,
@@ -177,12 +177,22 @@ fn request(args: &ProfileArgs) -> Result<Request> {
                 braking: d,
             });
         }
-    } else if args.accel.is_some() || args.decel.is_some() || args.jerk.is_some() {
-        return Err(invalid(
-            "--accel/--decel/--jerk",
-            &order.to_string(),
-            "only for --order 3; use --layer and --top",
-        ));
+    } else {
+        for (name, value) in [
+            ("--accel", args.accel),
+            ("--decel", args.decel),
+            ("--jerk", args.jerk),
+        ] {
+            if let Some(value) = value {
+                return Err(invalid(
+                    name,
+                    &value.to_string(),
+                    &format!(
+                        "applies to --order 3 only, and the order is {order}: give --layer K=SPEEDUP,BRAKING and --top"
+                    ),
+                ));
+            }
+        }
     }
     for spec in &args.layers {
         let (k, caps) = waiter::cli::parse_layer(spec)?;
@@ -250,6 +260,7 @@ fn run_profile(args: &ProfileArgs) -> Result<()> {
     let method = parse_method(&args.method)?;
     waiter::profile::check_rate(args.rate)?;
     let solution = plan_profile(&request, method, args.effort_weight)?;
+    waiter::profile::check_duration(&solution)?;
     if let Some(path) = &args.samples {
         write_samples_csv(&solution.profile, args.rate, path)?;
     }

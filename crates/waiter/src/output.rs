@@ -13,6 +13,15 @@ fn io(path: &Path, e: std::io::Error) -> WaiterError {
     }
 }
 
+/// An error while writing the temporary file of `target`: named by the
+/// target, the file the user asked for.
+fn io_writing(target: &Path, e: std::io::Error) -> WaiterError {
+    WaiterError::Io {
+        path: target.display().to_string(),
+        message: format!("cannot write: {e}"),
+    }
+}
+
 /// Write `path` with `fill`, atomically (temporary file + rename). On any
 /// error the temporary file is removed and `path` is untouched.
 ///
@@ -32,15 +41,15 @@ pub fn write_atomically(
         .unwrap_or_default();
     let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
-        let file = std::fs::File::create(&temporary).map_err(|e| io(&temporary, e))?;
+        let file = std::fs::File::create(&temporary).map_err(|e| io_writing(path, e))?;
         let mut writer = BufWriter::new(file);
         fill(&mut writer)?;
-        writer.flush().map_err(|e| io(&temporary, e))?;
+        writer.flush().map_err(|e| io_writing(path, e))?;
         writer
             .into_inner()
-            .map_err(|e| io(&temporary, e.into_error()))?
+            .map_err(|e| io_writing(path, e.into_error()))?
             .sync_all()
-            .map_err(|e| io(&temporary, e))?;
+            .map_err(|e| io_writing(path, e))?;
         std::fs::rename(&temporary, path).map_err(|e| io(path, e))
     })();
     if result.is_err() {

@@ -13,7 +13,7 @@ use waiter_stability::{LimitReport, LimitSettings, Payload, RockingSettings, Tra
 use crate::error::{CheckFailure, Result, WaiterError};
 use crate::profile::plan_profile;
 use crate::robot::Robot;
-use crate::verify::{verify, Reference, Verification, VerifySettings};
+use crate::verify::{verify, PayloadCheck, Reference, Verification, VerifySettings};
 
 /// The paper's experiment: velocity cap 0.3 m/s.
 pub const DEFAULT_VELOCITY: f64 = 0.3;
@@ -22,6 +22,14 @@ pub const DEFAULT_JERK: f64 = 9.0;
 /// The default move: 0.4 m along the base +y axis (a sideways sweep in
 /// front of the robot).
 pub const DEFAULT_MOVE: [f64; 2] = [0.0, 0.4];
+
+/// How far off level (rad) the tray may be at the start pose before a plan
+/// is refused, unless [`PlanRequest::max_start_tilt`] allows more: 1 mrad
+/// (0.057 degrees). A tilt `t` loads the payload as a level-tray
+/// acceleration of `g tan(t)` would (0.0098 m/s^2 here, 2.5% of the
+/// plywood block's braking limit); the balance check at every tick judges
+/// whatever tilt remains.
+pub const LEVEL_TOLERANCE: f64 = 1e-3;
 
 /// The longest stream planned (s): ten minutes at 1 kHz is 600,000
 /// commands; a payload whose limits need longer is refused.
@@ -37,6 +45,11 @@ pub struct PlanRequest {
     pub payload_yaw: f64,
     /// Start configuration; `None` = the robot's default (the ready pose).
     pub start: Option<Vec<f64>>,
+    /// The largest tilt of the tray from level at the start pose that is
+    /// accepted (rad); default [`LEVEL_TOLERANCE`]. The tray keeps its start
+    /// orientation during the move, and the balance check judges the
+    /// payload under the real gravity direction at every tick.
+    pub max_start_tilt: f64,
     /// Horizontal move `(dx, dy)` in the base frame (m).
     pub displacement: [f64; 2],
     /// Velocity cap (m/s).
@@ -70,6 +83,7 @@ impl PlanRequest {
             payload: crate::stability::load_payload(None)?,
             payload_yaw: 0.0,
             start: None,
+            max_start_tilt: LEVEL_TOLERANCE,
             displacement: DEFAULT_MOVE,
             velocity: DEFAULT_VELOCITY,
             jerk: DEFAULT_JERK,
@@ -104,6 +118,12 @@ impl PlanRequest {
             self.payload_yaw,
             true,
             "must be finite (rad)",
+        )?;
+        Self::argument(
+            "--max-start-tilt",
+            self.max_start_tilt,
+            (0.0..std::f64::consts::FRAC_PI_2).contains(&self.max_start_tilt),
+            "must be in [0, pi/2) rad",
         )?;
         for &d in &self.displacement {
             Self::argument("--move", d, true, "must be finite (m)")?;
@@ -317,6 +337,21 @@ pub fn plan_scaled(
             }));
         }
     }
+    // The tray must start level (its normal along world +z) unless a tilt
+    // was asked for: "level" is not "as at the start pose".
+    let normal = start_frame.rotation.column(2);
+    let tilt = normal.x.hypot(normal.y).atan2(normal.z);
+    if tilt.is_nan() || tilt > request.max_start_tilt {
+        return Err(WaiterError::InvalidArgument {
+            name: "--start",
+            value: format!("a tray {:.3} degrees off level", tilt.to_degrees()),
+            reason: format!(
+                "the tray must start level within {:.3} degrees (--max-start-tilt {} rad)",
+                request.max_start_tilt.to_degrees(),
+                request.max_start_tilt
+            ),
+        });
+    }
     let (u, distance) = request.direction();
     let mut limit_settings = LimitSettings::default();
     if let Some(m) = request.margin {
@@ -379,18 +414,32 @@ pub fn plan_scaled(
     let block = request
         .payload
         .rocking_block(payload_direction, limit_settings.gravity)?;
+    let balance = request.payload.balance(&limit_settings)?;
+    // The payload's x axis in the tray frame: the move direction seen from
+    // the tray, turned by the payload's yaw.
+    let along_tray = start_frame.rotation.transpose() * Vector3::new(u[0], u[1], 0.0);
+    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
+    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
+    let rocking = RockingSettings {
+        gravity: limit_settings.gravity,
+        friction: request.payload.friction(),
+        ..RockingSettings::default()
+    };
+    let payload_check = PayloadCheck {
+        balance: &balance,
+        in_tray,
+        bound: (limit_settings.margin * (1.0 + settings.verify.acceleration_tolerance)).min(1.0),
+        gravity: limit_settings.gravity,
+        block: &block,
+        rocking: &rocking,
+    };
     let verification = verify(
         chain,
         &start,
         &velocities,
         &reference,
         caps,
-        &block,
-        &RockingSettings {
-            gravity: limit_settings.gravity,
-            friction: request.payload.friction(),
-            ..RockingSettings::default()
-        },
+        &payload_check,
         &settings.verify,
     )
     .map_err(WaiterError::Verification)?;
@@ -485,7 +534,8 @@ pub fn plan_fit(
 
 /// Closed-loop resolved rate along the reference, integrated as the robot
 /// integrates (`q[k+1] = q[k] + dq[k] * period`). Command 0 and the two
-/// after the profile ends are zero (the stream starts and ends at rest).
+/// after the profile ends are zero (the stream starts and ends at rest);
+/// the reference starts moving at tick 1 ([`Reference`]).
 fn generate(
     chain: &Chain,
     start: &[f64],
@@ -493,7 +543,7 @@ fn generate(
     settings: &PlanSettings,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let n = chain.dof();
-    let ticks = reference.steps + 2;
+    let ticks = reference.steps + 3;
     let mut positions = vec![0.0; ticks * n];
     let mut velocities = vec![0.0; ticks * n];
     let mut rate = ResolvedRate::new(chain, settings.resolved_rate)?;
@@ -502,7 +552,7 @@ fn generate(
     let level: Matrix3<f64> = reference.start.rotation;
     for k in 0..ticks {
         positions[k * n..(k + 1) * n].copy_from_slice(&q);
-        if k == 0 || k >= reference.steps {
+        if k == 0 || k > reference.steps {
             dq.fill(0.0);
         } else {
             let tip: Frame = chain.tip_frame(&q)?;

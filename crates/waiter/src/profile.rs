@@ -16,6 +16,34 @@ use crate::output::{write_atomically, write_error};
 /// The default sampling rate (Hz): the Panda's 1 kHz control loop.
 pub const DEFAULT_RATE: f64 = 1000.0;
 
+/// The longest profile `waiter profile` plans (s): an hour. A longer one
+/// (a velocity of 1e-300 m/s, a distance of 1e300 m) is refused as invalid
+/// input rather than described.
+pub const MAX_PROFILE_DURATION: f64 = 3600.0;
+
+/// The most samples `waiter profile --samples` writes: 1,000,000 rows
+/// (1,000 s at 1 kHz, about 100 MB of CSV).
+pub const MAX_SAMPLES: usize = 1_000_000;
+
+/// Refuse a profile longer than [`MAX_PROFILE_DURATION`].
+///
+/// # Errors
+/// [`WaiterError::InvalidArgument`] naming the duration.
+pub fn check_duration(solution: &Solution) -> Result<()> {
+    let duration = solution.duration();
+    if duration.is_finite() && duration <= MAX_PROFILE_DURATION {
+        Ok(())
+    } else {
+        Err(WaiterError::InvalidArgument {
+            name: "--distance/--velocity",
+            value: format!("a profile of {duration:.3e} s"),
+            reason: format!(
+                "profiles are limited to {MAX_PROFILE_DURATION} s: check the magnitudes"
+            ),
+        })
+    }
+}
+
 /// Plan `request` with `method`; `effort_weight` selects eq. 24's
 /// time/effort objective (`optimize` only; the total duration otherwise).
 ///
@@ -113,6 +141,19 @@ pub fn check_rate(rate: f64) -> Result<f64> {
 /// [`WaiterError::InvalidArgument`] for a bad rate, [`WaiterError::Io`].
 pub fn write_samples_csv(profile: &SCurve, rate: f64, path: &Path) -> Result<()> {
     check_rate(rate)?;
+    // Count in floating point first: sample_count of an absurd rate or
+    // duration must not reach the allocator.
+    let wanted = profile.duration() * rate;
+    if !(wanted.is_finite() && wanted < MAX_SAMPLES as f64) {
+        return Err(WaiterError::InvalidArgument {
+            name: "--rate",
+            value: rate.to_string(),
+            reason: format!(
+                "{wanted:.3e} samples of a {:.3e} s profile: at most {MAX_SAMPLES} are written",
+                profile.duration()
+            ),
+        });
+    }
     let count = profile
         .sample_count(rate)
         .map_err(waiter_mintime::MintimeError::from)?;

@@ -103,6 +103,71 @@ impl<'a> VelocityStream<'a> {
     }
 }
 
+impl<'a> VelocityStream<'a> {
+    /// The command for tick `tick` (saturating at the last command, which is
+    /// at rest), and whether the motion is finished with it. For callbacks
+    /// that choose the command by elapsed time ([`CommandClock`]): a dropped
+    /// cycle skips commands instead of shifting the rest of the stream.
+    /// Allocation-free.
+    #[inline]
+    pub fn command_at(&self, tick: usize) -> (Command<'a>, bool) {
+        let last = self.plan.ticks().saturating_sub(1);
+        let tick = tick.min(last);
+        (
+            Command {
+                tick,
+                time: tick as f64 * self.plan.period,
+                positions: self.plan.position(tick),
+                velocities: self.plan.velocity(tick),
+            },
+            tick == last,
+        )
+    }
+}
+
+/// Which tick a control callback is at, from the durations the robot
+/// reports since the previous callback (libfranka passes the time since
+/// the last call, 0 on the first, a multiple of 1 ms when cycles were
+/// dropped). Integer nanoseconds, so no rounding drifts over a long motion.
+///
+/// ```
+/// use std::time::Duration;
+/// use waiter::stream::CommandClock;
+/// let mut clock = CommandClock::new(Duration::from_millis(1));
+/// assert_eq!(clock.advance(Duration::ZERO), 0); // the first call
+/// assert_eq!(clock.advance(Duration::from_millis(1)), 1);
+/// assert_eq!(clock.advance(Duration::from_millis(3)), 4); // two cycles dropped
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CommandClock {
+    period_ns: u128,
+    elapsed_ns: u128,
+}
+
+impl CommandClock {
+    /// A clock for commands every `period` (a zero period counts as 1 ns).
+    pub fn new(period: std::time::Duration) -> Self {
+        Self {
+            period_ns: period.as_nanos().max(1),
+            elapsed_ns: 0,
+        }
+    }
+
+    /// Add the time since the previous callback; the tick of the command to
+    /// send now: the elapsed time in periods, rounded to the nearest.
+    #[inline]
+    pub fn advance(&mut self, since_last: std::time::Duration) -> usize {
+        self.elapsed_ns = self.elapsed_ns.saturating_add(since_last.as_nanos());
+        let tick = (self.elapsed_ns + self.period_ns / 2) / self.period_ns;
+        usize::try_from(tick).unwrap_or(usize::MAX)
+    }
+
+    /// The time since the motion started.
+    pub fn elapsed(&self) -> std::time::Duration {
+        std::time::Duration::from_nanos(u64::try_from(self.elapsed_ns).unwrap_or(u64::MAX))
+    }
+}
+
 impl<'a> Iterator for VelocityStream<'a> {
     type Item = Command<'a>;
     fn next(&mut self) -> Option<Command<'a>> {

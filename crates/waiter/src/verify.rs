@@ -5,9 +5,11 @@
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
-use waiter_kinematics::{orientation_error, Chain, Frame};
+use waiter_kinematics::{orientation_error, rotation_log, Chain, Frame};
 use waiter_scurve::SCurve;
-use waiter_stability::{simulate, Block, RockingSettings, TrayLimits, Verdict};
+use waiter_stability::{
+    simulate, BalanceCondition, Block, Imbalance, RockingSettings, TrayLimits, TrayMotion, Verdict,
+};
 
 use crate::error::CheckFailure;
 
@@ -26,13 +28,20 @@ pub struct Reference<'a> {
     pub time_scale: f64,
     /// Control period (s).
     pub period: f64,
-    /// Ticks the profile spans.
+    /// Ticks the profile spans (from tick 1 to tick `steps + 1`).
     pub steps: usize,
 }
 
 impl Reference<'_> {
+    /// Profile time at `tick`. The profile starts at tick 1: command 0 must
+    /// be at rest, so the robot can first move during tick 1, and a
+    /// reference that already moved by then could only be caught up with
+    /// an acceleration spike (an order-2 profile starts at full
+    /// acceleration). The stream has `steps + 3` commands: the rest
+    /// command, `steps` that follow the profile, and two at rest.
     fn profile_time(&self, tick: usize) -> f64 {
-        (tick.min(self.steps) as f64 * self.period * self.time_scale).min(self.profile.duration())
+        (tick.saturating_sub(1).min(self.steps) as f64 * self.period * self.time_scale)
+            .min(self.profile.duration())
     }
 
     fn axis(&self) -> Vector3<f64> {
@@ -89,6 +98,43 @@ pub struct Usage {
     pub jerk: Vec<f64>,
 }
 
+/// The payload as [`verify`] judges it.
+#[derive(Clone, Copy, Debug)]
+pub struct PayloadCheck<'a> {
+    /// The payload's balance condition (3D, every tick).
+    pub balance: &'a BalanceCondition,
+    /// The payload frame's orientation in the tray frame (a rotation about
+    /// the tray normal).
+    pub in_tray: Matrix3<f64>,
+    /// The largest tipping and sliding usage accepted (1 = the static
+    /// limits): the safety margin, with the acceleration tolerance, never
+    /// above 1.
+    pub bound: f64,
+    /// Gravity (m/s^2, along world `-z`).
+    pub gravity: f64,
+    /// The rigid block rocked along the move.
+    pub block: &'a Block,
+    /// The rocking simulation's settings.
+    pub rocking: &'a RockingSettings,
+}
+
+/// The balance condition over the replayed stream.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct BalanceSummary {
+    /// Largest tipping usage (1 = the zero-moment point on the support
+    /// region's edge at the static limit).
+    pub max_tipping_usage: f64,
+    /// Its tick.
+    pub max_tipping_tick: usize,
+    /// Largest sliding usage (`|f_xy| / (mu f_z)`); `None` without a
+    /// friction coefficient.
+    pub max_sliding_usage: Option<f64>,
+    /// Smallest normal load per unit mass `f_z` (m/s^2).
+    pub min_normal_load: f64,
+    /// The usage accepted.
+    pub bound: f64,
+}
+
 /// What [`verify`] measured on a stream that passed.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Verification {
@@ -102,6 +148,8 @@ pub struct Verification {
     pub max_tray_acceleration: f64,
     /// Largest realised braking deceleration (m/s^2, positive).
     pub max_tray_deceleration: f64,
+    /// The 3D balance condition at every tick.
+    pub balance: BalanceSummary,
     /// The rocking simulation's verdict on the realised motion.
     pub payload: Verdict,
     /// Its largest tilt (rad).
@@ -129,21 +177,100 @@ fn fail(
     }
 }
 
+/// The balance condition at every replayed tray pose: the tray's
+/// acceleration from second differences of its positions, its angular
+/// velocity and acceleration from the rotation increments
+/// `log(R[k+1] R[k]^T)`, gravity from its orientation; at the first and
+/// last pose the stream is at rest.
+///
+/// # Errors
+/// The first tick where the payload lifts off, tips over or slides.
+pub fn check_balance(
+    positions: &[Vector3<f64>],
+    rotations: &[Matrix3<f64>],
+    dt: f64,
+    payload: &PayloadCheck,
+) -> Result<BalanceSummary, CheckFailure> {
+    let mut summary = BalanceSummary {
+        max_tipping_usage: 0.0,
+        max_tipping_tick: 0,
+        max_sliding_usage: payload.balance.friction().map(|_| 0.0),
+        min_normal_load: f64::INFINITY,
+        bound: payload.bound,
+    };
+    // Without parts the rotation terms are unknown: the tray is held at
+    // its start orientation within the orientation tolerance, and only
+    // gravity's direction and the acceleration are judged.
+    let rotation_terms = payload.balance.mass_distribution().is_some();
+    let last = positions.len().saturating_sub(1);
+    for k in 0..positions.len() {
+        let (mut a, mut w, mut al) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        if k > 0 && k < last {
+            a = (positions[k + 1] - 2.0 * positions[k] + positions[k - 1]) / (dt * dt);
+            if rotation_terms {
+                let ahead = rotation_log(&(rotations[k + 1] * rotations[k].transpose()));
+                let behind = rotation_log(&(rotations[k] * rotations[k - 1].transpose()));
+                w = (ahead + behind) / (2.0 * dt);
+                al = (ahead - behind) / (dt * dt);
+            }
+        }
+        let r = rotations[k] * payload.in_tray;
+        let rows = [
+            [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+            [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+            [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+        ];
+        let motion = TrayMotion::from_world(&rows, a.into(), w.into(), al.into(), payload.gravity);
+        let state = payload
+            .balance
+            .evaluate(&motion)
+            .map_err(|_| fail("payload model", None, k, f64::NAN, 0.0))?;
+        if let Err(imbalance) = state.within(payload.bound) {
+            return Err(match imbalance {
+                Imbalance::LiftsOff => {
+                    fail("payload lifts off", None, k, state.contact_force[2], 0.0)
+                }
+                Imbalance::TipsOver => fail(
+                    "payload tips over",
+                    None,
+                    k,
+                    state.tipping_usage,
+                    payload.bound,
+                ),
+                Imbalance::Slides => fail(
+                    "payload slides",
+                    None,
+                    k,
+                    state.sliding_usage.unwrap_or(f64::NAN),
+                    payload.bound,
+                ),
+            });
+        }
+        if state.tipping_usage > summary.max_tipping_usage {
+            summary.max_tipping_usage = state.tipping_usage;
+            summary.max_tipping_tick = k;
+        }
+        if let (Some(max), Some(s)) = (summary.max_sliding_usage.as_mut(), state.sliding_usage) {
+            *max = max.max(s);
+        }
+        summary.min_normal_load = summary.min_normal_load.min(state.contact_force[2]);
+    }
+    Ok(summary)
+}
+
 /// Replay `velocities` (`ticks x dof`) from `start` and check everything.
 /// Only the commands are trusted: positions come from integrating them.
 ///
 /// # Errors
 /// The first [`CheckFailure`], naming the check, the joint (1-based) and the
 /// tick.
-#[allow(clippy::too_many_arguments)]
 pub fn verify(
     chain: &Chain,
     start: &[f64],
     velocities: &[f64],
     reference: &Reference,
     caps: TrayLimits,
-    block: &Block,
-    rocking: &RockingSettings,
+    payload: &PayloadCheck,
     settings: &VerifySettings,
 ) -> Result<Verification, CheckFailure> {
     let n = chain.dof();
@@ -162,6 +289,8 @@ pub fn verify(
     let mut previous_dq = vec![0.0; n];
     let mut previous_ddq = vec![0.0; n];
     let mut along = Vec::with_capacity(ticks + 1);
+    let mut tray_positions = Vec::with_capacity(ticks + 1);
+    let mut tray_rotations = Vec::with_capacity(ticks + 1);
     let (mut max_position, mut max_orientation) = (0.0f64, 0.0f64);
     for k in 0..=ticks {
         // Position limits, strictly inside, at every state the robot visits.
@@ -203,6 +332,8 @@ pub fn verify(
         max_position = max_position.max(position_error);
         max_orientation = max_orientation.max(orientation);
         along.push(tip.translation.dot(&axis));
+        tray_positions.push(tip.translation);
+        tray_rotations.push(tip.rotation);
         if k == ticks {
             break;
         }
@@ -249,6 +380,7 @@ pub fn verify(
             q[i] += v * dt;
         }
     }
+    let balance = check_balance(&tray_positions, &tray_rotations, dt, payload)?;
     // Realised tray acceleration along the move: second differences of the
     // replayed positions.
     let accel: Vec<f64> = (0..along.len())
@@ -276,19 +408,19 @@ pub fn verify(
     // Rocking on the realised motion: each tick's acceleration held for a
     // period centred on it.
     let outcome = simulate(
-        block,
+        payload.block,
         |t| accel[((t / dt + 0.5) as usize).min(accel.len() - 1)],
         ticks as f64 * dt,
-        rocking,
+        payload.rocking,
     )
     .map_err(|_| fail("payload model", None, 0, f64::NAN, 0.0))?;
     if outcome.verdict != Verdict::Stable {
         let tick = (outcome.lift_off_time.unwrap_or(0.0) / dt).round() as usize;
         return Err(fail(
             if outcome.verdict == Verdict::TipOver {
-                "payload tips over"
+                "payload tips over in the rocking simulation"
             } else {
-                "payload wobbles"
+                "payload wobbles in the rocking simulation"
             },
             None,
             tick,
@@ -302,6 +434,7 @@ pub fn verify(
         joint_limit_usage: usage,
         max_tray_acceleration: max_a,
         max_tray_deceleration: max_d,
+        balance,
         payload: outcome.verdict,
         max_tilt_rad: outcome.max_tilt,
     })

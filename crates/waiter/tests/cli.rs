@@ -252,8 +252,12 @@ fn fk_and_ik() {
     let fk = json(&waiter(&["fk", "--q", &q.join(","), "--json"]));
     let t = &fk["tray"]["position"];
     assert!((t[1].as_f64().unwrap() - 0.1).abs() < 1e-9);
+    // Beyond the chain's reach: invalid input. Within it but not solvable
+    // (1.2 m ahead, past the shoulder's 0.86 m): infeasible.
     let far = waiter(&["ik", "--position", "2,0,0.5"]);
-    assert_eq!(far.status.code(), Some(3));
+    assert_eq!(far.status.code(), Some(2));
+    let unsolved = waiter(&["ik", "--position", "1.2,0,0.4"]);
+    assert_eq!(unsolved.status.code(), Some(3));
     let short = waiter(&["fk", "--q", "0,0,0"]);
     assert_eq!(short.status.code(), Some(2));
     let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/panda.urdf");
@@ -334,7 +338,7 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
     // Failures: exit 3 (or 2), --json says why, no file.
     let never = temp("never-plan.csv");
     let never_s = never.to_str().unwrap();
-    let cases: [(&[&str], i32, &str); 6] = [
+    let cases: [(&[&str], i32, &str); 7] = [
         (&["--decel", "1.2"], 3, "payload tips over"),
         (&["--move", "0.4,0"], 3, "joint acceleration"),
         (
@@ -342,7 +346,8 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
             3,
             "joint position",
         ),
-        (&["--move", "2,0"], 3, "inverse kinematics"),
+        (&["--move", "2,0"], 2, "out of reach"),
+        (&["--move", "0.9,0"], 3, "inverse kinematics"),
         (&["--velocity", "NaN"], 2, "--velocity"),
         (&["--jerk", "-9"], 2, "--jerk"),
     ];
@@ -373,15 +378,10 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
 #[test]
 fn tiny_payload_limits_are_refused() {
     let tiny = temp("needle.json");
-    // A needle: 2 mm square base, 1 m tall: limits ~0.7 * 9.81 * 0.001 / 0.5.
-    std::fs::write(&tiny, r#"{"name": "needle", "parts": [{"box": {"size": [0.0001, 0.0001, 1.0]}, "mass": 0.01, "position": [0, 0, 0.5]}]}"#).unwrap();
-    let out = waiter(&[
-        "plan",
-        "--payload",
-        tiny.to_str().unwrap(),
-        "--move",
-        "0,40",
-    ]);
+    // A needle: 0.1 um square base, 1 m tall: limits 0.7 * 9.81 * 1e-7: the
+    // default 0.4 m move would take about 1,500 s.
+    std::fs::write(&tiny, r#"{"name": "needle", "parts": [{"box": {"size": [1e-7, 1e-7, 1.0]}, "mass": 0.01, "position": [0, 0, 0.5]}]}"#).unwrap();
+    let out = waiter(&["plan", "--payload", tiny.to_str().unwrap()]);
     assert_eq!(
         out.status.code(),
         Some(3),

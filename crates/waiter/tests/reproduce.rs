@@ -225,7 +225,7 @@ fn plot_writes_an_svg_of_the_plan() {
         assert!(texts.iter().any(|t| t == label), "plot lacks {label}");
     }
     assert!(tags["polyline"] >= 4 + 7);
-    let failing = waiter(&["plot", "--move", "2,0", "--out", "/tmp/never-plot.svg"]);
+    let failing = waiter(&["plot", "--move", "0.9,0", "--out", "/tmp/never-plot.svg"]);
     assert_eq!(failing.status.code(), Some(3));
     assert!(!std::path::Path::new("/tmp/never-plot.svg").exists());
 }
