@@ -3,9 +3,11 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
 
 use waiter::plan::{plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
+use waiter::stream::CommandClock;
 
 struct Counting;
 
@@ -24,8 +26,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The counter is global: tests that read it run one at a time, so one's
+/// planning does not land in another's count.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn zero_allocations_per_tick() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let robot = Robot::panda().unwrap();
     let plan = plan(
         &robot,
@@ -55,4 +62,64 @@ fn zero_allocations_per_tick() {
         command, [0.0; 7],
         "after the last command the arm is commanded at rest"
     );
+}
+
+/// The libfranka callback's selection: every `callback` durations (the
+/// first call gets 0), the command chosen by elapsed time. Returns the
+/// ticks sent, in order, and whether the motion finished on the last.
+fn drive(plan: &waiter::plan::Plan, callback: Duration) -> (Vec<usize>, bool) {
+    let stream = plan.stream();
+    let mut clock = CommandClock::new(Duration::from_millis(1));
+    let mut sent = Vec::with_capacity(plan.ticks());
+    let mut since_last = Duration::ZERO;
+    let mut command = [0.0f64; 7];
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let finished = loop {
+        let (next, last) = stream.command_at(clock.advance(since_last));
+        command.copy_from_slice(next.velocities);
+        sent.push(next.tick);
+        if last {
+            break true;
+        }
+        if sent.len() > plan.ticks() {
+            break false;
+        }
+        since_last = callback;
+    };
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0);
+    assert_eq!(command, [0.0; 7], "the motion finishes at rest");
+    (sent, finished)
+}
+
+#[test]
+fn callbacks_of_1_2_and_3_ms_send_the_command_of_the_elapsed_time() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robot = Robot::panda().unwrap();
+    let plan = plan(
+        &robot,
+        &PlanRequest::paper_default().unwrap(),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    let last = plan.ticks() - 1;
+    for ms in [1u64, 2, 3] {
+        let (sent, finished) = drive(&plan, Duration::from_millis(ms));
+        assert!(finished, "{ms} ms");
+        // Tick k * ms at the k-th call: the command planned for that time,
+        // never one late; the last command always ends the motion.
+        for (call, &tick) in sent.iter().enumerate() {
+            assert_eq!(tick, (call * ms as usize).min(last), "{ms} ms, call {call}");
+        }
+        assert_eq!(*sent.last().unwrap(), last);
+        assert_eq!(sent.len(), last.div_ceil(ms as usize) + 1, "{ms} ms");
+    }
+    // A jittered clock rounds to the nearest tick: 1.4 ms after the start
+    // is tick 1, 1.6 ms is tick 2.
+    let mut clock = CommandClock::new(Duration::from_millis(1));
+    assert_eq!(clock.advance(Duration::from_micros(1400)), 1);
+    assert_eq!(clock.advance(Duration::from_micros(200)), 2);
+    assert_eq!(clock.elapsed(), Duration::from_micros(1600));
+    // Past the end the stream stays at its last (rest) command.
+    let (command, finished) = plan.stream().command_at(usize::MAX);
+    assert!(finished && command.tick == last);
 }
