@@ -453,3 +453,32 @@ fn every_numeric_option_survives_extreme_values() {
     eprintln!("{} runs", runs.len());
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[test]
+fn an_order_2_profile_plans_and_verifies() {
+    // Its acceleration starts at the cap: the reference waits for the rest
+    // command (tick 0) instead of running ahead of the robot.
+    let out = waiter(&["plan", "--json", "--order", "2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let v = json(&out);
+    assert_eq!(v["profile"]["order"], 2);
+    let error = v["verification"]["max_position_error_m"].as_f64().unwrap();
+    assert!(error < 1e-6, "{error}");
+    let tipping = v["verification"]["balance"]["max_tipping_usage"]
+        .as_f64()
+        .unwrap();
+    assert!(tipping <= 0.707, "{tipping}");
+    // Every order the planner offers, 2..=7, plans the default move.
+    for order in 3..=7 {
+        let out = waiter(&["plan", "--json", "--order", &order.to_string()]);
+        assert!(
+            out.status.success(),
+            "order {order}: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+    }
+}
