@@ -1,27 +1,11 @@
 //! The `waiter` command line: outputs, exit statuses, no partial files.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Command;
+
+mod common;
+use common::{json, temp, waiter};
 
 use serde_json::Value;
-
-fn waiter(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .args(args)
-        .output()
-        .expect("runs the waiter binary")
-}
-
-fn json(output: &Output) -> Value {
-    serde_json::from_slice(&output.stdout)
-        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&output.stdout)))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("waiter-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 #[test]
 fn profile_json_and_samples() {

@@ -3,39 +3,18 @@
 //! hung or aborted, and exit statuses that said "invalid input" for an I/O
 //! failure. Each case here failed before the fix.
 
-use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
+
+mod common;
+use common::{json, run, success_json, temp, waiter};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn waiter(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .args(args)
-        .output()
-        .expect("runs the waiter binary")
-}
-
-fn json(output: &Output) -> Value {
-    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
-        panic!(
-            "{e}: {} / {}",
-            String::from_utf8_lossy(&output.stdout),
-            String::from_utf8_lossy(&output.stderr)
-        )
-    })
-}
-
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("waiter-safety-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
 #[test]
 fn a_micro_radian_payload_yaw_keeps_the_measured_limits() {
-    let level = json(&waiter(&["plan", "--json"]));
-    let yawed = json(&waiter(&["plan", "--json", "--payload-yaw", "0.000001"]));
+    let level = success_json(&["plan", "--json"]);
+    let yawed = success_json(&["plan", "--json", "--payload-yaw", "0.000001"]);
     for side in ["speed_up", "braking"] {
         let a = level["limits"][side].as_f64().unwrap();
         let b = yawed["limits"][side].as_f64().unwrap();
@@ -193,13 +172,7 @@ fn list_options_take_a_leading_minus() {
         String::from_utf8_lossy(&ik.stderr)
     );
     assert!(!String::from_utf8_lossy(&ik.stderr).contains("unexpected argument"));
-    let plan = waiter(&["plan", "--json", "--move", "-0.2,0.1"]);
-    assert!(
-        plan.status.success(),
-        "{}",
-        String::from_utf8_lossy(&plan.stdout)
-    );
-    let v = json(&plan);
+    let v = success_json(&["plan", "--json", "--move", "-0.2,0.1"]);
     assert!(v["duration"].as_f64().unwrap() > 1.0);
 }
 
@@ -237,62 +210,23 @@ fn a_failed_write_exits_1_naming_the_target_file() {
 #[test]
 fn profile_magnitudes_are_capped_with_exit_2() {
     let samples = temp("huge.csv");
-    let s = samples.to_str().unwrap();
-    let base = [
-        "--velocity",
-        "0.3",
-        "--accel",
-        "0.7",
-        "--decel",
-        "0.4",
-        "--jerk",
-        "9",
-    ];
+    let base = "profile --velocity 0.3 --accel 0.7 --decel 0.4 --jerk 9 --samples";
     for extra in [
-        &["--distance", "1e300"][..],
-        &["--distance", "1e9"][..],
-        &["--distance", "0.4", "--rate", "1e12"][..],
+        "--distance 1e300",
+        "--distance 1e9",
+        "--distance 0.4 --rate 1e12",
     ] {
-        let mut args = vec!["profile", "--samples", s];
-        args.extend_from_slice(&base);
-        args.extend_from_slice(extra);
         let start = Instant::now();
-        let out = waiter(&args);
-        assert!(start.elapsed() < Duration::from_secs(5), "{extra:?}");
-        assert_eq!(
-            out.status.code(),
-            Some(2),
-            "{extra:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        assert!(!samples.exists(), "{extra:?}");
+        let out = run(&format!("{base} {} {extra}", samples.display()));
+        assert!(start.elapsed() < Duration::from_secs(5), "{extra}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{extra}: {stderr}");
+        assert!(!samples.exists(), "{extra}");
     }
-    let out = waiter(&[
-        "profile",
-        "--distance",
-        "0.4",
-        "--velocity",
-        "1e-300",
-        "--accel",
-        "0.7",
-        "--decel",
-        "0.4",
-        "--jerk",
-        "9",
-    ]);
+    let out = run("profile --distance 0.4 --velocity 1e-300 --accel 0.7 --decel 0.4 --jerk 9");
     assert_eq!(out.status.code(), Some(2));
     // The order-4 message names the option and the order.
-    let out = waiter(&[
-        "profile",
-        "--order",
-        "4",
-        "--distance",
-        "0.4",
-        "--velocity",
-        "0.3",
-        "--accel",
-        "0.7",
-    ]);
+    let out = run("profile --order 4 --distance 0.4 --velocity 0.3 --accel 0.7");
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -458,13 +392,7 @@ fn every_numeric_option_survives_extreme_values() {
 fn an_order_2_profile_plans_and_verifies() {
     // Its acceleration starts at the cap: the reference waits for the rest
     // command (tick 0) instead of running ahead of the robot.
-    let out = waiter(&["plan", "--json", "--order", "2"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let v = json(&out);
+    let v = success_json(&["plan", "--json", "--order", "2"]);
     assert_eq!(v["profile"]["order"], 2);
     let error = v["verification"]["max_position_error_m"].as_f64().unwrap();
     assert!(error < 1e-6, "{error}");
@@ -474,11 +402,7 @@ fn an_order_2_profile_plans_and_verifies() {
     assert!(tipping <= 0.707, "{tipping}");
     // Every order the planner offers, 2..=7, plans the default move.
     for order in 3..=7 {
-        let out = waiter(&["plan", "--json", "--order", &order.to_string()]);
-        assert!(
-            out.status.success(),
-            "order {order}: {}",
-            String::from_utf8_lossy(&out.stdout)
-        );
+        let v = success_json(&["plan", "--json", "--order", &order.to_string()]);
+        assert_eq!(v["profile"]["order"], order);
     }
 }

@@ -30,16 +30,20 @@ static GLOBAL: Counting = Counting;
 /// planning does not land in another's count.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-#[test]
-fn zero_allocations_per_tick() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+fn default_plan() -> waiter::plan::Plan {
     let robot = Robot::panda().unwrap();
-    let plan = plan(
+    plan(
         &robot,
         &PlanRequest::paper_default().unwrap(),
         &PlanSettings::default(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn zero_allocations_per_tick() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let plan = default_plan();
     let mut command = [0.0f64; 7];
     let mut stream = plan.stream();
     let before = ALLOCATIONS.load(Ordering::SeqCst);
@@ -94,13 +98,7 @@ fn drive(plan: &waiter::plan::Plan, callback: Duration) -> (Vec<usize>, bool) {
 #[test]
 fn callbacks_of_1_2_and_3_ms_send_the_command_of_the_elapsed_time() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robot = Robot::panda().unwrap();
-    let plan = plan(
-        &robot,
-        &PlanRequest::paper_default().unwrap(),
-        &PlanSettings::default(),
-    )
-    .unwrap();
+    let plan = default_plan();
     let last = plan.ticks() - 1;
     for ms in [1u64, 2, 3] {
         let (sent, finished) = drive(&plan, Duration::from_millis(ms));

@@ -1,0 +1,52 @@
+//! Helpers shared by the command-line tests: run the `waiter` binary, read
+//! its JSON, and a scratch directory per test process.
+// Each test binary uses its own subset.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+/// Run the `waiter` binary with `args`.
+pub fn waiter(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_waiter"))
+        .args(args)
+        .output()
+        .expect("runs the waiter binary")
+}
+
+/// Its standard output as JSON (panics with both streams otherwise).
+pub fn json(output: &Output) -> Value {
+    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{e}: {} / {}",
+            String::from_utf8_lossy(&output.stdout),
+            String::from_utf8_lossy(&output.stderr)
+        )
+    })
+}
+
+/// Run `args`, require exit 0, and return the JSON it printed.
+pub fn success_json(args: &[&str]) -> Value {
+    let out = waiter(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {} / {}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    json(&out)
+}
+
+/// A path in this test process's scratch directory.
+pub fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("waiter-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("creates the scratch directory");
+    dir.join(name)
+}
+
+/// Run a whole command line, split at white space (no quoting).
+pub fn run(line: &str) -> Output {
+    waiter(&line.split_whitespace().collect::<Vec<_>>())
+}
