@@ -203,17 +203,23 @@ pub fn check_balance(
     // gravity's direction and the acceleration are judged.
     let rotation_terms = payload.balance.mass_distribution().is_some();
     let last = positions.len().saturating_sub(1);
+    // The rotation increment log(R[k+1] R[k]^T) of each step, shared by the
+    // ticks on either side of it.
+    let increment = |k: usize| rotation_log(&(rotations[k + 1] * rotations[k].transpose()));
+    let mut behind = Vector3::zeros();
     for k in 0..positions.len() {
         let (mut a, mut w, mut al) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        let ahead = if rotation_terms && k < last {
+            increment(k)
+        } else {
+            Vector3::zeros()
+        };
         if k > 0 && k < last {
             a = (positions[k + 1] - 2.0 * positions[k] + positions[k - 1]) / (dt * dt);
-            if rotation_terms {
-                let ahead = rotation_log(&(rotations[k + 1] * rotations[k].transpose()));
-                let behind = rotation_log(&(rotations[k] * rotations[k - 1].transpose()));
-                w = (ahead + behind) / (2.0 * dt);
-                al = (ahead - behind) / (dt * dt);
-            }
+            w = (ahead + behind) / (2.0 * dt);
+            al = (ahead - behind) / (dt * dt);
         }
+        behind = ahead;
         let r = rotations[k] * payload.in_tray;
         let rows = [
             [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
