@@ -12,12 +12,12 @@ fn bench_reproduce(c: &mut Criterion) {
     let dir = std::env::temp_dir().join(format!("waiter-bench-figures-{}", std::process::id()));
     let nothing = || {};
     c.bench_function("reproduce/five figures (SVG)", |b| {
-        b.iter(|| black_box(waiter::figures::write_figures(&dir, &nothing).ok()))
+        b.iter(|| black_box(waiter_cli::figures::write_figures(&dir, &nothing).ok()))
     });
     let start = Instant::now();
     let report = waiter::reproduce::report().expect("report");
     black_box(waiter::reproduce::report_text(&report));
-    waiter::figures::write_figures(&dir, &nothing).expect("figures");
+    waiter_cli::figures::write_figures(&dir, &nothing).expect("figures");
     println!(
         "waiter reproduce --figures: {:.1} ms (target < 2000 ms)",
         start.elapsed().as_secs_f64() * 1e3

@@ -79,7 +79,8 @@ pub enum WaiterError {
     /// An argument is out of range.
     #[error("{name} is {value}: {reason}")]
     InvalidArgument {
-        /// The argument (`--rate`, `--move`, ...).
+        /// The field of the request or setting (`velocity`, `displacement`,
+        /// `rate`, ...); the command line names its flag instead.
         name: &'static str,
         /// What was given.
         value: String,

@@ -1,6 +1,8 @@
 //! The waiter pipeline: payload -> stability limits -> minimum-time s-curve
 //! -> Cartesian tray path -> joint velocities -> verification -> output
-//! (paper section IV), and the `waiter` command line.
+//! (paper section IV). The command line is the `waiter-cli` crate; this
+//! library has no CLI, plotting or progress-bar dependency, and its errors
+//! name the field of a request or setting (`velocity`, `payload_yaw`).
 //!
 //! ```no_run
 //! use waiter::plan::{plan, PlanRequest, PlanSettings};
@@ -18,9 +20,10 @@
 //! ```
 //!
 //! Modules: [`plan`] (the pipeline), [`verify`] (independent checks),
-//! [`stream`] ([`stream::VelocityStream`] and file formats), [`profile`],
-//! [`stability`] and [`robot`] (the single-step subcommands), [`cli`]
-//! (argument parsing), [`error`] (one error enum, exit statuses).
+//! [`stream`] ([`stream::VelocityStream`], [`stream::CommandClock`] and file
+//! formats), [`profile`], [`stability`] and [`robot`] (the single-step
+//! subcommands), [`reproduce`] and [`paper`] (the paper's tables),
+//! [`output`] (atomic files), [`error`] (one error enum, exit statuses).
 //!
 //! # Limitations
 //! - Straight-line horizontal tray moves with the tray held at its start
@@ -31,28 +34,7 @@
 //!   path outside the crate: publishing needs them copied in.
 #![warn(missing_docs)]
 
-/// `println!` that ignores a closed stdout (`waiter plan --json | head`)
-/// instead of panicking.
-#[macro_export]
-macro_rules! outln {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($t)*);
-    }};
-}
-
-/// `print!` that ignores a closed stdout.
-#[macro_export]
-macro_rules! out {
-    ($($t:tt)*) => {{
-        use std::io::Write as _;
-        let _ = write!(std::io::stdout(), $($t)*);
-    }};
-}
-
-pub mod cli;
 pub mod error;
-pub mod figures;
 pub mod output;
 pub mod paper;
 pub mod plan;

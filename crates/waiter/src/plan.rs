@@ -114,48 +114,48 @@ impl PlanRequest {
     /// [`WaiterError::InvalidArgument`] naming the option.
     pub fn validate(&self) -> Result<()> {
         Self::argument(
-            "--payload-yaw",
+            "payload_yaw",
             self.payload_yaw,
             true,
             "must be finite (rad)",
         )?;
         Self::argument(
-            "--max-start-tilt",
+            "max_start_tilt",
             self.max_start_tilt,
             (0.0..std::f64::consts::FRAC_PI_2).contains(&self.max_start_tilt),
             "must be in [0, pi/2) rad",
         )?;
         for &d in &self.displacement {
-            Self::argument("--move", d, true, "must be finite (m)")?;
+            Self::argument("displacement", d, true, "must be finite (m)")?;
         }
         let distance = self.displacement[0].hypot(self.displacement[1]);
         Self::argument(
-            "--move",
+            "displacement",
             distance,
             distance > 0.0,
             "the move must have a length > 0",
         )?;
         Self::argument(
-            "--velocity",
+            "velocity",
             self.velocity,
             self.velocity > 0.0,
             "must be finite and > 0 (m/s)",
         )?;
         Self::argument(
-            "--jerk",
+            "jerk",
             self.jerk,
             self.jerk > 0.0,
             "must be finite and > 0 (m/s^3)",
         )?;
         if let Some(a) = self.accel {
-            Self::argument("--accel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
+            Self::argument("accel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
         }
         if let Some(a) = self.decel {
-            Self::argument("--decel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
+            Self::argument("decel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
         }
         if !(2..=waiter_scurve::MAX_ORDER).contains(&self.order) {
             return Err(WaiterError::InvalidArgument {
-                name: "--order",
+                name: "order",
                 value: self.order.to_string(),
                 reason: format!("must be in 2..={}", waiter_scurve::MAX_ORDER),
             });
@@ -312,7 +312,7 @@ pub fn plan_scaled(
     request.validate()?;
     if !(settings.rate.is_finite() && settings.rate > 0.0) {
         return Err(WaiterError::InvalidArgument {
-            name: "--rate",
+            name: "rate",
             value: settings.rate.to_string(),
             reason: "must be finite and > 0 (Hz)".into(),
         });
@@ -343,10 +343,10 @@ pub fn plan_scaled(
     let tilt = normal.x.hypot(normal.y).atan2(normal.z);
     if tilt.is_nan() || tilt > request.max_start_tilt {
         return Err(WaiterError::InvalidArgument {
-            name: "--start",
+            name: "start",
             value: format!("a tray {:.3} degrees off level", tilt.to_degrees()),
             reason: format!(
-                "the tray must start level within {:.3} degrees (--max-start-tilt {} rad)",
+                "the tray must start level within {:.3} degrees (max_start_tilt {} rad)",
                 request.max_start_tilt.to_degrees(),
                 request.max_start_tilt
             ),
@@ -369,7 +369,7 @@ pub fn plan_scaled(
     ] {
         if value.is_nan() || value <= 0.0 {
             return Err(WaiterError::InvalidArgument {
-                name: "--payload",
+                name: "payload",
                 value: value.to_string(),
                 reason: format!("the payload's {name} is not positive: it cannot be moved"),
             });

@@ -35,7 +35,7 @@ pub fn check_duration(solution: &Solution) -> Result<()> {
         Ok(())
     } else {
         Err(WaiterError::InvalidArgument {
-            name: "--distance/--velocity",
+            name: "profile_duration",
             value: format!("a profile of {duration:.3e} s"),
             reason: format!(
                 "profiles are limited to {MAX_PROFILE_DURATION} s: check the magnitudes"
@@ -57,7 +57,7 @@ pub fn plan_profile(
 ) -> Result<Solution> {
     if effort_weight.is_some() && method != Method::Optimize {
         return Err(WaiterError::InvalidArgument {
-            name: "--effort-weight",
+            name: "effort_weight",
             value: effort_weight.map(|w| w.to_string()).unwrap_or_default(),
             reason: "only the optimize method has a time/effort weight".into(),
         });
@@ -91,7 +91,7 @@ pub fn parse_method(name: &str) -> Result<Method> {
         "divide-and-concur" => Ok(Method::DivideAndConcur),
         "optimize" => Ok(Method::Optimize),
         other => Err(WaiterError::InvalidArgument {
-            name: "--method",
+            name: "method",
             value: other.into(),
             reason: "expected minimum-time, divide-and-concur or optimize".into(),
         }),
@@ -126,7 +126,7 @@ pub fn check_rate(rate: f64) -> Result<f64> {
         Ok(rate)
     } else {
         Err(WaiterError::InvalidArgument {
-            name: "--rate",
+            name: "rate",
             value: rate.to_string(),
             reason: "must be finite and > 0 (Hz)".into(),
         })
@@ -146,7 +146,7 @@ pub fn write_samples_csv(profile: &SCurve, rate: f64, path: &Path) -> Result<()>
     let wanted = profile.duration() * rate;
     if !(wanted.is_finite() && wanted < MAX_SAMPLES as f64) {
         return Err(WaiterError::InvalidArgument {
-            name: "--rate",
+            name: "rate",
             value: rate.to_string(),
             reason: format!(
                 "{wanted:.3e} samples of a {:.3e} s profile: at most {MAX_SAMPLES} are written",

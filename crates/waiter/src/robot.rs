@@ -116,7 +116,7 @@ pub fn solve_ik(
     for (i, v) in position.iter().chain(rpy.iter().flatten()).enumerate() {
         if !v.is_finite() {
             return Err(WaiterError::InvalidArgument {
-                name: if i < 3 { "--position" } else { "--rpy" },
+                name: if i < 3 { "position" } else { "rpy" },
                 value: v.to_string(),
                 reason: "must be finite".into(),
             });

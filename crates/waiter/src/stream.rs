@@ -194,7 +194,7 @@ impl std::str::FromStr for Format {
             "jsonl" => Ok(Format::Jsonl),
             "ros-json" => Ok(Format::RosJson),
             other => Err(WaiterError::InvalidArgument {
-                name: "--format",
+                name: "format",
                 value: other.into(),
                 reason: "expected csv, jsonl or ros-json".into(),
             }),

@@ -11,10 +11,10 @@ use waiter_mintime::{
 use waiter_scurve::SCurve;
 use waiter_stability::{simulate_observed, RockingSettings, PAPER_GRAVITY};
 
-use crate::error::{Result, WaiterError};
-use crate::output::write_atomically;
-use crate::paper::EXPERIMENT;
-use crate::plan::Plan;
+use waiter::error::{Result, WaiterError};
+use waiter::output::write_atomically;
+use waiter::paper::EXPERIMENT;
+use waiter::plan::Plan;
 
 /// Figure size (px): readable at 800 x 600.
 pub const SIZE: (u32, u32) = (800, 600);
@@ -419,7 +419,7 @@ pub fn write_figures(dir: &Path, progress: &(dyn Fn() + Sync)) -> Result<Vec<std
         )?,
     )?;
 
-    let plywood = crate::stability::load_payload(None)?;
+    let plywood = waiter::stability::load_payload(None)?;
     let block = plywood.rocking_block([1.0, 0.0], PAPER_GRAVITY)?;
     let (j, v, s) = EXPERIMENT;
     let mut series = Vec::new();

@@ -1,6 +1,6 @@
-//! The `waiter` command line. Exit status 0 on success, 2 for invalid input,
-//! 3 for an infeasible request or a failed verification; no output file is
-//! left behind on any error.
+//! The `waiter` command line. Exit status 0 on success, 1 for an I/O or
+//! internal failure, 2 for invalid input, 3 for an infeasible request or a
+//! failed verification; no output file is left behind on any error.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 use waiter::error::{Result, WaiterError, EXIT_INVALID};
 use waiter::profile::{parse_method, plan_profile, profile_json, write_samples_csv, DEFAULT_RATE};
 use waiter::robot::{fk_json, ik_json, solve_ik};
-use waiter::{out, outln};
+use waiter_cli::{out, outln};
 use waiter_mintime::{LayerCaps, Request};
 
 #[derive(Parser)]
@@ -34,9 +34,9 @@ enum Command {
     /// Inverse kinematics of the tray pose (or a custom URDF's tip).
     Ik(IkArgs),
     /// Plan, verify and write a 1 kHz joint-velocity stream for a tray move.
-    Plan(Box<waiter::cli::PlanArgs>),
+    Plan(Box<waiter_cli::args::PlanArgs>),
     /// Plot a planned move (the options of `plan`; `--out` is the SVG file).
-    Plot(Box<waiter::cli::PlanArgs>),
+    Plot(Box<waiter_cli::args::PlanArgs>),
     /// The paper's tables next to ours, and its figures as SVG.
     Reproduce(ReproduceArgs),
 }
@@ -54,13 +54,13 @@ struct ReproduceArgs {
 fn run_reproduce(args: &ReproduceArgs) -> Result<()> {
     let report = waiter::reproduce::report()?;
     if let Some(dir) = &args.figures {
-        let bar = waiter::cli::progress_bar(41, "Fig. 4 grid");
+        let bar = waiter_cli::args::progress_bar(41, "Fig. 4 grid");
         let tick = || {
             if let Some(b) = &bar {
                 b.inc(1);
             }
         };
-        let written = waiter::figures::write_figures(dir, &tick)?;
+        let written = waiter_cli::figures::write_figures(dir, &tick)?;
         if let Some(b) = bar {
             b.finish_and_clear();
         }
@@ -127,8 +127,8 @@ struct StabilityArgs {
     #[arg(long)]
     payload: Option<PathBuf>,
     /// Horizontal move direction X,Y in the payload frame.
-    #[arg(long, value_parser = waiter::cli::parse_list, default_value = "1,0", allow_hyphen_values = true)]
-    direction: waiter::cli::Numbers,
+    #[arg(long, value_parser = waiter_cli::args::parse_list, default_value = "1,0", allow_hyphen_values = true)]
+    direction: waiter_cli::args::Numbers,
     /// Safety margin in (0, 1] (default 0.7).
     #[arg(long, allow_negative_numbers = true)]
     margin: Option<f64>,
@@ -140,10 +140,10 @@ struct StabilityArgs {
 #[derive(Args)]
 struct FkArgs {
     /// Joint positions q1,...,qn (rad or m).
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
-    q: waiter::cli::Numbers,
+    #[arg(long, value_parser = waiter_cli::args::parse_list, allow_hyphen_values = true)]
+    q: waiter_cli::args::Numbers,
     #[command(flatten)]
-    robot: waiter::cli::RobotArgs,
+    robot: waiter_cli::args::RobotArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -152,16 +152,16 @@ struct FkArgs {
 #[derive(Args)]
 struct IkArgs {
     /// Target position X,Y,Z (m, base frame).
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
-    position: waiter::cli::Numbers,
+    #[arg(long, value_parser = waiter_cli::args::parse_list, allow_hyphen_values = true)]
+    position: waiter_cli::args::Numbers,
     /// Target orientation R,P,Y (rad, URDF fixed axes); default: as at the seed.
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
-    rpy: Option<waiter::cli::Numbers>,
+    #[arg(long, value_parser = waiter_cli::args::parse_list, allow_hyphen_values = true)]
+    rpy: Option<waiter_cli::args::Numbers>,
     /// Seed q1,...,qn (default: the ready pose).
-    #[arg(long, value_parser = waiter::cli::parse_list, allow_hyphen_values = true)]
-    seed: Option<waiter::cli::Numbers>,
+    #[arg(long, value_parser = waiter_cli::args::parse_list, allow_hyphen_values = true)]
+    seed: Option<waiter_cli::args::Numbers>,
     #[command(flatten)]
-    robot: waiter::cli::RobotArgs,
+    robot: waiter_cli::args::RobotArgs,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -195,7 +195,7 @@ fn request(args: &ProfileArgs) -> Result<Request> {
         }
     }
     for spec in &args.layers {
-        let (k, caps) = waiter::cli::parse_layer(spec)?;
+        let (k, caps) = waiter_cli::args::parse_layer(spec)?;
         if !(2..order).contains(&k) {
             return Err(invalid(
                 "--layer",
@@ -288,7 +288,7 @@ fn run_profile(args: &ProfileArgs) -> Result<()> {
 
 fn run_stability(args: &StabilityArgs) -> Result<()> {
     let payload = waiter::stability::load_payload(args.payload.as_deref())?;
-    let direction = waiter::cli::fixed::<2>("--direction", &args.direction.0)?;
+    let direction = waiter_cli::args::fixed::<2>("--direction", &args.direction.0)?;
     let report = waiter::stability::limits(&payload, direction, args.margin)?;
     if args.json {
         outln!("{}", waiter::stability::stability_json(&report));
@@ -338,11 +338,11 @@ fn run_fk(args: &FkArgs) -> Result<()> {
 
 fn run_ik(args: &IkArgs) -> Result<()> {
     let robot = args.robot.robot()?;
-    let position = waiter::cli::fixed::<3>("--position", &args.position.0)?;
+    let position = waiter_cli::args::fixed::<3>("--position", &args.position.0)?;
     let rpy = args
         .rpy
         .as_ref()
-        .map(|r| waiter::cli::fixed::<3>("--rpy", &r.0))
+        .map(|r| waiter_cli::args::fixed::<3>("--rpy", &r.0))
         .transpose()?;
     let (q, report) = solve_ik(
         &robot,
@@ -371,14 +371,14 @@ fn main() -> ExitCode {
         Command::Stability(args) => run_stability(args),
         Command::Fk(args) => run_fk(args),
         Command::Ik(args) => run_ik(args),
-        Command::Plan(args) => waiter::cli::run_plan(args),
-        Command::Plot(args) => waiter::cli::run_plot(args),
+        Command::Plan(args) => waiter_cli::args::run_plan(args),
+        Command::Plot(args) => waiter_cli::args::run_plot(args),
         Command::Reproduce(args) => run_reproduce(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("waiter: {e}");
+            eprintln!("waiter: {}", waiter_cli::flags::message(&e));
             let code = e.exit_code();
             ExitCode::from(if code == 0 { EXIT_INVALID } else { code })
         }

@@ -1,5 +1,6 @@
-//! Argument types and parsers shared by the `waiter` subcommands (in the
-//! library so they are tested and documented).
+//! Argument types and parsers shared by the `waiter` subcommands, and the
+//! `plan` and `plot` runners (in the library target so they are tested
+//! and documented).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -8,13 +9,13 @@ use clap::Args;
 use serde_json::{json, Value};
 use waiter_mintime::LayerCaps;
 
-use crate::error::{Result, WaiterError};
-use crate::plan::{
+use waiter::error::{Result, WaiterError};
+use waiter::plan::{
     plan, plan_fit, Plan, PlanRequest, PlanSettings, DEFAULT_JERK, DEFAULT_VELOCITY,
 };
-use crate::profile::{parse_method, profile_json};
-use crate::robot::Robot;
-use crate::stream::{write_stream, Format};
+use waiter::profile::{parse_method, profile_json};
+use waiter::robot::Robot;
+use waiter::stream::{write_stream, Format};
 
 /// A comma-separated list of numbers, as one option value.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,7 +106,7 @@ pub struct PlanArgs {
     #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub start: Option<Numbers>,
     /// The largest tray tilt from level accepted at the start pose (rad).
-    #[arg(long, default_value_t = crate::plan::LEVEL_TOLERANCE, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = waiter::plan::LEVEL_TOLERANCE, allow_negative_numbers = true)]
     pub max_start_tilt: f64,
     /// Horizontal move DX,DY in the base frame (m).
     #[arg(long = "move", value_parser = parse_list, default_value = "0,0.4", allow_hyphen_values = true)]
@@ -159,7 +160,7 @@ impl PlanArgs {
     pub fn request(&self) -> Result<PlanRequest> {
         let displacement = fixed::<2>("--move", &self.displacement.0)?;
         Ok(PlanRequest {
-            payload: crate::stability::load_payload(self.payload.as_deref())?,
+            payload: waiter::stability::load_payload(self.payload.as_deref())?,
             payload_yaw: self.payload_yaw,
             start: self.start.as_ref().map(|s| s.0.clone()),
             max_start_tilt: self.max_start_tilt,
@@ -200,7 +201,10 @@ pub fn plan_json(plan: &Plan) -> Value {
 
 /// The `--json` object describing a failure.
 pub fn error_json(error: &WaiterError) -> Value {
-    let mut value = json!({"error": error.to_string(), "exit_status": error.exit_code()});
+    let mut value = json!({
+        "error": crate::flags::message(error),
+        "exit_status": error.exit_code(),
+    });
     let failure = match error {
         WaiterError::Verification(f) => Some(f),
         WaiterError::FitFailed { last, .. } => Some(last),
@@ -227,7 +231,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
         let settings = PlanSettings::default();
         let plan = if args.fit {
             let bar = progress_bar(
-                (crate::plan::fit_scales().count() + crate::plan::FIT_BISECTIONS) as u64,
+                (waiter::plan::fit_scales().count() + waiter::plan::FIT_BISECTIONS) as u64,
                 "fitting",
             );
             let plan = plan_fit(&robot, &request, &settings, |scale| {

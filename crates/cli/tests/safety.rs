@@ -9,7 +9,6 @@ mod common;
 use common::{json, run, success_json, temp, waiter};
 use std::time::{Duration, Instant};
 
-use serde_json::Value;
 
 #[test]
 fn a_micro_radian_payload_yaw_keeps_the_measured_limits() {
