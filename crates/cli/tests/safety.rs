@@ -4,11 +4,10 @@
 //! failure. Each case here failed before the fix.
 
 use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 mod common;
 use common::{json, run, success_json, temp, waiter};
-use std::time::{Duration, Instant};
-
 
 #[test]
 fn a_micro_radian_payload_yaw_keeps_the_measured_limits() {

@@ -1,0 +1,140 @@
+//! The optimizer's small dense linear algebra.
+
+// Dense small-matrix code reads best with explicit row/column indices.
+#![allow(clippy::needless_range_loop)]
+
+use clarabel::algebra::CscMatrix;
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side};
+
+use super::Evaluation;
+
+/// Eigenvalues (nondecreasing) and eigenvectors (columns) of a symmetric
+/// matrix, by faer's self-adjoint eigendecomposition. Should faer report no
+/// convergence (it does not on the optimizer's small, finite matrices), the
+/// diagonal and the unit vectors stand in: the convexification then raises
+/// the diagonal, which keeps the quadratic model convex.
+pub(super) fn symmetric_eigen(a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let n = a.len();
+    let m = Mat::from_fn(n, n, |i, j| a[i][j]);
+    match m.self_adjoint_eigen(Side::Lower) {
+        Ok(evd) => {
+            let (s, u) = (evd.S(), evd.U());
+            (
+                (0..n).map(|i| s[i]).collect(),
+                (0..n)
+                    .map(|i| (0..n).map(|j| u[(i, j)]).collect())
+                    .collect(),
+            )
+        }
+        Err(_) => (
+            (0..n).map(|i| a[i][i]).collect(),
+            (0..n)
+                .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+                .collect(),
+        ),
+    }
+}
+
+/// The least-norm Newton step on the variables `free` for `c + J d = 0`:
+/// `d_F = J_F' w` with `(J_F J_F') w = -c`; `None` when that is singular.
+pub(super) fn minimal_norm_step(e: &Evaluation, free: &[usize], n: usize) -> Option<Vec<f64>> {
+    least_norm_step(&e.jacobian, &e.constraints, free, n)
+}
+
+/// The least-norm solution on the variables `free` of `c + J d = 0`.
+pub(super) fn least_norm_step(
+    jacobian: &[Vec<f64>],
+    constraints: &[f64],
+    free: &[usize],
+    n: usize,
+) -> Option<Vec<f64>> {
+    let m = constraints.len();
+    let normal: Vec<Vec<f64>> = (0..m)
+        .map(|r| {
+            (0..m)
+                .map(|c| free.iter().map(|&i| jacobian[r][i] * jacobian[c][i]).sum())
+                .collect()
+        })
+        .collect();
+    let mut w: Vec<f64> = constraints.iter().map(|c| -c).collect();
+    if !solve_dense(&normal, &mut w) {
+        return None;
+    }
+    let mut d = vec![0.0; n];
+    for &i in free {
+        d[i] = (0..m).map(|r| jacobian[r][i] * w[r]).sum();
+    }
+    Some(d)
+}
+
+/// A pivot below this fraction of the matrix's largest entry makes
+/// [`solve_dense`] call the matrix singular.
+const SINGULAR_PIVOT: f64 = 1e-18;
+
+/// Solves `a x = b` in place by faer's LU with partial pivoting; false (and
+/// `b` untouched) when `a` is numerically singular: a pivot of `U` at most
+/// [`SINGULAR_PIVOT`] times the largest entry of `a`.
+pub(super) fn solve_dense(a: &[Vec<f64>], b: &mut [f64]) -> bool {
+    let n = b.len();
+    let scale = a
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    let m = Mat::from_fn(n, n, |i, j| a[i][j]);
+    let lu = m.partial_piv_lu();
+    let u = lu.U();
+    if (0..n).any(|i| {
+        let pivot = u[(i, i)].abs();
+        pivot.is_nan() || pivot <= SINGULAR_PIVOT * scale
+    }) {
+        return false;
+    }
+    let mut rhs = Mat::from_fn(n, 1, |i, _| b[i]);
+    lu.solve_in_place(rhs.as_mut());
+    for (i, v) in b.iter_mut().enumerate() {
+        *v = rhs[(i, 0)];
+    }
+    true
+}
+
+/// A CSC matrix from its columns' `(row, value)` entries (rows ascending).
+pub(super) fn columns_to_csc(rows: usize, columns: Vec<Vec<(usize, f64)>>) -> CscMatrix<f64> {
+    let mut colptr = Vec::with_capacity(columns.len() + 1);
+    let mut rowval = Vec::new();
+    let mut nzval = Vec::new();
+    colptr.push(0);
+    let cols = columns.len();
+    for column in columns {
+        for (r, v) in column {
+            rowval.push(r);
+            nzval.push(v);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(rows, cols, colptr, rowval, nzval)
+}
+
+pub(super) fn l1(v: &[f64]) -> f64 {
+    v.iter().map(|x| x.abs()).sum()
+}
+
+pub(super) fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The gradient of the Lagrangian's smooth part, `g + J' lambda`.
+pub(super) fn lagrangian_gradient(e: &Evaluation, lambda: &[f64]) -> Vec<f64> {
+    let mut out = e.gradient.clone();
+    for (row, &l) in e.jacobian.iter().zip(lambda) {
+        for (o, r) in out.iter_mut().zip(row) {
+            *o += l * r;
+        }
+    }
+    out
+}
