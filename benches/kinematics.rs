@@ -12,15 +12,12 @@ const PANDA_URDF_PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda
 
 /// 256 fixed configurations around the ready pose.
 fn configurations() -> Vec<[f64; 7]> {
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
     (0..256)
         .map(|_| {
             let mut q = READY;
             for v in &mut q {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                *v += 0.4 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+                *v += rng.uniform(-0.2, 0.2);
             }
             q
         })

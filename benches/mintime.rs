@@ -14,26 +14,8 @@ use waiter_mintime::{
 
 /// 1,000 fixed-seed asymmetric problems: (S, V, A1, A2, J).
 fn problems() -> Vec<[f64; 5]> {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut unit = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut log_uniform = move |lo: f64, hi: f64| (lo.ln() + unit() * (hi / lo).ln()).exp();
-    (0..1000)
-        .map(|_| {
-            let a1 = log_uniform(0.1, 20.0);
-            [
-                log_uniform(1e-3, 10.0),
-                log_uniform(0.05, 5.0),
-                a1,
-                a1 / log_uniform(0.1, 10.0),
-                log_uniform(1.0, 1e3),
-            ]
-        })
-        .collect()
+    let mut rng = waiter_testkit::Rng::new(0x2545_f491_4f6c_dd1d);
+    (0..1000).map(|_| rng.jerk_limited()).collect()
 }
 
 fn time_all(mut f: impl FnMut()) -> Duration {
@@ -66,13 +48,8 @@ fn bench_mintime(c: &mut Criterion) {
     let mut input = InputParameter::new(None);
     let mut trajectory = Trajectory::new(None);
     let mut ruckig_all = || {
-        for &[s, v, a1, a2, j] in &problems {
-            input.current_position[0] = 0.0;
-            input.target_position[0] = s;
-            input.max_velocity[0] = v;
-            input.max_acceleration[0] = a1;
-            input.min_acceleration = Some(DataArrayOrVec::Stack([-a2]));
-            input.max_jerk[0] = j;
+        for &problem in &problems {
+            waiter_testkit::ruckig_set(&mut input, problem);
             black_box(otg.calculate(&input, &mut trajectory).is_ok());
             black_box(trajectory.get_duration());
         }

@@ -1,35 +1,19 @@
 //! FK, Jacobian, link frames, resolved rate and IK do not allocate once
 //! their buffers exist: a counting global allocator proves it.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use nalgebra::{Isometry3, Matrix6xX, Vector6};
 use waiter_kinematics::{
     panda, IkSettings, InverseKinematics, ResolvedRate, ResolvedRateSettings, READY,
 };
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use waiter_testkit::{allocations, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
 fn count(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    allocations() - before
 }
 
 #[test]

@@ -22,14 +22,8 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(0);
     let show = std::env::args().any(|a| a == "--show");
-    let mut state = 0x2545_f491_4f6c_dd1du64 ^ seed;
-    let mut unit = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let mut log_uniform = move |lo: f64, hi: f64| (lo.ln() + unit() * (hi / lo).ln()).exp();
+    let mut rng = waiter_testkit::Rng::new(0x2545_f491_4f6c_dd1d ^ seed);
+    let mut log_uniform = move |lo: f64, hi: f64| rng.log_uniform(lo, hi);
     for order in 2..=7usize {
         let cases = if order == 3 { 1000 } else { 300 };
         let (mut failed, mut wrong, mut iterations, mut seconds) = (0, 0, 0usize, 0.0);

@@ -192,14 +192,8 @@ mod tests {
     /// nested solves every other order uses give the same profile.
     #[test]
     fn nested_solves_equal_the_closed_form_at_order_3() {
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut unit = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut log_uniform = move |lo: f64, hi: f64| (lo.ln() + unit() * (hi / lo).ln()).exp();
+        let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
+        let mut log_uniform = move |lo: f64, hi: f64| rng.log_uniform(lo, hi);
         for case in 0..2000 {
             let a1 = log_uniform(0.1, 20.0);
             let request = Request::jerk_limited(

@@ -7,30 +7,9 @@ use waiter_mintime::{divide_and_concur, minimum_time, JerkLimited, MintimeError,
 /// Relative duration agreement required.
 const AGREEMENT: f64 = 1e-9;
 
-/// A fixed-seed xorshift generator: the problems are the same on every run.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Log-uniform in [lo, hi].
-    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        (lo.ln() + self.unit() * (hi.ln() - lo.ln())).exp()
-    }
-}
-
 fn ruckig_duration(s: f64, v: f64, a1: f64, a2: f64, j: f64) -> f64 {
     let mut otg = Ruckig::<1, ThrowErrorHandler>::new(None, 0.001);
-    let mut input = InputParameter::new(None);
-    input.current_position[0] = 0.0;
-    input.target_position[0] = s;
-    input.max_velocity[0] = v;
-    input.max_acceleration[0] = a1;
-    input.min_acceleration = Some(DataArrayOrVec::Stack([-a2]));
-    input.max_jerk[0] = j;
+    let input = waiter_testkit::ruckig_input([s, v, a1, a2, j]);
     let mut trajectory = Trajectory::new(None);
     otg.calculate(&input, &mut trajectory)
         .expect("ruckig solves every valid rest-to-rest problem");
@@ -39,7 +18,7 @@ fn ruckig_duration(s: f64, v: f64, a1: f64, a2: f64, j: f64) -> f64 {
 
 #[test]
 fn minimum_time_equals_ruckig_on_10_000_random_problems() {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
     let mut worst = (0.0f64, String::new());
     let mut regimes = [0usize; 3];
     let mut worst_fast = 0.0f64;

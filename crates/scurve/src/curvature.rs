@@ -231,13 +231,8 @@ mod tests {
 
     fn frees(order: usize) -> Vec<FreeDurations> {
         let m = section_free_count(order);
-        let mut state = 0x9e37_79b9_7f4a_7c15u64 ^ order as u64;
-        let mut unit = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED ^ order as u64);
+        let mut unit = move || rng.unit();
         (0..40)
             .map(|case| {
                 // some holds exactly zero, as at the optimizer's vertices

@@ -1,27 +1,12 @@
 //! A counting global allocator proves the per-tick path of the stream
 //! allocates nothing.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
+use waiter_testkit::{allocations, Counting};
 
 use waiter::plan::{plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
 use waiter::stream::CommandClock;
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -46,14 +31,14 @@ fn zero_allocations_per_tick() {
     let plan = default_plan();
     let mut command = [0.0f64; 7];
     let mut stream = plan.stream();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut ticks = 0usize;
     let mut sum = 0.0;
     while stream.next_into(&mut command) {
         sum += command[3];
         ticks += 1;
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
@@ -77,7 +62,7 @@ fn drive(plan: &waiter::plan::Plan, callback: Duration) -> (Vec<usize>, bool) {
     let mut sent = Vec::with_capacity(plan.ticks());
     let mut since_last = Duration::ZERO;
     let mut command = [0.0f64; 7];
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let finished = loop {
         let (next, last) = stream.command_at(clock.advance(since_last));
         command.copy_from_slice(next.velocities);
@@ -90,7 +75,7 @@ fn drive(plan: &waiter::plan::Plan, callback: Duration) -> (Vec<usize>, bool) {
         }
         since_last = callback;
     };
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0);
+    assert_eq!(allocations() - before, 0);
     assert_eq!(command, [0.0; 7], "the motion finishes at rest");
     (sent, finished)
 }
