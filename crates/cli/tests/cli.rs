@@ -3,29 +3,14 @@
 use std::process::Command;
 
 mod common;
-use common::{json, temp, waiter};
+use common::{json, run, temp, waiter};
 
 use serde_json::Value;
 
 #[test]
 fn profile_json_and_samples() {
     let csv = temp("table-v.csv");
-    let out = waiter(&[
-        "profile",
-        "--distance",
-        "0.4",
-        "--velocity",
-        "0.3",
-        "--accel",
-        "0.7",
-        "--decel",
-        "0.4",
-        "--jerk",
-        "9",
-        "--json",
-        "--samples",
-        csv.to_str().unwrap(),
-    ]);
+    let out = run(&format!("profile --distance 0.4 --velocity 0.3 --accel 0.7 --decel 0.4 --jerk 9 --json --samples {}", csv.display()));
     assert!(
         out.status.success(),
         "{}",
@@ -49,47 +34,14 @@ fn profile_json_and_samples() {
         .collect();
     assert!((last[1] - 0.4).abs() < 1e-12 && last[2].abs() < 1e-12);
 
-    let out = waiter(&[
-        "profile",
-        "--distance",
-        "0.4",
-        "--velocity",
-        "0.3",
-        "--accel",
-        "0.7",
-        "--decel",
-        "0.4",
-        "--jerk",
-        "9",
-        "--method",
-        "optimize",
-        "--json",
-    ]);
+    let out = run("profile --distance 0.4 --velocity 0.3 --accel 0.7 --decel 0.4 --jerk 9 --method optimize --json");
     let v = json(&out);
     assert!(v["iterations"].as_u64().unwrap() > 0);
     assert!((v["duration"].as_f64().unwrap() - 1.98373).abs() < 5e-6);
 
     // Order 4 with --layer and --top, CSV header t,x0..x4.
     let csv4 = temp("order4.csv");
-    let out = waiter(&[
-        "profile",
-        "--order",
-        "4",
-        "--distance",
-        "0.4",
-        "--velocity",
-        "0.3",
-        "--layer",
-        "2=0.7,0.4",
-        "--layer",
-        "3=9,9",
-        "--top",
-        "200",
-        "--samples",
-        csv4.to_str().unwrap(),
-        "--rate",
-        "100",
-    ]);
+    let out = run(&format!("profile --order 4 --distance 0.4 --velocity 0.3 --layer 2=0.7,0.4 --layer 3=9,9 --top 200 --samples {} --rate 100", csv4.display()));
     assert!(
         out.status.success(),
         "{}",
@@ -102,68 +54,21 @@ fn profile_json_and_samples() {
 #[test]
 fn profile_errors_exit_2_or_3_and_leave_no_file() {
     let csv = temp("never.csv");
-    let bad = waiter(&[
-        "profile",
-        "--distance",
-        "-1",
-        "--velocity",
-        "0.3",
-        "--accel",
-        "0.7",
-        "--decel",
-        "0.4",
-        "--jerk",
-        "9",
-        "--samples",
-        csv.to_str().unwrap(),
-    ]);
+    let bad = run(&format!(
+        "profile --distance -1 --velocity 0.3 --accel 0.7 --decel 0.4 --jerk 9 --samples {}",
+        csv.display()
+    ));
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("distance"));
     assert!(!csv.exists());
-    let nan = waiter(&[
-        "profile",
-        "--distance",
-        "0.2",
-        "--velocity",
-        "NaN",
-        "--accel",
-        "1",
-        "--decel",
-        "1",
-        "--jerk",
-        "1",
-    ]);
+    let nan = run("profile --distance 0.2 --velocity NaN --accel 1 --decel 1 --jerk 1");
     assert_eq!(nan.status.code(), Some(2));
     // The paper's failing example: divide-and-concur finds T12 = -0.02 s.
-    let infeasible = waiter(&[
-        "profile",
-        "--distance",
-        "0.2",
-        "--velocity",
-        "0.8",
-        "--accel",
-        "10",
-        "--decel",
-        "15",
-        "--jerk",
-        "100",
-        "--method",
-        "divide-and-concur",
-        "--samples",
-        csv.to_str().unwrap(),
-    ]);
+    let infeasible = run(&format!("profile --distance 0.2 --velocity 0.8 --accel 10 --decel 15 --jerk 100 --method divide-and-concur --samples {}", csv.display()));
     assert_eq!(infeasible.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&infeasible.stderr).contains("T12"));
     assert!(!csv.exists());
-    let missing = waiter(&[
-        "profile",
-        "--distance",
-        "0.2",
-        "--velocity",
-        "0.8",
-        "--jerk",
-        "100",
-    ]);
+    let missing = run("profile --distance 0.2 --velocity 0.8 --jerk 100");
     assert_eq!(missing.status.code(), Some(2));
 }
 
@@ -201,12 +106,7 @@ fn stability_json() {
 
 #[test]
 fn fk_and_ik() {
-    let out = waiter(&[
-        "fk",
-        "--q",
-        "0,-0.7853981633974483,0,-2.356194490192345,0,1.5707963267948966,0.7853981633974483",
-        "--json",
-    ]);
+    let out = run("fk --q 0,-0.7853981633974483,0,-2.356194490192345,0,1.5707963267948966,0.7853981633974483 --json");
     assert!(
         out.status.success(),
         "{}",

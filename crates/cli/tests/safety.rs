@@ -41,29 +41,20 @@ fn a_sliding_payload_is_refused_with_exit_3_and_no_file() {
     )
     .unwrap();
     let out_file = temp("slides.csv");
-    let out = waiter(&[
-        "plan",
-        "--json",
-        "--payload",
-        slippery.to_str().unwrap(),
-        "--accel",
-        "0.8",
-        "--decel",
-        "0.8",
-        "--out",
-        out_file.to_str().unwrap(),
-    ]);
+    let out = run(&format!(
+        "plan --json --payload {} --accel 0.8 --decel 0.8 --out {}",
+        slippery.display(),
+        out_file.display()
+    ));
     assert_eq!(out.status.code(), Some(3));
     let v = json(&out);
     assert_eq!(v["check"]["name"], "payload slides", "{v}");
     assert!(!out_file.exists());
     // Within its limits the same payload plans, and sliding is reported.
-    let ok = json(&waiter(&[
-        "plan",
-        "--json",
-        "--payload",
-        slippery.to_str().unwrap(),
-    ]));
+    let ok = json(&run(&format!(
+        "plan --json --payload {}",
+        slippery.display()
+    )));
     let sliding = ok["verification"]["balance"]["max_sliding_usage"]
         .as_f64()
         .unwrap();
@@ -72,12 +63,7 @@ fn a_sliding_payload_is_refused_with_exit_3_and_no_file() {
 
 #[test]
 fn a_tray_off_level_at_the_start_is_refused_naming_the_tilt() {
-    let out = waiter(&[
-        "plan",
-        "--json",
-        "--start",
-        "0,-0.785398,0,-2.356194,0,2.5,0.785398",
-    ]);
+    let out = run("plan --json --start 0,-0.785398,0,-2.356194,0,2.5,0.785398");
     assert_eq!(out.status.code(), Some(2));
     let message = json(&out)["error"].as_str().unwrap().to_string();
     assert!(
@@ -85,14 +71,8 @@ fn a_tray_off_level_at_the_start_is_refused_naming_the_tilt() {
         "{message}"
     );
     // Asking for that tilt lets the balance check judge it: the block tips.
-    let out = waiter(&[
-        "plan",
-        "--json",
-        "--start",
-        "0,-0.785398,0,-2.356194,0,2.5,0.785398",
-        "--max-start-tilt",
-        "1.0",
-    ]);
+    let out =
+        run("plan --json --start 0,-0.785398,0,-2.356194,0,2.5,0.785398 --max-start-tilt 1.0");
     assert_eq!(out.status.code(), Some(3));
     assert_eq!(json(&out)["check"]["name"], "payload tips over");
 }
@@ -138,12 +118,7 @@ fn braking_beyond_the_margin_tips_the_payload() {
 
 #[test]
 fn list_options_take_a_leading_minus() {
-    let fk = waiter(&[
-        "fk",
-        "--json",
-        "--q",
-        "-0.3,-0.785398,0,-2.356194,0,1.570796,0.785398",
-    ]);
+    let fk = run("fk --json --q -0.3,-0.785398,0,-2.356194,0,1.570796,0.785398");
     assert!(
         fk.status.success(),
         "{}",
@@ -155,14 +130,7 @@ fn list_options_take_a_leading_minus() {
     let back = json(&s);
     let ahead = json(&waiter(&["stability", "--json"]));
     assert_eq!(back["limits"]["speed_up"], ahead["limits"]["braking"]);
-    let ik = waiter(&[
-        "ik",
-        "--json",
-        "--position",
-        "0.35,-0.1,0.5",
-        "--rpy",
-        "-3.1,0,0",
-    ]);
+    let ik = run("ik --json --position 0.35,-0.1,0.5 --rpy -3.1,0,0");
     assert_ne!(
         ik.status.code(),
         Some(2),

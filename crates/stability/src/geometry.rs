@@ -46,6 +46,26 @@ pub struct Part {
 }
 
 impl Part {
+    /// A box with edge lengths `size` (m) of `mass` (kg) centred at
+    /// `position` (m, payload frame). Validated by [`Geometry::new`].
+    pub fn cuboid(size: [f64; 3], mass: f64, position: [f64; 3]) -> Self {
+        Self {
+            shape: Shape::Box { size },
+            mass,
+            position,
+        }
+    }
+
+    /// A vertical cylinder of `radius` and `height` (m) and `mass` (kg)
+    /// centred at `position` (m, payload frame).
+    pub fn cylinder(radius: f64, height: f64, mass: f64, position: [f64; 3]) -> Self {
+        Self {
+            shape: Shape::Cylinder { radius, height },
+            mass,
+            position,
+        }
+    }
+
     fn half_height(&self) -> f64 {
         match self.shape {
             Shape::Box { size } => 0.5 * size[2],
@@ -459,23 +479,12 @@ mod tests {
     use super::*;
 
     fn cuboid(size: [f64; 3], mass: f64, position: [f64; 3]) -> Part {
-        Part {
-            shape: Shape::Box { size },
-            mass,
-            position,
-        }
+        Part::cuboid(size, mass, position)
     }
 
     #[test]
     fn projected_area_of_a_disc_and_overlapping_boxes() {
-        let disc = Part {
-            shape: Shape::Cylinder {
-                radius: 0.03,
-                height: 0.1,
-            },
-            mass: 0.1,
-            position: [0.0, 0.0, 0.05],
-        };
+        let disc = Part::cylinder(0.03, 0.1, 0.1, [0.0, 0.0, 0.05]);
         let area = projected_area(&[disc]);
         let exact = std::f64::consts::PI * 0.03 * 0.03;
         assert!((area - exact).abs() < 1e-9 * exact, "{area} vs {exact}");
@@ -496,14 +505,7 @@ mod tests {
         assert!(!overlaps(&a, &touching));
         assert!(!overlaps(&a, &stacked));
         assert!(overlaps(&a, &inside));
-        let can = Part {
-            shape: Shape::Cylinder {
-                radius: 0.05,
-                height: 0.1,
-            },
-            mass: 1.0,
-            position: [0.09, 0.0, 0.05],
-        };
+        let can = Part::cylinder(0.05, 0.1, 1.0, [0.09, 0.0, 0.05]);
         assert!(overlaps(&a, &can));
         assert!(overlaps(&can, &a));
         let far_can = Part {

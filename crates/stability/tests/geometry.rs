@@ -2,16 +2,10 @@
 
 use std::f64::consts::PI;
 
-use waiter_stability::{
-    Geometry, LimitSettings, Part, Payload, Shape, StabilityError, PAPER_GRAVITY,
-};
+use waiter_stability::{Geometry, LimitSettings, Part, Payload, StabilityError, PAPER_GRAVITY};
 
 fn cuboid(size: [f64; 3], mass: f64, position: [f64; 3]) -> Part {
-    Part {
-        shape: Shape::Box { size },
-        mass,
-        position,
-    }
+    Part::cuboid(size, mass, position)
 }
 
 #[test]
@@ -93,22 +87,8 @@ fn tall_glass_and_the_stability_index() {
     assert!((g.contact_area() - PI * 0.03 * 0.03).abs() < 1e-15);
     assert!((g.stability_index() - 1f64.tanh()).abs() < 1e-9);
     // A mushroom: a wide cap on a thin stem has k = tanh(A_stem / A_cap).
-    let stem = Part {
-        shape: Shape::Cylinder {
-            radius: 0.01,
-            height: 0.05,
-        },
-        mass: 0.05,
-        position: [0.0, 0.0, 0.025],
-    };
-    let cap = Part {
-        shape: Shape::Cylinder {
-            radius: 0.04,
-            height: 0.01,
-        },
-        mass: 0.05,
-        position: [0.0, 0.0, 0.055],
-    };
+    let stem = Part::cylinder(0.01, 0.05, 0.05, [0.0, 0.0, 0.025]);
+    let cap = Part::cylinder(0.04, 0.01, 0.05, [0.0, 0.0, 0.055]);
     let mushroom = Geometry::new("mushroom", vec![stem, cap]).unwrap();
     let k = mushroom.stability_index();
     assert!((k - (1.0f64 / 16.0).tanh()).abs() < 1e-9, "{k}");
