@@ -11,7 +11,6 @@
 //! - Lists are comma-separated numbers in one argument; a leading minus is
 //!   accepted (`--q -0.3,...`), an empty item is not.
 //! - Progress bars are drawn only when standard error is a terminal.
-#![warn(missing_docs)]
 
 /// `println!` that ignores a closed stdout (`waiter plan --json | head`)
 /// instead of panicking.

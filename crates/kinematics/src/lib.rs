@@ -43,13 +43,13 @@
 //!   without damping.
 //! - The Panda files are compiled in from `robots/panda/` by a path outside
 //!   the crate: publishing the crate needs them copied in.
-#![warn(missing_docs)]
 
 mod chain;
 mod error;
 mod ik;
 pub mod panda;
 mod rate;
+mod urdf;
 
 pub use chain::{orientation_error, rotation_log, Chain, Frame, Joint, JointKind, JointLimits};
 pub use error::{KinematicsError, Result};

@@ -83,13 +83,25 @@ pub enum MintimeError {
         /// Why, in words.
         reason: String,
     },
+    /// A setting of [`crate::OptimizeSettings`] is out of range.
+    #[error("setting {field} is {value}: it must be {requirement}")]
+    InvalidSetting {
+        /// The setting.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
     /// Clarabel did not solve a quadratic subproblem.
-    #[error("the QP subproblem of SQP iteration {iteration} ended with Clarabel status {status}")]
+    #[error(
+        "the QP subproblem of SQP iteration {iteration} ended with Clarabel status {status:?}"
+    )]
     Solver {
         /// The SQP iteration (from 1).
         iteration: usize,
-        /// Clarabel's status, e.g. `PrimalInfeasible`.
-        status: String,
+        /// What Clarabel reported.
+        status: QpStatus,
     },
     /// SQP stopped without meeting the constraint tolerance.
     #[error("SQP did not converge in {iterations} iterations (constraint violation {violation:e}, step {step:e})")]
@@ -104,4 +116,38 @@ pub enum MintimeError {
     /// The planned durations did not form a valid profile.
     #[error(transparent)]
     Profile(#[from] ScurveError),
+}
+
+/// How a quadratic subproblem failed in Clarabel: its status (mirrored here
+/// so that the public API does not depend on Clarabel's version), or a
+/// rejected set-up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum QpStatus {
+    /// Clarabel refused the settings.
+    SettingsRejected,
+    /// Clarabel refused the problem data.
+    SetupFailed,
+    /// Not solved (Clarabel's `Unsolved`).
+    Unsolved,
+    /// The subproblem has no feasible point.
+    PrimalInfeasible,
+    /// The subproblem is unbounded.
+    DualInfeasible,
+    /// Solved to reduced accuracy only.
+    AlmostSolved,
+    /// Nearly primal infeasible.
+    AlmostPrimalInfeasible,
+    /// Nearly dual infeasible.
+    AlmostDualInfeasible,
+    /// Clarabel's iteration limit.
+    MaxIterations,
+    /// Clarabel's time limit.
+    MaxTime,
+    /// A numerical error in Clarabel.
+    NumericalError,
+    /// Clarabel stopped making progress.
+    InsufficientProgress,
+    /// A status this version does not know.
+    Other,
 }

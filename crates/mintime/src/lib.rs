@@ -48,7 +48,6 @@
 //! - [`optimize`] is a local method: it converges to the optimum on the
 //!   paper's inputs and on all but ~1 in 1,700 random ones (see
 //!   `examples/optimize_sweep.rs`), not provably on all.
-#![warn(missing_docs)]
 
 mod divide;
 mod error;
@@ -58,7 +57,7 @@ mod optimize;
 mod request;
 
 pub use divide::{divide_and_concur, NEGATIVE_SEGMENT_TOLERANCE};
-pub use error::{Field, MintimeError};
+pub use error::{Field, MintimeError, QpStatus};
 pub use exact::minimum_time;
 pub use jerk::JerkLimited;
 pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};

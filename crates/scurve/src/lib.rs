@@ -58,7 +58,6 @@
 //!   respect to the durations (not the top magnitude).
 //! - Real roots of even multiplicity are reported only where a polynomial is
 //!   exactly zero; extrema are unaffected (they are sign changes of the slope).
-#![warn(missing_docs)]
 
 mod curvature;
 mod error;

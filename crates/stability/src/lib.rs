@@ -66,7 +66,6 @@
 //!   `|a| > g mu`) and does not bounce vertically.
 //! - The drag correction subtracts `F_drag / m` from both sections'
 //!   tipping limits (conservative while braking).
-#![warn(missing_docs)]
 
 mod balance;
 mod error;

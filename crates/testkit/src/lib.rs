@@ -13,7 +13,6 @@
 //! - xorshift64 is fast and reproducible, not statistically strong: enough
 //!   to spread test problems over their ranges, not for Monte Carlo
 //!   estimates.
-#![warn(missing_docs)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

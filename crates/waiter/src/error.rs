@@ -140,3 +140,17 @@ impl WaiterError {
 
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, WaiterError>;
+
+/// `value` if finite and positive, else [`WaiterError::InvalidArgument`]
+/// naming `field`.
+pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(WaiterError::InvalidArgument {
+            name: field,
+            value: value.to_string(),
+            reason: "must be finite and > 0".into(),
+        })
+    }
+}

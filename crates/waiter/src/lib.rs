@@ -32,7 +32,6 @@
 //!   not re-planned from measured joint states.
 //! - The compiled-in Panda and plywood block are read from `robots/` by a
 //!   path outside the crate: publishing needs them copied in.
-#![warn(missing_docs)]
 
 pub mod error;
 pub mod output;

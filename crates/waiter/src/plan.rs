@@ -195,6 +195,22 @@ pub struct PlanSettings {
     pub verify: VerifySettings,
 }
 
+impl PlanSettings {
+    /// Check every field: a finite positive rate and gains, and the
+    /// resolved-rate and verification settings.
+    ///
+    /// # Errors
+    /// [`WaiterError::InvalidArgument`] naming the field, or the
+    /// kinematics crate's error for the resolved-rate settings.
+    pub fn validate(&self) -> Result<()> {
+        crate::error::positive("rate", self.rate)?;
+        crate::error::positive("position_gain", self.position_gain)?;
+        crate::error::positive("orientation_gain", self.orientation_gain)?;
+        self.resolved_rate.validate()?;
+        self.verify.validate()
+    }
+}
+
 impl Default for PlanSettings {
     fn default() -> Self {
         Self {
@@ -310,13 +326,7 @@ pub fn plan_scaled(
     scale: f64,
 ) -> Result<Plan> {
     request.validate()?;
-    if !(settings.rate.is_finite() && settings.rate > 0.0) {
-        return Err(WaiterError::InvalidArgument {
-            name: "rate",
-            value: settings.rate.to_string(),
-            reason: "must be finite and > 0 (Hz)".into(),
-        });
-    }
+    settings.validate()?;
     let chain = robot.working_chain();
     let start = match &request.start {
         Some(s) => s.clone(),

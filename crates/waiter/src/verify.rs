@@ -75,6 +75,23 @@ pub struct VerifySettings {
     pub acceleration_tolerance: f64,
 }
 
+impl VerifySettings {
+    /// Check every field: finite and positive tolerances.
+    ///
+    /// # Errors
+    /// [`crate::error::WaiterError::InvalidArgument`] naming the field.
+    pub fn validate(&self) -> crate::error::Result<()> {
+        for (name, value) in [
+            ("position_tolerance", self.position_tolerance),
+            ("orientation_tolerance", self.orientation_tolerance),
+            ("acceleration_tolerance", self.acceleration_tolerance),
+        ] {
+            crate::error::positive(name, value)?;
+        }
+        Ok(())
+    }
+}
+
 impl Default for VerifySettings {
     fn default() -> Self {
         Self {

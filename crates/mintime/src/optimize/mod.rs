@@ -56,6 +56,47 @@ pub struct OptimizeSettings {
     pub initial_duration: f64,
 }
 
+impl OptimizeSettings {
+    /// Check every field: at least one iteration, tolerances and the
+    /// initial duration finite and positive, a finite non-negative weight.
+    ///
+    /// # Errors
+    /// [`MintimeError::InvalidSetting`] naming the field.
+    pub fn validate(&self) -> Result<(), MintimeError> {
+        let positive = |field: &'static str, value: f64| {
+            if value.is_finite() && value > 0.0 {
+                Ok(())
+            } else {
+                Err(MintimeError::InvalidSetting {
+                    field,
+                    value,
+                    requirement: "finite and > 0",
+                })
+            }
+        };
+        if self.max_iterations == 0 {
+            return Err(MintimeError::InvalidSetting {
+                field: "max_iterations",
+                value: 0.0,
+                requirement: ">= 1",
+            });
+        }
+        positive("constraint_tolerance", self.constraint_tolerance)?;
+        positive("step_tolerance", self.step_tolerance)?;
+        positive("initial_duration", self.initial_duration)?;
+        if let Objective::TimeEffort { weight } = self.objective {
+            if !(weight.is_finite() && weight >= 0.0) {
+                return Err(MintimeError::InvalidField {
+                    field: Field::EffortWeight,
+                    value: weight,
+                    requirement: ">= 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl Default for OptimizeSettings {
     fn default() -> Self {
         Self {
@@ -218,15 +259,7 @@ struct Problem<'a> {
 /// ```
 pub fn optimize(request: &Request, settings: &OptimizeSettings) -> Result<Solution, MintimeError> {
     request.validate()?;
-    if let Objective::TimeEffort { weight } = settings.objective {
-        if !(weight.is_finite() && weight >= 0.0) {
-            return Err(MintimeError::InvalidField {
-                field: Field::EffortWeight,
-                value: weight,
-                requirement: ">= 0",
-            });
-        }
-    }
+    settings.validate()?;
     if request.order == 1 {
         // A single cruise segment: nothing to optimise.
         let mut s = minimum_time(request)?;

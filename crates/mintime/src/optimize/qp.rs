@@ -11,7 +11,7 @@ use clarabel::solver::{
 
 use super::linalg::*;
 use super::*;
-use crate::error::MintimeError;
+use crate::error::{MintimeError, QpStatus};
 
 impl Problem<'_> {
     /// Solves the QP subproblem inside the trust box `|d_i| <= radius`:
@@ -110,14 +110,14 @@ impl Problem<'_> {
             .tol_feas(1e-9)
             .max_iter(100)
             .build()
-            .map_err(|err| MintimeError::Solver {
+            .map_err(|_| MintimeError::Solver {
                 iteration,
-                status: format!("settings rejected: {err}"),
+                status: QpStatus::SettingsRejected,
             })?;
-        let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings).map_err(|err| {
+        let mut solver = DefaultSolver::new(&p, &q, &a, &rhs, &cones, settings).map_err(|_| {
             MintimeError::Solver {
                 iteration,
-                status: format!("setup failed: {err}"),
+                status: QpStatus::SetupFailed,
             }
         })?;
         solver.solve();
@@ -125,7 +125,7 @@ impl Problem<'_> {
         if solution.status != SolverStatus::Solved {
             return Err(MintimeError::Solver {
                 iteration,
-                status: format!("{:?}", solution.status),
+                status: qp_status(solution.status),
             });
         }
         let bound_duals: Vec<f64> = (0..n)
@@ -219,5 +219,22 @@ impl Problem<'_> {
             }
         }
         w
+    }
+}
+
+/// Clarabel's status as this crate's [`QpStatus`].
+fn qp_status(status: SolverStatus) -> QpStatus {
+    match status {
+        SolverStatus::Unsolved => QpStatus::Unsolved,
+        SolverStatus::PrimalInfeasible => QpStatus::PrimalInfeasible,
+        SolverStatus::DualInfeasible => QpStatus::DualInfeasible,
+        SolverStatus::AlmostSolved => QpStatus::AlmostSolved,
+        SolverStatus::AlmostPrimalInfeasible => QpStatus::AlmostPrimalInfeasible,
+        SolverStatus::AlmostDualInfeasible => QpStatus::AlmostDualInfeasible,
+        SolverStatus::MaxIterations => QpStatus::MaxIterations,
+        SolverStatus::MaxTime => QpStatus::MaxTime,
+        SolverStatus::NumericalError => QpStatus::NumericalError,
+        SolverStatus::InsufficientProgress => QpStatus::InsufficientProgress,
+        _ => QpStatus::Other,
     }
 }
