@@ -1,16 +1,11 @@
 //! Inverse kinematics of a full pose by damped least squares
 //! (Levenberg-Marquardt), linear algebra by faer.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::{
-    cholesky_in_place, cholesky_in_place_scratch, LltRegularization,
-};
-use faer::linalg::cholesky::llt::solve::solve_in_place;
-use faer::{Accum, Mat, Par};
-use nalgebra::{Isometry3, Matrix6xX, Vector3};
+use nalgebra::{Isometry3, Matrix6xX, Vector3, Vector6};
 
 use crate::chain::{orientation_error, Chain, Frame};
 use crate::error::{check_slice, KinematicsError, Result};
+use crate::normal::DampedNormal;
 
 /// Settings for [`InverseKinematics`]; plain data with documented defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,10 +96,10 @@ pub struct InverseKinematics {
     settings: IkSettings,
     dof: usize,
     jacobian: Matrix6xX<f64>,
-    normal: Mat<f64>,
-    rhs: Mat<f64>,
+    normal: DampedNormal,
+    /// The last step's `(J J^T + damping I)^{-1} e`.
+    rhs: Vector6<f64>,
     trial: Vec<f64>,
-    buffer: MemBuffer,
 }
 
 impl InverseKinematics {
@@ -119,14 +114,9 @@ impl InverseKinematics {
             settings,
             dof,
             jacobian: Matrix6xX::zeros(dof),
-            normal: Mat::zeros(6, 6),
-            rhs: Mat::zeros(6, 1),
+            normal: DampedNormal::new(),
+            rhs: Vector6::zeros(),
             trial: vec![0.0; dof],
-            buffer: MemBuffer::new(cholesky_in_place_scratch::<f64>(
-                6,
-                Par::Seq,
-                Default::default(),
-            )),
         })
     }
 
@@ -219,7 +209,7 @@ impl InverseKinematics {
                     for (i, joint) in chain.joints().iter().enumerate() {
                         let mut dq = 0.0;
                         for r in 0..6 {
-                            dq += self.jacobian[(r, i)] * self.rhs[(r, 0)];
+                            dq += self.jacobian[(r, i)] * self.rhs[r];
                         }
                         let at_lower = q[i] <= joint.limits.lower && dq < 0.0;
                         let at_upper = q[i] >= joint.limits.upper && dq > 0.0;
@@ -271,39 +261,11 @@ impl InverseKinematics {
         })
     }
 
-    /// `rhs <- (J J^T + damping I)^{-1} e` with faer.
+    /// `rhs <- (J J^T + damping I)^{-1} e` ([`DampedNormal`], faer).
     fn step(&mut self, ep: &Vector3<f64>, eo: &Vector3<f64>, damping: f64) {
-        let j = &self.jacobian;
-        let view = faer::MatRef::from_column_major_slice(j.as_slice(), 6, self.dof);
-        faer::linalg::matmul::matmul(
-            self.normal.as_mut(),
-            Accum::Replace,
-            view,
-            view.transpose(),
-            1.0,
-            Par::Seq,
-        );
-        for r in 0..6 {
-            self.normal[(r, r)] += damping;
-            self.rhs[(r, 0)] = if r < 3 { ep[r] } else { eo[r - 3] };
-        }
-        let stack = MemStack::new(&mut self.buffer);
-        // The damped normal matrix is positive definite; a failed
-        // factorisation can only come from overflow, and then the trial
-        // step is rejected by the cost test.
-        if cholesky_in_place(
-            self.normal.as_mut(),
-            LltRegularization::default(),
-            Par::Seq,
-            stack,
-            Default::default(),
-        )
-        .is_err()
-        {
-            self.rhs.fill(0.0);
-            return;
-        }
-        solve_in_place(self.normal.as_ref(), self.rhs.as_mut(), Par::Seq, stack);
+        self.normal.set_gram(&self.jacobian);
+        let e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);
+        self.rhs = self.normal.solve(damping, &e);
     }
 }
 

@@ -47,6 +47,7 @@
 mod chain;
 mod error;
 mod ik;
+mod normal;
 pub mod panda;
 mod rate;
 mod urdf;

@@ -4,6 +4,7 @@ use nalgebra::{Matrix6, Matrix6xX, Vector6};
 
 use crate::chain::{Chain, Frame};
 use crate::error::{check_slice, KinematicsError, Result};
+use crate::normal::DampedNormal;
 
 /// Settings for [`ResolvedRate`]; plain data with documented defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,6 +74,7 @@ pub struct RateReport {
 pub struct ResolvedRate {
     settings: ResolvedRateSettings,
     jacobian: Matrix6xX<f64>,
+    normal: DampedNormal,
 }
 
 impl ResolvedRate {
@@ -85,6 +87,7 @@ impl ResolvedRate {
         Ok(Self {
             settings,
             jacobian: Matrix6xX::zeros(chain.dof()),
+            normal: DampedNormal::new(),
         })
     }
 
@@ -152,15 +155,11 @@ impl ResolvedRate {
         }
         // rhs = twist - J z
         let mut rhs = *twist;
-        let mut normal = Matrix6::<f64>::zeros();
         for (i, column) in j.column_iter().enumerate() {
             rhs -= column * dq[i];
-            normal.ger(1.0, &column, &column, 1.0);
         }
-        let manipulability = match normal.cholesky() {
-            Some(l) => l.l_dirty().diagonal().product(),
-            None => 0.0,
-        };
+        self.normal.set_gram(j);
+        let manipulability = self.normal.manipulability();
         let w0 = self.settings.manipulability_threshold;
         let damping = if manipulability < w0 {
             let lambda = self.settings.max_damping * (1.0 - manipulability / w0);
@@ -168,13 +167,7 @@ impl ResolvedRate {
         } else {
             0.0
         };
-        for r in 0..6 {
-            normal[(r, r)] += damping;
-        }
-        let y = match normal.cholesky() {
-            Some(l) => l.solve(&rhs),
-            None => Vector6::zeros(),
-        };
+        let y = self.normal.solve(damping, &rhs);
         for (i, column) in j.column_iter().enumerate() {
             dq[i] += column.dot(&y);
         }
