@@ -14,7 +14,7 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use waiter_mintime::{minimum_time, optimize, LayerCaps, OptimizeSettings, Request};
+use waiter_mintime::{minimum_time, optimize, OptimizeSettings, Request};
 
 fn main() {
     let seed: u64 = std::env::args()
@@ -41,22 +41,7 @@ fn main() {
             } else {
                 let (s, v) = (log_uniform(0.05, 5.0), log_uniform(0.1, 2.0));
                 let (a, r) = (log_uniform(0.5, 5.0), log_uniform(0.3, 3.0));
-                let mut layers = Vec::new();
-                let mut cap = a;
-                for _ in 2..order {
-                    layers.push(LayerCaps {
-                        speed_up: cap,
-                        braking: cap / r,
-                    });
-                    cap *= 10.0;
-                }
-                Request {
-                    order,
-                    distance: s,
-                    velocity: v,
-                    layers,
-                    top: cap,
-                }
+                Request::with_growing_caps(order, s, v, a, a / r, 10.0)
             };
             let start = Instant::now();
             let result = optimize(&request, &OptimizeSettings::default());

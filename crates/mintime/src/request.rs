@@ -41,6 +41,41 @@ pub struct Request {
 }
 
 impl Request {
+    /// An order-`n` request whose caps grow by `growth` per layer: layer
+    /// `k` (`2..n-1`) is capped at `speed_up growth^(k-2)` and
+    /// `braking growth^(k-2)`, the top layer at `speed_up growth^(n-2)`.
+    ///
+    /// ```
+    /// let r = waiter_mintime::Request::with_growing_caps(5, 0.4, 0.3, 0.7, 0.4, 10.0);
+    /// assert_eq!(r.layers.len(), 3);
+    /// assert!((r.layers[2].braking - 40.0).abs() < 1e-12 && (r.top - 700.0).abs() < 1e-9);
+    /// ```
+    pub fn with_growing_caps(
+        order: usize,
+        distance: f64,
+        velocity: f64,
+        speed_up: f64,
+        braking: f64,
+        growth: f64,
+    ) -> Self {
+        let mut layers = Vec::new();
+        let mut scale = 1.0;
+        for _ in 2..order {
+            layers.push(LayerCaps {
+                speed_up: speed_up * scale,
+                braking: braking * scale,
+            });
+            scale *= growth;
+        }
+        Self {
+            order,
+            distance,
+            velocity,
+            layers,
+            top: speed_up * scale,
+        }
+    }
+
     /// A 3rd-order (jerk-limited) request: distance `S`, velocity cap `V`,
     /// speed-up acceleration cap `A1`, braking deceleration cap `A2` (a
     /// positive magnitude) and jerk `J`.

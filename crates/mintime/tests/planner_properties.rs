@@ -5,8 +5,8 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use waiter_mintime::{
-    divide_and_concur, minimum_time, optimize, LayerCaps, MintimeError, Objective,
-    OptimizeSettings, Request, Solution,
+    divide_and_concur, minimum_time, optimize, MintimeError, Objective, OptimizeSettings, Request,
+    Solution,
 };
 use waiter_scurve::Section;
 
@@ -217,24 +217,7 @@ fn higher_order() -> impl Strategy<Value = Request> {
         log_uniform(0.5, 5.0),
         log_uniform(0.3, 3.0),
     )
-        .prop_map(|(order, s, v, a, r)| {
-            let mut layers = Vec::new();
-            let mut cap = a;
-            for _ in 2..order {
-                layers.push(LayerCaps {
-                    speed_up: cap,
-                    braking: cap / r,
-                });
-                cap *= 10.0;
-            }
-            Request {
-                order,
-                distance: s,
-                velocity: v,
-                layers,
-                top: cap,
-            }
-        })
+        .prop_map(|(order, s, v, a, r)| Request::with_growing_caps(order, s, v, a, a / r, 10.0))
 }
 
 #[test]
