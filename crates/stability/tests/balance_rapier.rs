@@ -199,7 +199,7 @@ fn check(name: &str, payload: &Payload, block: RapierBlock, expected_above: Outc
 #[test]
 fn plywood_equivalent_block_tips_above_its_limits_and_stays_below() {
     let plywood =
-        Payload::from_json(include_str!("../robots/payloads/plywood-block.json")).unwrap();
+        Payload::from_json(include_str!("../../../robots/payloads/plywood-block.json")).unwrap();
     // No friction in the file: the condition does not judge sliding, so the
     // simulated block gets a friction high enough never to slide first.
     let block = rapier_block(&plywood, 1.5);
