@@ -1,5 +1,5 @@
 //! Inverse kinematics of a full pose by damped least squares
-//! (Levenberg-Marquardt), linear algebra by faer.
+//! (Levenberg-Marquardt).
 
 use nalgebra::{Isometry3, Matrix6xX, Vector3, Vector6};
 
@@ -85,7 +85,7 @@ pub struct IkReport {
 /// A Levenberg-Marquardt solver with its workspace, allocated once for a
 /// chain's number of joints; the chain itself is passed in.
 ///
-/// Each iteration solves `(J J^T + lambda^2 I) y = e` by a faer Cholesky
+/// Each iteration solves `(J J^T + lambda^2 I) y = e` by a fixed-size Cholesky
 /// factorisation and steps `dq = J^T y`, `e` the 6-vector of position error
 /// and rotation-vector orientation error; the step is projected onto the
 /// joint limits and accepted only if it lowers `|e|^2` (then the damping
@@ -261,7 +261,7 @@ impl InverseKinematics {
         })
     }
 
-    /// `rhs <- (J J^T + damping I)^{-1} e` ([`DampedNormal`], faer).
+    /// `rhs <- (J J^T + damping I)^{-1} e` ([`DampedNormal`]).
     fn step(&mut self, ep: &Vector3<f64>, eo: &Vector3<f64>, damping: f64) {
         self.normal.set_gram(&self.jacobian);
         let e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z);

@@ -10,8 +10,8 @@
 //!   and [`Chain::jacobian_into`] (the 6 x n geometric Jacobian, linear rows
 //!   then angular, base frame). None allocates.
 //! - [`InverseKinematics`]: a full pose by damped least squares
-//!   (Levenberg-Marquardt) within the joint limits; faer Cholesky on
-//!   `J J^T + lambda^2 I`, workspace allocated once; typed
+//!   (Levenberg-Marquardt) within the joint limits; a fixed-size Cholesky on
+//!   `J J^T + lambda^2 I` on the stack; typed
 //!   [`KinematicsError::NotConverged`] with the residual.
 //! - [`ResolvedRate`]: `dq = J+ twist + (I - J+ J) z` with
 //!   manipulability-based damping and a rest-posture secondary task.
