@@ -28,7 +28,7 @@
 //! the region's extent along a direction is `tan(theta*)` of eq. 5.
 
 use crate::error::{Result, StabilityError};
-use crate::limits::LimitSource;
+use crate::limits::{LimitSource, TippingLimit};
 
 /// A line of the support region: `normal . sigma <= critical / gravity`,
 /// i.e. the load that tips the object about one edge, as an acceleration
@@ -155,6 +155,29 @@ impl SupportRegion {
             }
         }
         Ok(best)
+    }
+
+    /// The static tipping limits along the unit `u` (normalised here): how
+    /// far the region reaches along `+u` (speed-up: the object leans back)
+    /// and `-u` (braking), as critical level-tray accelerations and their
+    /// angles `atan(critical / g)`.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] for a bad direction,
+    /// [`StabilityError::DirectionNotCovered`] when no line bounds a side.
+    pub fn tipping_limits(&self, u: [f64; 2]) -> Result<(TippingLimit, TippingLimit)> {
+        let limit = |v: [f64; 2]| -> Result<TippingLimit> {
+            let reach = self.reach(v)?;
+            match reach.source {
+                Some(source) if reach.critical.is_finite() => Ok(TippingLimit {
+                    tipping_angle: (reach.critical / self.gravity).atan(),
+                    critical_acceleration: reach.critical,
+                    source,
+                }),
+                _ => Err(StabilityError::DirectionNotCovered { x: u[0], y: u[1] }),
+            }
+        };
+        Ok((limit(u)?, limit([-u[0], -u[1]])?))
     }
 }
 

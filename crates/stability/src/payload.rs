@@ -5,9 +5,7 @@ use serde::Deserialize;
 use crate::balance::{BalanceCondition, MassDistribution, SupportLine, SupportRegion};
 use crate::error::{non_negative, positive, Result, StabilityError};
 use crate::geometry::{unit, Geometry, Part, Shape};
-use crate::limits::{
-    combine, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
-};
+use crate::limits::{combine, LimitReport, LimitSettings, LimitSource, TrayLimits, TrialStatistic};
 use crate::rocking::Block;
 use crate::trials::{TippingTrials, TrialSummary};
 
@@ -243,28 +241,6 @@ impl Payload {
         BalanceCondition::new(region, self.friction, mass)
     }
 
-    /// The static tipping limits (speed-up, braking) along the unit `u`
-    /// from the support region; an unbounded side is not covered.
-    fn tipping_limits(
-        &self,
-        region: &SupportRegion,
-        u: [f64; 2],
-    ) -> Result<(TippingLimit, TippingLimit)> {
-        let limit = |v: [f64; 2]| -> Result<TippingLimit> {
-            let reach = region.reach(v)?;
-            match reach.source {
-                Some(source) if reach.critical.is_finite() => Ok(TippingLimit {
-                    tipping_angle: (reach.critical / region.gravity()).atan(),
-                    critical_acceleration: reach.critical,
-                    source,
-                }),
-                _ => Err(StabilityError::DirectionNotCovered { x: u[0], y: u[1] }),
-            }
-        };
-        // Speeding up along u loads the object along +u (it leans back).
-        Ok((limit(u)?, limit([-u[0], -u[1]])?))
-    }
-
     /// The limits for a move along the horizontal `direction` (payload
     /// frame; normalised here), on a level tray.
     ///
@@ -285,7 +261,7 @@ impl Payload {
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<LimitReport> {
         let balance = self.balance(settings)?;
         let u = unit(direction)?;
-        let (speed_up, braking) = self.tipping_limits(balance.region(), u)?;
+        let (speed_up, braking) = balance.region().tipping_limits(u)?;
         let force = settings.drag.force()?;
         let drag_deceleration = if force > 0.0 {
             match &self.geometry {
@@ -344,8 +320,8 @@ impl Payload {
         };
         let u = unit(direction)?;
         if self.trials.is_some() {
-            let region = self.balance(&settings)?;
-            let (speed_up, braking) = self.tipping_limits(region.region(), u)?;
+            let balance = self.balance(&settings)?;
+            let (speed_up, braking) = balance.region().tipping_limits(u)?;
             let length = match (&self.geometry, self.footprint_length) {
                 (Some(g), _) => {
                     let s = g.support(u)?;
