@@ -42,7 +42,17 @@ pub(super) fn minimal_norm_step(e: &Evaluation, free: &[usize], n: usize) -> Opt
     least_norm_step(&e.jacobian, &e.constraints, free, n)
 }
 
-/// The least-norm solution on the variables `free` of `c + J d = 0`.
+/// A diagonal entry of `R` at most this fraction of the largest entry of
+/// `J_F` makes [`least_norm_step`] call `J_F` rank-deficient (the square
+/// root of [`SINGULAR_PIVOT`], since `R' R = J_F J_F'`).
+const RANK_DEFICIENT: f64 = 1e-9;
+
+/// The least-norm solution on the variables `free` of `c + J d = 0`, by
+/// faer's Householder QR of `J_F'` (`J_F' = Q R`, so `d_F = Q R^-T (-c)`):
+/// the normal matrix `J_F J_F'` is never formed, which keeps the step
+/// accurate where `J_F` is ill-conditioned (its condition number, not its
+/// square). `None` when `J_F` has fewer columns than rows or is
+/// rank-deficient.
 pub(super) fn least_norm_step(
     jacobian: &[Vec<f64>],
     constraints: &[f64],
@@ -50,20 +60,30 @@ pub(super) fn least_norm_step(
     n: usize,
 ) -> Option<Vec<f64>> {
     let m = constraints.len();
-    let normal: Vec<Vec<f64>> = (0..m)
-        .map(|r| {
-            (0..m)
-                .map(|c| free.iter().map(|&i| jacobian[r][i] * jacobian[c][i]).sum())
-                .collect()
-        })
-        .collect();
-    let mut w: Vec<f64> = constraints.iter().map(|c| -c).collect();
-    if !solve_dense(&normal, &mut w) {
+    if free.len() < m {
         return None;
     }
+    let transposed = Mat::from_fn(free.len(), m, |r, c| jacobian[c][free[r]]);
+    let scale = (0..m)
+        .flat_map(|c| free.iter().map(move |&i| jacobian[c][i].abs()))
+        .fold(0.0f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let qr = transposed.qr();
+    let r = qr.thin_R();
+    // R' w = -c by forward substitution (R is m x m upper triangular)
+    let mut w = vec![0.0; m];
+    for i in 0..m {
+        let diagonal = r[(i, i)];
+        if diagonal.is_nan() || diagonal.abs() <= RANK_DEFICIENT * scale {
+            return None;
+        }
+        let known: f64 = (0..i).map(|k| r[(k, i)] * w[k]).sum();
+        w[i] = (-constraints[i] - known) / diagonal;
+    }
+    let q = qr.compute_thin_Q();
     let mut d = vec![0.0; n];
-    for &i in free {
-        d[i] = (0..m).map(|r| jacobian[r][i] * w[r]).sum();
+    for (row, &i) in free.iter().enumerate() {
+        d[i] = (0..m).map(|k| q[(row, k)] * w[k]).sum();
     }
     Some(d)
 }
