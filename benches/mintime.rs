@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, criterion_main, Criterion};
 use rsruckig::prelude::*;
 use waiter_mintime::{
-    divide_and_concur, minimum_time, optimize, JerkLimited, LayerCaps, OptimizeSettings, Request,
+    divide_and_concur, minimum_time, optimize, JerkLimited, JerkLimits, LayerCaps,
+    OptimizeSettings, Request,
 };
 
 /// 1,000 fixed-seed asymmetric problems: (S, V, A1, A2, J).
@@ -62,7 +63,7 @@ fn bench_mintime(c: &mut Criterion) {
     let fast_all = || {
         for &[s, v, a1, a2, j] in &problems {
             black_box(
-                JerkLimited::minimum_time(s, v, a1, a2, j)
+                JerkLimited::minimum_time(&JerkLimits::new(s, v, a1, a2, j))
                     .map(|p| p.duration())
                     .ok(),
             );
@@ -104,7 +105,7 @@ fn bench_mintime(c: &mut Criterion) {
     let symmetric_fast = || {
         for &[s, v, a, _, j] in &symmetric {
             black_box(
-                JerkLimited::minimum_time(s, v, a, a, j)
+                JerkLimited::minimum_time(&JerkLimits::new(s, v, a, a, j))
                     .map(|p| p.duration())
                     .ok(),
             );
@@ -129,7 +130,12 @@ fn bench_mintime(c: &mut Criterion) {
         "mintime/JerkLimited::divide_and_concur (Table V A1 = 0.7)",
         |b| {
             b.iter(|| {
-                black_box(JerkLimited::divide_and_concur(black_box(0.4), 0.3, 0.7, 0.4, 9.0).ok())
+                black_box(
+                    JerkLimited::divide_and_concur(black_box(&JerkLimits::new(
+                        0.4, 0.3, 0.7, 0.4, 9.0,
+                    )))
+                    .ok(),
+                )
             })
         },
     );

@@ -3,13 +3,8 @@
 use waiter_scurve::{FreeDurations, Section};
 
 use crate::error::MintimeError;
-use crate::request::{levels, segment_name, Method, Reached, Request, Solution};
-
-/// A computed hold counts as zero, not negative, down to this fraction of
-/// the section's time scale: rounding in `cap / peak - duration` when a cap
-/// is reached exactly at the end of the previous level.
-pub const NEGATIVE_SEGMENT_TOLERANCE: f64 = 1e-12;
-
+use crate::request::{levels, Method, Request, Solution};
+use crate::section::{cruise, reach_caps, reached};
 /// Plans the profile that reaches every cap exactly (Algorithm 1).
 ///
 /// Level by level, the hold `T_{2^s - 1, 2^s}` of each section is the one
@@ -37,64 +32,22 @@ pub fn divide_and_concur(request: &Request) -> Result<Solution, MintimeError> {
     request.validate()?;
     let order = request.order;
     let top = request.top_magnitude();
-    let mut sections = [(Vec::new(), 0.0), (Vec::new(), 0.0)];
-    for (slot, section) in sections
-        .iter_mut()
-        .zip([Section::SpeedUp, Section::Braking])
-    {
+    let section = |section: Section| -> Result<(Vec<f64>, f64), MintimeError> {
         let mut targets = request.level_caps(section);
         targets.push(request.velocity);
         targets.truncate(levels(order));
-        let (mut peak, mut duration) = (top, 0.0);
-        for (level, &target) in targets.iter().enumerate() {
-            let raw = target / peak - duration;
-            let hold = if raw < 0.0 && raw >= -NEGATIVE_SEGMENT_TOLERANCE * (target / peak) {
-                0.0
-            } else {
-                raw
-            };
-            if hold < 0.0 {
-                let layer = order - level - 1;
-                return Err(MintimeError::Infeasible {
-                    segment: segment_name(order, section, level),
-                    value: hold,
-                    reason: format!(
-                        "layer {layer} would pass its cap {target} before layer {} is done rising: \
-                         the caps of the {} section are not reachable together",
-                        layer + 1,
-                        if section == Section::SpeedUp { "speed-up" } else { "braking" }
-                    ),
-                });
-            }
-            slot.0.push(hold);
-            duration = 2.0 * duration + hold;
-            peak = target;
-        }
-        slot.1 = duration;
-    }
-    let [(speed_up, d_up), (braking, d_down)] = sections;
-    let v = request.velocity;
-    let cruise = (request.distance - v * (d_up + d_down) / 2.0) / v;
-    if cruise < 0.0 {
-        return Err(MintimeError::Infeasible {
-            segment: segment_name(order, Section::Cruise, 0),
-            value: cruise,
-            reason: format!(
-                "speeding up to {v} m/s and braking from it already covers {:.6} m > {}",
-                v * (d_up + d_down) / 2.0,
-                request.distance
-            ),
-        });
-    }
-    let reached = Reached {
-        velocity: v,
-        speed_up: request.layers.iter().map(|c| c.speed_up).collect(),
-        braking: request.layers.iter().map(|c| c.braking).collect(),
+        let mut holds = vec![0.0; targets.len()];
+        let duration = reach_caps(order, section, top, &targets, &mut holds)?;
+        Ok((holds, duration))
     };
+    let (speed_up, d_up) = section(Section::SpeedUp)?;
+    let (braking, d_down) = section(Section::Braking)?;
+    let cruise = cruise(order, request.distance, request.velocity, d_up, d_down)?;
     let free = FreeDurations {
         speed_up,
         cruise,
         braking,
     };
+    let reached = reached(top, &free);
     Solution::build(Method::DivideAndConcur, request, free, reached)
 }

@@ -1,65 +1,11 @@
 //! The exact minimum-time profile of the family, for any valid request.
 
-use waiter_scurve::{bracketed_root, FreeDurations, Section, MAX_ORDER};
+use waiter_scurve::{FreeDurations, Section, MAX_ORDER};
 
 use crate::error::MintimeError;
-use crate::jerk::JerkLimited;
-use crate::request::{levels, Method, Reached, Request, Solution};
-
-/// The shortest mirrored section of `caps.len() + 1` levels whose last level
-/// reaches `target`, given the top magnitude and the caps of the lower levels
-/// (innermost first). Writes the holds and returns the section's duration.
-///
-/// Level `j` peaks at `P_j = P_{j-1} (D_{j-1} + h_j)` with `P_0 = top`,
-/// `D_j = 2 D_{j-1} + h_j`. Raising the peak of the level below shortens the
-/// section, so it is raised until its cap binds or the hold `h_j` reaches 0:
-/// one monotone solve of `P D*(P) = target` per level, nested (closed form
-/// `P = sqrt(top * target)` when the level below is the first).
-fn shortest_section(top: f64, caps: &[f64], target: f64, holds: &mut [f64]) -> f64 {
-    let Some((&cap, inner)) = caps.split_last() else {
-        holds[0] = target / top;
-        return holds[0];
-    };
-    let depth = caps.len() + 1;
-    let mut scratch = [0.0; MAX_ORDER];
-    let duration_at = |p: f64, scratch: &mut [f64]| shortest_section(top, inner, p, scratch);
-    let capped = cap * duration_at(cap, &mut scratch[..depth - 1]) <= target;
-    let peak = if capped {
-        cap
-    } else if inner.is_empty() {
-        (top * target).sqrt().min(cap)
-    } else {
-        solve_increasing(
-            |p| p * duration_at(p, &mut scratch[..depth - 1]) - target,
-            0.0,
-            cap,
-        )
-    };
-    let inner_duration = shortest_section(top, inner, peak, &mut holds[..depth - 1]);
-    // Below its cap, the peak was chosen to make this level's hold zero.
-    let hold = if capped {
-        (target / peak - inner_duration).max(0.0)
-    } else {
-        0.0
-    };
-    holds[depth - 1] = hold;
-    2.0 * inner_duration + hold
-}
-
-/// The root of an increasing `f` on `[lo, hi]` with `f(lo) <= 0 <= f(hi)`
-/// (an end itself when `f` is already zero or of the wrong sign there),
-/// refined to the last representable bracket by
-/// [`waiter_scurve::bracketed_root`].
-fn solve_increasing(mut f: impl FnMut(f64) -> f64, lo: f64, hi: f64) -> f64 {
-    let (flo, fhi) = (f(lo), f(hi));
-    if flo >= 0.0 {
-        return lo;
-    }
-    if fhi <= 0.0 {
-        return hi;
-    }
-    bracketed_root(f, lo, hi, flo, fhi)
-}
+use crate::jerk::{JerkLimited, JerkLimits};
+use crate::request::{levels, Method, Request, Solution};
+use crate::section::{reached, shortest_section, solve_increasing};
 
 /// Plans the minimum-duration rest-to-rest profile of the family for any
 /// valid request: peaks that cannot be reached are not, and a move too short
@@ -89,24 +35,15 @@ pub fn minimum_time(request: &Request) -> Result<Solution, MintimeError> {
         // The jerk-limited case in closed form (the nested solves below give
         // the same profile: see this module's tests).
         let caps = request.layers[0];
-        let p = JerkLimited::minimum_time(
+        let limits = JerkLimits::new(
             request.distance,
             request.velocity,
             caps.speed_up,
             caps.braking,
             request.top,
-        )?;
-        let d = p.durations();
-        let free = FreeDurations {
-            speed_up: vec![d[0], d[1]],
-            cruise: d[3],
-            braking: vec![d[4], d[5]],
-        };
-        let reached = Reached {
-            velocity: p.reached_velocity(),
-            speed_up: vec![p.reached_speed_up()],
-            braking: vec![p.reached_braking()],
-        };
+        );
+        let free = JerkLimited::minimum_time(&limits)?.free_durations();
+        let reached = reached(request.top, &free);
         return Solution::build(Method::MinimumTime, request, free, reached);
     }
     nested_minimum_time(request)
@@ -123,8 +60,9 @@ fn nested_minimum_time(request: &Request) -> Result<Solution, MintimeError> {
     let mut up = [0.0; MAX_ORDER];
     let mut down = [0.0; MAX_ORDER];
 
-    let (velocity, cruise) = if free_levels == 0 {
-        (v_max, distance / v_max)
+    // the holds written last are the profile's; its velocity follows from them
+    let cruise = if free_levels == 0 {
+        distance / v_max
     } else {
         let covered = |v: f64, up: &mut [f64], down: &mut [f64]| {
             let d_up = shortest_section(top, &caps_up, v, up);
@@ -133,7 +71,7 @@ fn nested_minimum_time(request: &Request) -> Result<Solution, MintimeError> {
         };
         let at_cap = covered(v_max, &mut up[..free_levels], &mut down[..free_levels]);
         if at_cap <= distance {
-            (v_max, (distance - at_cap) / v_max)
+            (distance - at_cap) / v_max
         } else {
             let (mut su, mut sd) = ([0.0; MAX_ORDER], [0.0; MAX_ORDER]);
             let v = solve_increasing(
@@ -142,7 +80,7 @@ fn nested_minimum_time(request: &Request) -> Result<Solution, MintimeError> {
                 v_max,
             );
             covered(v, &mut up[..free_levels], &mut down[..free_levels]);
-            (v, 0.0)
+            0.0
         }
     };
 
@@ -151,34 +89,14 @@ fn nested_minimum_time(request: &Request) -> Result<Solution, MintimeError> {
         cruise,
         braking: down[..free_levels].to_vec(),
     };
-    let reached = Reached {
-        velocity,
-        speed_up: layer_peaks(top, &free.speed_up),
-        braking: layer_peaks(top, &free.braking),
-    };
+    let reached = reached(top, &free);
     Solution::build(Method::MinimumTime, request, free, reached)
-}
-
-/// The peaks of layers `2..n-1` of a mirrored section from its holds:
-/// `P_j = P_{j-1} (D_{j-1} + h_j)`, returned for layers `2, 3, ..., n-1`.
-pub(crate) fn layer_peaks(top: f64, holds: &[f64]) -> Vec<f64> {
-    let (mut peak, mut duration) = (top, 0.0);
-    let mut by_level = Vec::with_capacity(holds.len());
-    for &h in holds {
-        peak *= duration + h;
-        duration = 2.0 * duration + h;
-        by_level.push(peak);
-    }
-    // level j peaks layer n - j; drop the velocity (last level), then put
-    // layer 2 first
-    by_level.pop();
-    by_level.reverse();
-    by_level
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::section::section_peaks;
 
     #[test]
     fn solve_increasing_finds_roots_to_the_last_bit() {
@@ -231,6 +149,6 @@ mod tests {
         assert!((holds[0] - (0.3f64 / 9.0).sqrt()).abs() < 1e-15);
         assert_eq!(holds[1], 0.0);
         assert!((d - 2.0 * holds[0]).abs() < 1e-15);
-        assert_eq!(layer_peaks(9.0, &holds).len(), 1);
+        assert_eq!(section_peaks(9.0, &holds).0.len(), 1);
     }
 }

@@ -3,9 +3,9 @@
 
 use waiter_scurve::{FreeDurations, Section};
 
-use crate::divide::NEGATIVE_SEGMENT_TOLERANCE;
 use crate::error::{Field, MintimeError};
-use crate::request::{segment_name, LayerCaps, Method, Reached, Request, Solution};
+use crate::request::{positive, Method, Request, Solution};
+use crate::section::{cruise, reach_caps, reached};
 
 /// Newton iterations allowed to the one quartic of [`JerkLimited::minimum_time`]
 /// (a monotone convex function: it converges from above in a handful).
@@ -18,9 +18,9 @@ const QUARTIC_CONVERGED: f64 = 1e-8;
 /// -J, 0, +J`, stored as the state at each segment's start. `Copy`, no heap.
 ///
 /// ```
-/// use waiter_mintime::JerkLimited;
+/// use waiter_mintime::{JerkLimited, JerkLimits};
 /// // Table V, A1 = 0.7: 1.98373 s
-/// let p = JerkLimited::minimum_time(0.4, 0.3, 0.7, 0.4, 9.0)?;
+/// let p = JerkLimited::minimum_time(&JerkLimits::new(0.4, 0.3, 0.7, 0.4, 9.0))?;
 /// assert_eq!(format!("{:.5}", p.duration()), "1.98373");
 /// let [position, velocity, _, _] = p.state_at(p.duration());
 /// assert!((position - 0.4).abs() < 1e-15 && velocity.abs() < 1e-15);
@@ -38,31 +38,47 @@ pub struct JerkLimited {
 
 const PATTERN: [f64; 7] = [1.0, 0.0, -1.0, 0.0, -1.0, 0.0, 1.0];
 
-fn positive(field: Field, value: f64) -> Result<f64, MintimeError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(MintimeError::InvalidField {
-            field,
-            value,
-            requirement: "> 0",
-        })
-    }
+/// The inputs of a rest-to-rest jerk-limited move: distance `S` (m),
+/// velocity cap `V` (m/s), speed-up cap `A1` and braking cap `A2` (m/s^2,
+/// both positive) and jerk `J` (m/s^3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JerkLimits {
+    /// Distance `S` (m).
+    pub distance: f64,
+    /// Velocity cap `V` (m/s).
+    pub velocity: f64,
+    /// Speed-up acceleration cap `A1` (m/s^2).
+    pub speed_up: f64,
+    /// Braking deceleration cap `A2` (m/s^2, positive).
+    pub braking: f64,
+    /// Jerk `J` (m/s^3).
+    pub jerk: f64,
 }
 
-fn check(
-    distance: f64,
-    velocity: f64,
-    accel: f64,
-    decel: f64,
-    jerk: f64,
-) -> Result<(), MintimeError> {
-    positive(Field::Distance, distance)?;
-    positive(Field::Velocity, velocity)?;
-    positive(Field::SpeedUp { layer: 2 }, accel)?;
-    positive(Field::Braking { layer: 2 }, decel)?;
-    positive(Field::Top, jerk)?;
-    Ok(())
+impl JerkLimits {
+    /// The limits `S, V, A1, A2, J` in that order (as
+    /// [`Request::jerk_limited`] takes them).
+    pub fn new(distance: f64, velocity: f64, speed_up: f64, braking: f64, jerk: f64) -> Self {
+        Self {
+            distance,
+            velocity,
+            speed_up,
+            braking,
+            jerk,
+        }
+    }
+
+    /// Check every field is finite and positive.
+    ///
+    /// # Errors
+    /// [`MintimeError::InvalidField`] naming the first field that is not.
+    pub fn validate(&self) -> Result<(), MintimeError> {
+        positive(Field::Distance, self.distance)?;
+        positive(Field::Velocity, self.velocity)?;
+        positive(Field::SpeedUp { layer: 2 }, self.speed_up)?;
+        positive(Field::Braking { layer: 2 }, self.braking)?;
+        positive(Field::Top, self.jerk)
+    }
 }
 
 /// The shortest section reaching velocity `v` with acceleration cap `a`:
@@ -130,14 +146,15 @@ impl JerkLimited {
     ///
     /// # Errors
     /// [`MintimeError::InvalidField`] naming a non-finite or non-positive input.
-    pub fn minimum_time(
-        distance: f64,
-        velocity: f64,
-        accel: f64,
-        decel: f64,
-        jerk: f64,
-    ) -> Result<Self, MintimeError> {
-        check(distance, velocity, accel, decel, jerk)?;
+    pub fn minimum_time(limits: &JerkLimits) -> Result<Self, MintimeError> {
+        limits.validate()?;
+        let JerkLimits {
+            distance,
+            velocity,
+            speed_up: accel,
+            braking: decel,
+            jerk,
+        } = *limits;
         let total = |v: f64| covered(v, accel, jerk) + covered(v, decel, jerk);
         let at_cap = total(velocity);
         let (v, cruise) = if at_cap <= distance {
@@ -202,46 +219,26 @@ impl JerkLimited {
     /// # Errors
     /// [`MintimeError::InvalidField`]; [`MintimeError::Infeasible`] naming
     /// the negative segment (`T12`, `T56` or `T34`).
-    pub fn divide_and_concur(
-        distance: f64,
-        velocity: f64,
-        accel: f64,
-        decel: f64,
-        jerk: f64,
-    ) -> Result<Self, MintimeError> {
-        check(distance, velocity, accel, decel, jerk)?;
-        let hold = |section: Section, a: f64| -> Result<(f64, f64), MintimeError> {
-            let rise = a / jerk;
-            let raw = velocity / a - rise;
-            if raw >= 0.0 {
-                Ok((rise, raw))
-            } else if raw >= -NEGATIVE_SEGMENT_TOLERANCE * (velocity / a) {
-                Ok((rise, 0.0))
-            } else {
-                Err(MintimeError::Infeasible {
-                    segment: segment_name(3, section, 1),
-                    value: raw,
-                    reason: format!(
-                        "layer 2 would pass its cap {a} before layer 3 is done rising: the caps of the {} section are not reachable together",
-                        if section == Section::SpeedUp { "speed-up" } else { "braking" }
-                    ),
-                })
-            }
-        };
-        let (r1, h1) = hold(Section::SpeedUp, accel)?;
-        let (r2, h2) = hold(Section::Braking, decel)?;
-        let covered = velocity * (2.0 * r1 + h1 + 2.0 * r2 + h2) / 2.0;
-        let cruise = (distance - covered) / velocity;
-        if cruise < 0.0 {
-            return Err(MintimeError::Infeasible {
-                segment: segment_name(3, Section::Cruise, 0),
-                value: cruise,
-                reason: format!(
-                    "speeding up to {velocity} m/s and braking from it already covers {covered:.6} m > {distance}"
-                ),
-            });
-        }
-        Ok(Self::from_holds(jerk, [r1, h1], cruise, [r2, h2]))
+    pub fn divide_and_concur(limits: &JerkLimits) -> Result<Self, MintimeError> {
+        limits.validate()?;
+        let (velocity, jerk) = (limits.velocity, limits.jerk);
+        let (mut up, mut down) = ([0.0; 2], [0.0; 2]);
+        let d_up = reach_caps(
+            3,
+            Section::SpeedUp,
+            jerk,
+            &[limits.speed_up, velocity],
+            &mut up,
+        )?;
+        let d_down = reach_caps(
+            3,
+            Section::Braking,
+            jerk,
+            &[limits.braking, velocity],
+            &mut down,
+        )?;
+        let cruise = cruise(3, limits.distance, velocity, d_up, d_down)?;
+        Ok(Self::from_holds(jerk, up, cruise, down))
     }
 
     /// Total duration (s).
@@ -290,40 +287,35 @@ impl JerkLimited {
         ]
     }
 
-    /// The full [`Solution`] (an `SCurve` of `waiter-scurve`) for `method`.
+    /// The paper's free durations `[T01, T12]`, `T34`, `[T45, T56]`.
+    pub fn free_durations(&self) -> FreeDurations {
+        let d = &self.durations;
+        FreeDurations {
+            speed_up: vec![d[0], d[1]],
+            cruise: d[3],
+            braking: vec![d[4], d[5]],
+        }
+    }
+
+    /// The full [`Solution`] (an `SCurve` of `waiter-scurve`) for `method`,
+    /// for the move of `limits`.
     ///
     /// # Errors
     /// Only if the durations were invalid (not for a planned profile).
     pub fn to_solution(
         &self,
-        distance: f64,
-        velocity: f64,
+        limits: &JerkLimits,
         method: Method,
     ) -> Result<Solution, MintimeError> {
-        let d = &self.durations;
-        let request = Request {
-            order: 3,
-            distance,
-            velocity,
-            layers: vec![LayerCaps {
-                speed_up: self.reached[1],
-                braking: self.reached[2],
-            }],
-            top: self.jerk,
-        };
-        Solution::build(
-            method,
-            &request,
-            FreeDurations {
-                speed_up: vec![d[0], d[1]],
-                cruise: d[3],
-                braking: vec![d[4], d[5]],
-            },
-            Reached {
-                velocity: self.reached[0],
-                speed_up: vec![self.reached[1]],
-                braking: vec![self.reached[2]],
-            },
-        )
+        let request = Request::jerk_limited(
+            limits.distance,
+            limits.velocity,
+            limits.speed_up,
+            limits.braking,
+            self.jerk,
+        );
+        let free = self.free_durations();
+        let reached = reached(self.jerk, &free);
+        Solution::build(method, &request, free, reached)
     }
 }

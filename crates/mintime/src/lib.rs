@@ -55,10 +55,12 @@ mod exact;
 mod jerk;
 mod optimize;
 mod request;
+mod section;
 
-pub use divide::{divide_and_concur, NEGATIVE_SEGMENT_TOLERANCE};
+pub use divide::divide_and_concur;
 pub use error::{Field, MintimeError, QpStatus};
 pub use exact::minimum_time;
-pub use jerk::JerkLimited;
+pub use jerk::{JerkLimited, JerkLimits};
 pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};
 pub use request::{LayerCaps, Method, Reached, Request, Solution};
+pub use section::NEGATIVE_SEGMENT_TOLERANCE;

@@ -2,7 +2,9 @@
 //! rest-to-rest problem (rsruckig, a pure-Rust port, as an independent oracle).
 
 use rsruckig::prelude::*;
-use waiter_mintime::{divide_and_concur, minimum_time, JerkLimited, MintimeError, Request};
+use waiter_mintime::{
+    divide_and_concur, minimum_time, JerkLimited, JerkLimits, MintimeError, Request,
+};
 
 /// Relative duration agreement required.
 const AGREEMENT: f64 = 1e-9;
@@ -41,7 +43,7 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
         let theirs = ruckig_duration(s, v, a1, a2, j);
         let rel = (ours.duration() - theirs).abs() / theirs;
         // The allocation-free closed form agrees too, and ends where it should.
-        let fast = JerkLimited::minimum_time(s, v, a1, a2, j).unwrap();
+        let fast = JerkLimited::minimum_time(&JerkLimits::new(s, v, a1, a2, j)).unwrap();
         let fast_rel = (fast.duration() - theirs).abs() / theirs;
         worst_fast = worst_fast.max(fast_rel);
         let [p_end, v_end, a_end, _] = fast.state_at(fast.duration());
@@ -60,7 +62,7 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
         );
         match (
             divide_and_concur(&Request::jerk_limited(s, v, a1, a2, j)),
-            JerkLimited::divide_and_concur(s, v, a1, a2, j),
+            JerkLimited::divide_and_concur(&JerkLimits::new(s, v, a1, a2, j)),
         ) {
             (Ok(slow), Ok(quick)) => {
                 assert!((slow.duration() - quick.duration()).abs() <= 1e-12 * slow.duration())

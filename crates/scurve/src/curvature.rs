@@ -32,7 +32,7 @@
 //! in this crate's tests.
 
 use crate::error::ScurveError;
-use crate::profile::{section_free_count, FreeDurations, Section, MAX_ORDER};
+use crate::profile::{section_free_count, section_recursion, FreeDurations, Section, MAX_ORDER};
 
 /// The most free durations of any supported order: `2 (n - 1) + 1`.
 pub const MAX_FREE_DURATIONS: usize = 2 * (MAX_ORDER - 1) + 1;
@@ -42,7 +42,7 @@ const N: usize = MAX_FREE_DURATIONS;
 /// A value with its exact gradient and Hessian with respect to the free
 /// durations, laid out as [`crate::Variable::index`] lays them out (speed-up
 /// holds, cruise, braking holds); entries past the order's own count are 0.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct SecondOrder {
     /// The value.
     pub value: f64,
@@ -67,7 +67,7 @@ impl SecondOrder {
         v
     }
 
-    fn add(&self, other: &Self) -> Self {
+    fn plus(&self, other: &Self) -> Self {
         self.combine(1.0, other, 1.0)
     }
 
@@ -83,7 +83,7 @@ impl SecondOrder {
         out
     }
 
-    fn mul(&self, other: &Self) -> Self {
+    fn times(&self, other: &Self) -> Self {
         let (a, b) = (self.value, other.value);
         let mut out = Self::constant(a * b);
         for i in 0..N {
@@ -100,6 +100,20 @@ impl SecondOrder {
             }
         }
         out
+    }
+}
+
+impl std::ops::Add for SecondOrder {
+    type Output = Self;
+    fn add(self, other: Self) -> Self {
+        self.plus(&other)
+    }
+}
+
+impl std::ops::Mul for SecondOrder {
+    type Output = Self;
+    fn mul(self, other: Self) -> Self {
+        self.times(&other)
     }
 }
 
@@ -150,19 +164,15 @@ impl CurvedQuantities {
     }
 }
 
-/// The section recursion: `(A_1..A_m` as peaks of layers `n-1..1`, the
-/// section duration `D_m)`; returns the peaks indexed by layer - 1.
+/// The section recursion ([`section_recursion`]) on second-order dual
+/// numbers: the peaks indexed by layer - 1, and the section's duration.
 fn section(order: usize, top: f64, holds: &[SecondOrder]) -> (Vec<SecondOrder>, SecondOrder) {
     let mut peaks = vec![SecondOrder::constant(0.0); order - 1];
-    let mut a = SecondOrder::constant(top);
-    let mut d = SecondOrder::constant(0.0);
-    for (level, hold) in holds.iter().enumerate() {
-        a = a.mul(&d.add(hold));
-        d = d.combine(2.0, hold, 1.0);
-        // level 0 gives the peak of layer n - 1
-        peaks[order - 2 - level] = a;
-    }
-    (peaks, d)
+    // level 0 gives the peak of layer n - 1
+    let duration = section_recursion(SecondOrder::constant(top), holds, |level, a| {
+        peaks[order - 2 - level] = a
+    });
+    (peaks, duration)
 }
 
 /// The constraint quantities of the mirrored order-`order` profile with top
@@ -212,13 +222,13 @@ pub fn quantities_with_hessians(
     let a = speed_up_peaks[0];
     let b = braking_peaks[0];
     // a D / 2 + a c + a E - b E / 2 = a (D / 2 + c + E) - b E / 2
-    let reach = d_up.combine(0.5, &cruise, 1.0).add(&d_down);
-    let final_position = a.mul(&reach).combine(1.0, &b.mul(&d_down), -0.5);
+    let reach = d_up.combine(0.5, &cruise, 1.0).plus(&d_down);
+    let final_position = a.times(&reach).combine(1.0, &b.times(&d_down), -0.5);
     Ok(CurvedQuantities {
         order,
         final_velocity: a.combine(1.0, &b, -1.0),
         final_position,
-        duration: d_up.add(&cruise).add(&d_down),
+        duration: d_up.plus(&cruise).plus(&d_down),
         speed_up_peaks,
         braking_peaks,
     })

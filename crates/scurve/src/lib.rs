@@ -72,8 +72,8 @@ pub use error::ScurveError;
 pub use piecewise::{Extremum, PiecewisePolynomial};
 pub use polynomial::{bracketed_root, Polynomial};
 pub use profile::{
-    section_free_count, segment_count, top_pattern, FreeDurations, SCurve, Section, State,
-    MAX_LAYERS, MAX_ORDER,
+    section_free_count, section_recursion, segment_count, top_pattern, FreeDurations, SCurve,
+    Section, State, MAX_LAYERS, MAX_ORDER,
 };
 pub use scalar::{Dual, Scalar};
 pub use sensitivity::{constraint_quantities, ConstraintQuantities, Sensitive, Variable};

@@ -62,6 +62,38 @@ impl Section {
     }
 }
 
+/// The recursion of one mirrored section (paper eqs. 15-18 for holds that
+/// all start at rest): with `P_0 = top` and `D_0 = 0`, level `j` (`0..`)
+/// with hold `h_j` peaks at `P_{j+1} = P_j (D_j + h_j)` and lasts
+/// `D_{j+1} = 2 D_j + h_j`. Level `j` is the rise of layer `n - 1 - j`, so
+/// the last level of a full section gives the cruise velocity. Calls
+/// `peak(j, P_{j+1})` for each level and returns the section's duration.
+///
+/// Generic over the arithmetic, so the same recursion gives plain peaks
+/// (`f64`) and their exact derivatives ([`crate::SecondOrder`]).
+///
+/// ```
+/// use waiter_scurve::section_recursion;
+/// // n = 3, J = 9, T01 = 0.05, T12 = 0.5: A1 = J T01, v = A1 (T01 + T12)
+/// let mut peaks = [0.0; 2];
+/// let duration = section_recursion(9.0, &[0.05, 0.5], |level, p| peaks[level] = p);
+/// assert_eq!(peaks, [9.0 * 0.05, 9.0 * 0.05 * 0.55]);
+/// assert_eq!(duration, 0.6);
+/// ```
+pub fn section_recursion<T>(top: T, holds: &[T], mut peak: impl FnMut(usize, T)) -> T
+where
+    T: Copy + Default + std::ops::Add<Output = T> + std::ops::Mul<Output = T>,
+{
+    // `T::default()` is zero for f64 and for the dual numbers
+    let (mut level_peak, mut duration) = (top, T::default());
+    for (level, &hold) in holds.iter().enumerate() {
+        level_peak = level_peak * (duration + hold);
+        duration = duration + duration + hold;
+        peak(level, level_peak);
+    }
+    duration
+}
+
 /// The paper's free durations of a mirrored profile, in seconds.
 ///
 /// Each section mirrors its rise and fall at every level (for `n = 3`:

@@ -12,11 +12,12 @@ mod qp;
 
 use linalg::*;
 
-use waiter_scurve::{FreeDurations, SecondOrder, Section, MAX_FREE_DURATIONS};
+use waiter_scurve::{FreeDurations, SecondOrder, MAX_FREE_DURATIONS};
 
 use crate::error::{Field, MintimeError};
 use crate::exact::minimum_time;
-use crate::request::{levels, Method, Reached, Request, Solution};
+use crate::request::{levels, Method, Request, Solution};
+use crate::section::reached;
 
 /// The largest scaled constraint violation a converged solution may have.
 pub const CONSTRAINT_TOLERANCE: f64 = 1e-10;
@@ -464,26 +465,8 @@ fn finish(
     let layout = &problem.layout;
     let z: Vec<f64> = y.iter().zip(&problem.scale).map(|(a, b)| a * b).collect();
     let free = layout.free(&z);
-    let mut solution = Solution::build(
-        Method::Optimize,
-        problem.request,
-        free,
-        Reached {
-            velocity: 0.0,
-            speed_up: Vec::new(),
-            braking: Vec::new(),
-        },
-    )?;
-    let profile = &solution.profile;
-    solution.reached = Reached {
-        velocity: profile.peak(1, Section::SpeedUp)?,
-        speed_up: (2..layout.order)
-            .map(|k| profile.peak(k, Section::SpeedUp))
-            .collect::<Result<_, _>>()?,
-        braking: (2..layout.order)
-            .map(|k| profile.peak(k, Section::Braking))
-            .collect::<Result<_, _>>()?,
-    };
+    let reached = reached(problem.request.top_magnitude(), &free);
+    let mut solution = Solution::build(Method::Optimize, problem.request, free, reached)?;
     solution.iterations = Some(iterations);
     solution.constraint_violation = Some(violation);
     Ok(solution)
