@@ -352,14 +352,7 @@ impl Chain {
                     r[2][k] = p2[k] * signs[2];
                 }
             } else {
-                let before = Frame {
-                    rotation: Matrix3::from_columns(&[
-                        Vector3::from(r[0]),
-                        Vector3::from(r[1]),
-                        Vector3::from(r[2]),
-                    ]),
-                    translation: Vector3::from(t),
-                };
+                let before = frame_of(&r, t);
                 let after = self.advance(&before, i, value);
                 for (j, column) in r.iter_mut().enumerate() {
                     for (k, v) in column.iter_mut().enumerate() {
@@ -369,14 +362,7 @@ impl Chain {
                 t = after.translation.into();
             }
         }
-        let frame = Frame {
-            rotation: Matrix3::from_columns(&[
-                Vector3::from(r[0]),
-                Vector3::from(r[1]),
-                Vector3::from(r[2]),
-            ]),
-            translation: Vector3::from(t),
-        };
+        let frame = frame_of(&r, t);
         frame.compose(&self.tip_offset)
     }
 
@@ -528,6 +514,19 @@ pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
         axis = -axis;
     }
     axis * theta
+}
+
+/// The frame whose rotation has columns `r` and whose translation is `t`.
+#[inline]
+fn frame_of(r: &[[f64; 3]; 3], t: [f64; 3]) -> Frame {
+    Frame {
+        rotation: Matrix3::from_columns(&[
+            Vector3::from(r[0]),
+            Vector3::from(r[1]),
+            Vector3::from(r[2]),
+        ]),
+        translation: Vector3::from(t),
+    }
 }
 
 #[cfg(test)]

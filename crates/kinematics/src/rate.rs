@@ -134,19 +134,6 @@ impl ResolvedRate {
                 found: dq.len(),
             });
         }
-        Ok(self.step_unchecked(chain, q, twist, rest, dq))
-    }
-
-    /// [`ResolvedRate::step`] without input checks (for a validated loop).
-    #[inline]
-    pub fn step_unchecked(
-        &mut self,
-        chain: &Chain,
-        q: &[f64],
-        twist: &Vector6<f64>,
-        rest: &[f64],
-        dq: &mut [f64],
-    ) -> RateReport {
         let tip = chain.jacobian_unchecked(q, &mut self.jacobian);
         let j = &self.jacobian;
         let gain = self.settings.posture_gain;
@@ -171,11 +158,11 @@ impl ResolvedRate {
         for (i, column) in j.column_iter().enumerate() {
             dq[i] += column.dot(&y);
         }
-        RateReport {
+        Ok(RateReport {
             manipulability,
             damping,
             tip,
-        }
+        })
     }
 }
 
