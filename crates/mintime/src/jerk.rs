@@ -223,20 +223,11 @@ impl JerkLimited {
         limits.validate()?;
         let (velocity, jerk) = (limits.velocity, limits.jerk);
         let (mut up, mut down) = ([0.0; 2], [0.0; 2]);
-        let d_up = reach_caps(
-            3,
-            Section::SpeedUp,
-            jerk,
-            &[limits.speed_up, velocity],
-            &mut up,
-        )?;
-        let d_down = reach_caps(
-            3,
-            Section::Braking,
-            jerk,
-            &[limits.braking, velocity],
-            &mut down,
-        )?;
+        let section = |section, cap, holds: &mut [f64; 2]| {
+            reach_caps(3, section, jerk, &[cap, velocity], holds)
+        };
+        let d_up = section(Section::SpeedUp, limits.speed_up, &mut up)?;
+        let d_down = section(Section::Braking, limits.braking, &mut down)?;
         let cruise = cruise(3, limits.distance, velocity, d_up, d_down)?;
         Ok(Self::from_holds(jerk, up, cruise, down))
     }

@@ -152,16 +152,26 @@ impl Request {
     }
 }
 
-pub(crate) fn positive(field: Field, value: f64) -> Result<(), MintimeError> {
+/// `Ok` for a finite, positive `value`; otherwise the error `invalid`
+/// builds from it.
+pub(crate) fn require_positive(
+    value: f64,
+    invalid: impl FnOnce(f64) -> MintimeError,
+) -> Result<(), MintimeError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(MintimeError::InvalidField {
-            field,
-            value,
-            requirement: "> 0",
-        })
+        Err(invalid(value))
     }
+}
+
+/// A request field that must be finite and positive.
+pub(crate) fn positive(field: Field, value: f64) -> Result<(), MintimeError> {
+    require_positive(value, |value| MintimeError::InvalidField {
+        field,
+        value,
+        requirement: "> 0",
+    })
 }
 
 /// How a [`Solution`] was planned.

@@ -32,7 +32,9 @@
 //! in this crate's tests.
 
 use crate::error::ScurveError;
-use crate::profile::{section_free_count, section_recursion, FreeDurations, Section, MAX_ORDER};
+use crate::profile::{
+    check_mirrored, section_free_count, section_recursion, FreeDurations, Section, MAX_ORDER,
+};
 
 /// The most free durations of any supported order: `2 (n - 1) + 1`.
 pub const MAX_FREE_DURATIONS: usize = 2 * (MAX_ORDER - 1) + 1;
@@ -194,10 +196,7 @@ pub fn quantities_with_hessians(
     top: f64,
     free: &FreeDurations,
 ) -> Result<CurvedQuantities, ScurveError> {
-    free.validate(order)?;
-    if !(top.is_finite() && top > 0.0) {
-        return Err(ScurveError::InvalidTop { value: top });
-    }
+    check_mirrored(order, top, free)?;
     let m = section_free_count(order);
     let cruise = SecondOrder::variable(free.cruise, m);
     if order == 1 {

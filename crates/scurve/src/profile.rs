@@ -176,6 +176,17 @@ fn check_durations<'a>(durations: impl Iterator<Item = &'a f64>) -> Result<(), S
     Ok(())
 }
 
+/// The inputs of a mirrored profile: the free durations for `order` and a
+/// finite, positive top magnitude.
+pub(crate) fn check_mirrored(
+    order: usize,
+    top: f64,
+    free: &FreeDurations,
+) -> Result<(), ScurveError> {
+    free.validate(order)?;
+    check_top(top)
+}
+
 fn check_top(top: f64) -> Result<(), ScurveError> {
     if top.is_finite() && top > 0.0 {
         Ok(())
@@ -402,7 +413,7 @@ impl SCurve {
         top: f64,
         free: &FreeDurations,
     ) -> Result<Self, ScurveError> {
-        free.validate(order)?;
+        check_mirrored(order, top, free)?;
         Self::from_durations(order, top, &free.expand())
     }
 

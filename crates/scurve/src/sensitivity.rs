@@ -7,7 +7,9 @@
 //! the gradients are exact to rounding: no finite differences.
 
 use crate::error::ScurveError;
-use crate::profile::{build_layers, expand_free, FreeDurations, Section, MAX_ORDER};
+use crate::profile::{
+    build_layers, check_mirrored, expand_free, FreeDurations, Section, MAX_ORDER,
+};
 use crate::scalar::{Dual, Scalar};
 
 /// Capacity of the dual numbers used here: enough for the `2 n` variables of
@@ -131,24 +133,18 @@ pub fn constraint_quantities(
     top: f64,
     free: &FreeDurations,
 ) -> Result<ConstraintQuantities, ScurveError> {
-    free.validate(order)?;
-    if !(top.is_finite() && top > 0.0) {
-        return Err(ScurveError::InvalidTop { value: top });
-    }
+    check_mirrored(order, top, free)?;
     let count = 2 * order;
     let var = |value: f64, v: Variable| D::variable(value, v.index(order));
-    let speed_up: Vec<D> = free
-        .speed_up
-        .iter()
-        .enumerate()
-        .map(|(s, &d)| var(d, Variable::SpeedUp(s)))
-        .collect();
-    let braking: Vec<D> = free
-        .braking
-        .iter()
-        .enumerate()
-        .map(|(s, &d)| var(d, Variable::Braking(s)))
-        .collect();
+    let holds = |values: &[f64], variable: fn(usize) -> Variable| -> Vec<D> {
+        values
+            .iter()
+            .enumerate()
+            .map(|(s, &d)| var(d, variable(s)))
+            .collect()
+    };
+    let speed_up = holds(&free.speed_up, Variable::SpeedUp);
+    let braking = holds(&free.braking, Variable::Braking);
     let durations = expand_free(&speed_up, var(free.cruise, Variable::Cruise), &braking);
     let layers = build_layers(order, var(top, Variable::Top), &durations);
 

@@ -16,7 +16,7 @@ use waiter_scurve::{FreeDurations, SecondOrder, MAX_FREE_DURATIONS};
 
 use crate::error::{Field, MintimeError};
 use crate::exact::minimum_time;
-use crate::request::{levels, Method, Request, Solution};
+use crate::request::{levels, require_positive, Method, Request, Solution};
 use crate::section::reached;
 
 /// The largest scaled constraint violation a converged solution may have.
@@ -65,15 +65,11 @@ impl OptimizeSettings {
     /// [`MintimeError::InvalidSetting`] naming the field.
     pub fn validate(&self) -> Result<(), MintimeError> {
         let positive = |field: &'static str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(MintimeError::InvalidSetting {
-                    field,
-                    value,
-                    requirement: "finite and > 0",
-                })
-            }
+            require_positive(value, |value| MintimeError::InvalidSetting {
+                field,
+                value,
+                requirement: "finite and > 0",
+            })
         };
         if self.max_iterations == 0 {
             return Err(MintimeError::InvalidSetting {
