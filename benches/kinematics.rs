@@ -32,6 +32,18 @@ fn per_call(rounds: usize, mut f: impl FnMut()) -> f64 {
     start.elapsed().as_secs_f64() / rounds as f64
 }
 
+/// Prints the time per call of ours and of the peer (each `(rounds, f)`)
+/// and the peer's time over ours.
+fn compare(what: &str, ours: (usize, impl FnMut()), peer: (usize, impl FnMut())) {
+    let (a, b) = (per_call(ours.0, ours.1), per_call(peer.0, peer.1));
+    println!(
+        "{what}: waiter {:.1} ns, k {:.1} ns, k / waiter = {:.1}x",
+        a * 1e9,
+        b * 1e9,
+        b / a
+    );
+}
+
 fn bench_kinematics(c: &mut Criterion) {
     let tray = panda::tray_chain().expect("compiled-in Panda");
     let k_chain = k::Chain::<f64>::from_urdf_file(PANDA_URDF_PATH).expect("k loads the URDF");
@@ -95,32 +107,20 @@ fn bench_kinematics(c: &mut Criterion) {
     group.finish();
 
     let rounds = 200_000;
-    let (a, b) = (per_call(rounds, &mut ours_fk), per_call(rounds, &mut k_fk));
-    println!(
-        "FK: waiter {:.1} ns, k {:.1} ns, k / waiter = {:.1}x (target >= 3)",
-        a * 1e9,
-        b * 1e9,
-        b / a
+    compare(
+        "FK (target >= 3x)",
+        (rounds, &mut ours_fk),
+        (rounds, &mut k_fk),
     );
-    let (a, b) = (
-        per_call(rounds, &mut ours_jac),
-        per_call(rounds, &mut k_jac),
+    compare(
+        "FK + Jacobian (target >= 3x)",
+        (rounds, &mut ours_jac),
+        (rounds, &mut k_jac),
     );
-    println!(
-        "FK + Jacobian: waiter {:.1} ns, k {:.1} ns, k / waiter = {:.1}x (target >= 3)",
-        a * 1e9,
-        b * 1e9,
-        b / a
-    );
-    let (a, b) = (
-        per_call(rounds, &mut ours_rate),
-        per_call(rounds / 10, &mut k_rate),
-    );
-    println!(
-        "resolved-rate step: waiter {:.1} ns (target <= 2000 ns), k + SVD {:.1} ns, ratio {:.1}x",
-        a * 1e9,
-        b * 1e9,
-        b / a
+    compare(
+        "resolved-rate step against k's Jacobian + SVD (target <= 2000 ns)",
+        (rounds, &mut ours_rate),
+        (rounds / 10, &mut k_rate),
     );
 }
 

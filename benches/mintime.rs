@@ -39,6 +39,18 @@ fn median_ratio(mut a: impl FnMut(), mut b: impl FnMut(), rounds: usize) -> f64 
     ta[rounds / 2].as_secs_f64() / tb[rounds / 2].as_secs_f64()
 }
 
+/// `JerkLimited::minimum_time` on every `[S, V, A1, A2, J]` of `problems`.
+fn jerk_limited_all(problems: &[[f64; 5]]) {
+    for &[s, v, a1, a2, j] in problems {
+        let limits = JerkLimits::new(s, v, a1, a2, j);
+        black_box(
+            JerkLimited::minimum_time(black_box(&limits))
+                .map(|p| p.duration())
+                .ok(),
+        );
+    }
+}
+
 fn bench_mintime(c: &mut Criterion) {
     let problems = problems();
     let requests: Vec<Request> = problems
@@ -60,15 +72,7 @@ fn bench_mintime(c: &mut Criterion) {
             black_box(minimum_time(black_box(r)).map(|s| s.duration()).ok());
         }
     };
-    let fast_all = || {
-        for &[s, v, a1, a2, j] in &problems {
-            black_box(
-                JerkLimited::minimum_time(&JerkLimits::new(s, v, a1, a2, j))
-                    .map(|p| p.duration())
-                    .ok(),
-            );
-        }
-    };
+    let fast_all = || jerk_limited_all(&problems);
     let mut group = c.benchmark_group("mintime/1000 asymmetric rest-to-rest problems");
     group.bench_function("waiter JerkLimited::minimum_time", |b| b.iter(fast_all));
     group.bench_function("waiter minimum_time (full SCurve)", |b| b.iter(ours_all));
@@ -102,15 +106,7 @@ fn bench_mintime(c: &mut Criterion) {
             black_box(official_trajectory.get_duration());
         }
     };
-    let symmetric_fast = || {
-        for &[s, v, a, _, j] in &symmetric {
-            black_box(
-                JerkLimited::minimum_time(&JerkLimits::new(s, v, a, a, j))
-                    .map(|p| p.duration())
-                    .ok(),
-            );
-        }
-    };
+    let symmetric_fast = || jerk_limited_all(&symmetric);
     let mut group = c.benchmark_group("mintime/1000 symmetric rest-to-rest problems");
     group.bench_function("waiter JerkLimited::minimum_time", |b| {
         b.iter(symmetric_fast)

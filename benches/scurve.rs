@@ -4,20 +4,15 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use waiter_scurve::{FreeDurations, SCurve, State};
+use waiter_mintime::{divide_and_concur, Request};
+use waiter_scurve::{SCurve, State};
 
-/// The paper's Table IV profile at A = 0.4 m/s^2 (J = 9, V = 0.3, S = 0.4).
+/// The paper's Table IV profile at A = 0.4 m/s^2 (J = 9, V = 0.3, S = 0.4),
+/// by Algorithm 1.
 fn table_iv() -> SCurve {
-    let (j, a, v, s) = (9.0, 0.4, 0.3, 0.4);
-    let t01 = a / j;
-    let t12 = v / a - t01;
-    let t34 = (s - v * (2.0 * t01 + t12)) / v;
-    let free = FreeDurations {
-        speed_up: vec![t01, t12],
-        cruise: t34,
-        braking: vec![t01, t12],
-    };
-    SCurve::from_free_durations(3, j, &free).expect("Table IV durations are valid")
+    divide_and_concur(&Request::jerk_limited(0.4, 0.3, 0.4, 0.4, 9.0))
+        .expect("Table IV's caps are reachable")
+        .profile
 }
 
 fn bench_scurve(c: &mut Criterion) {
