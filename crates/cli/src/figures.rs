@@ -58,7 +58,8 @@ pub const PALETTE: [RGBColor; 7] = [
 fn plot_error(e: impl std::fmt::Display) -> WaiterError {
     WaiterError::Io {
         path: "figure".into(),
-        message: format!("plotting failed: {e}"),
+        action: "draw",
+        source: std::io::Error::other(format!("plotting failed: {e}")),
     }
 }
 
@@ -161,10 +162,12 @@ pub fn panels_svg_sized(
 
 fn write_svg(path: &Path, svg: &str) -> Result<()> {
     write_atomically(path, |w| {
-        w.write_all(svg.as_bytes()).map_err(|e| WaiterError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+        w.write_all(svg.as_bytes())
+            .map_err(|source| WaiterError::Io {
+                path: path.display().to_string(),
+                action: "write",
+                source,
+            })
     })
 }
 
@@ -325,9 +328,10 @@ pub fn fig4_grid(progress: &(dyn Fn() + Sync)) -> Result<Grid> {
 /// # Errors
 /// [`WaiterError::Io`], planner errors.
 pub fn write_figures(dir: &Path, progress: &(dyn Fn() + Sync)) -> Result<Vec<std::path::PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|e| WaiterError::Io {
+    std::fs::create_dir_all(dir).map_err(|source| WaiterError::Io {
         path: dir.display().to_string(),
-        message: e.to_string(),
+        action: "create",
+        source,
     })?;
     let mut written = Vec::new();
     let mut put = |name: &str, svg: String| -> Result<()> {

@@ -1,22 +1,24 @@
 //! The crate's error type.
 
 /// Everything that can go wrong when loading a chain or solving kinematics.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum KinematicsError {
     /// The URDF text could not be parsed.
-    #[error("URDF: {message}")]
+    #[error("URDF: {source}")]
     Urdf {
-        /// The parser's message.
-        message: String,
+        /// The parser's error.
+        #[source]
+        source: urdf_rs::UrdfError,
     },
     /// A file could not be read.
-    #[error("cannot read {path}: {message}")]
+    #[error("cannot read {path}: {source}")]
     Io {
         /// The path.
         path: String,
-        /// The operating system's message.
-        message: String,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
     },
     /// A link named as base or tip is not in the URDF.
     #[error("link `{name}` is not in the URDF")]

@@ -19,9 +19,8 @@ impl Chain {
     /// joints on the path, [`KinematicsError::NonFinite`],
     /// [`KinematicsError::ZeroAxis`] and [`KinematicsError::InvalidLimit`].
     pub fn from_urdf_str(urdf: &str, base: &str, tip: &str) -> Result<Self> {
-        let robot = urdf_rs::read_from_string(urdf).map_err(|e| KinematicsError::Urdf {
-            message: e.to_string(),
-        })?;
+        let robot =
+            urdf_rs::read_from_string(urdf).map_err(|source| KinematicsError::Urdf { source })?;
         for name in [base, tip] {
             if !robot.links.iter().any(|l| l.name == name) {
                 return Err(KinematicsError::MissingLink {
@@ -160,9 +159,9 @@ impl Chain {
     /// # Errors
     /// [`KinematicsError::Io`], then as [`Chain::from_urdf_str`].
     pub fn from_urdf_file(path: &std::path::Path, base: &str, tip: &str) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| KinematicsError::Io {
+        let text = std::fs::read_to_string(path).map_err(|source| KinematicsError::Io {
             path: path.display().to_string(),
-            message: e.to_string(),
+            source,
         })?;
         Self::from_urdf_str(&text, base, tip)
     }

@@ -19,12 +19,10 @@ fn typed_errors() {
         Chain::from_urdf_str("<robot", "base", "tip"),
         Err(KinematicsError::Urdf { .. })
     ));
-    assert_eq!(
+    assert!(matches!(
         Chain::from_urdf_str(&ok, "base", "hand").unwrap_err(),
-        KinematicsError::MissingLink {
-            name: "hand".into()
-        }
-    );
+        KinematicsError::MissingLink { ref name } if name == "hand"
+    ));
     assert!(matches!(
         Chain::from_urdf_str(&ok, "tip", "base"),
         Err(KinematicsError::NoPath { .. })
@@ -51,7 +49,10 @@ fn typed_errors() {
     );
     let e = Chain::from_urdf_str(&arm("revolute", r#"xyz="0 0 1""#, "0 0 0"), "base", "tip")
         .unwrap_err();
-    assert_eq!(e, KinematicsError::ZeroAxis { joint: "j1".into() });
+    assert!(
+        matches!(e, KinematicsError::ZeroAxis { ref joint } if joint == "j1"),
+        "{e}"
+    );
     let branching = r#"<robot name="r"><link name="base"/><link name="a"/><link name="b"/>
         <joint name="j1" type="fixed"><parent link="base"/><child link="a"/></joint>
         <joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#;
@@ -99,8 +100,12 @@ fn typed_errors() {
         flange.with_limits_json(r#"{"joints": [], "extra": 1}"#),
         Err(KinematicsError::LimitsFile { .. })
     ));
-    assert!(matches!(
-        Chain::from_urdf_file(std::path::Path::new("/nonexistent.urdf"), "a", "b"),
-        Err(KinematicsError::Io { .. })
-    ));
+    let e = Chain::from_urdf_file(std::path::Path::new("/nonexistent.urdf"), "a", "b").unwrap_err();
+    assert!(matches!(e, KinematicsError::Io { .. }), "{e}");
+    // the operating system's error is kept as the source, not flattened
+    let source = std::error::Error::source(&e).and_then(|s| s.downcast_ref::<std::io::Error>());
+    assert_eq!(
+        source.map(std::io::Error::kind),
+        Some(std::io::ErrorKind::NotFound)
+    );
 }

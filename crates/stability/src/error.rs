@@ -4,7 +4,7 @@
 ///
 /// Variants that reject a value name it by its path in the payload schema
 /// (for example `parts[1].mass`) or by the argument's name.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum StabilityError {
     /// A number that must be finite and within a range is not.
@@ -94,10 +94,11 @@ pub enum StabilityError {
     #[error("the rocking block needs the footprint length: give `parts` or `footprint_length`")]
     FootprintUnknown,
     /// The payload file is not valid JSON for the schema.
-    #[error("payload JSON: {message}")]
+    #[error("payload JSON: {source}")]
     Json {
-        /// serde_json's message, with line and column.
-        message: String,
+        /// serde_json's error, with line and column.
+        #[source]
+        source: serde_json::Error,
     },
 }
 

@@ -46,8 +46,8 @@ mod tests {
 
     #[test]
     fn bounds_and_errors() {
-        assert_eq!(stability_index(0.0, 1.0), Ok(0.0));
-        assert_eq!(stability_index(1.0, 1.0), Ok(MAX_STABILITY_INDEX));
+        assert_eq!(stability_index(0.0, 1.0).ok(), Some(0.0));
+        assert_eq!(stability_index(1.0, 1.0).ok(), Some(MAX_STABILITY_INDEX));
         assert!((MAX_STABILITY_INDEX - 1f64.tanh()).abs() < 1e-16);
         assert!(matches!(
             stability_index(0.1, 0.0),

@@ -115,9 +115,8 @@ impl Payload {
     /// (serde's message names the field, line and column), then every error
     /// of [`Payload::new`].
     pub fn from_json(text: &str) -> Result<Self> {
-        let file: PayloadFile = serde_json::from_str(text).map_err(|e| StabilityError::Json {
-            message: e.to_string(),
-        })?;
+        let file: PayloadFile =
+            serde_json::from_str(text).map_err(|source| StabilityError::Json { source })?;
         let parts = file
             .parts
             .map(|parts| {

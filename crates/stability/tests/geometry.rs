@@ -97,10 +97,14 @@ fn tall_glass_and_the_stability_index() {
 #[test]
 fn bad_payloads_are_typed_errors_naming_the_field() {
     let err = |json: &str| Payload::from_json(json).unwrap_err();
-    assert!(matches!(err("{"), StabilityError::Json { .. }));
+    let e = err("{");
+    assert!(matches!(e, StabilityError::Json { .. }), "{e}");
+    // serde_json's error is the source, with its position
+    let source = std::error::Error::source(&e).and_then(|s| s.downcast_ref::<serde_json::Error>());
+    assert_eq!(source.map(|s| (s.line(), s.column())), Some((1, 1)));
     assert!(matches!(
         err(r#"{"name": "x", "colour": "red", "parts": []}"#),
-        StabilityError::Json { ref message } if message.contains("colour")
+        StabilityError::Json { ref source } if source.to_string().contains("colour")
     ));
     assert!(matches!(
         err(r#"{"name": "x"}"#),
@@ -120,12 +124,15 @@ fn bad_payloads_are_typed_errors_naming_the_field() {
     let e = err(r#"{"name": "x", "parts": [
         {"box": {"size": [0.1, 0.1, 0.1]}, "mass": 1, "position": [0, 0, 0.05]},
         {"cylinder": {"radius": 0.02, "height": 0.1}, "mass": 1, "position": [0.05, 0, 0.05]}]}"#);
-    assert_eq!(
-        e,
-        StabilityError::PartsOverlap {
-            first: 0,
-            second: 1
-        }
+    assert!(
+        matches!(
+            e,
+            StabilityError::PartsOverlap {
+                first: 0,
+                second: 1
+            }
+        ),
+        "{e}"
     );
     let e = err(r#"{"name": "x", "parts": [{"mass": 1, "position": [0, 0, 0.05]}]}"#);
     assert!(matches!(e, StabilityError::PartShape { .. }), "{e}");

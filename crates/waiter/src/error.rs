@@ -64,7 +64,7 @@ impl std::fmt::Display for CheckFailure {
 }
 
 /// Everything that can go wrong in the pipeline.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum WaiterError {
     /// A payload or stability error.
@@ -88,12 +88,15 @@ pub enum WaiterError {
         reason: String,
     },
     /// A file could not be read or written.
-    #[error("{path}: {message}")]
+    #[error("{path}: cannot {action}: {source}")]
     Io {
-        /// The path.
+        /// The path (for a write: the file asked for, not its temporary).
         path: String,
-        /// The operating system's message.
-        message: String,
+        /// What failed: `read`, `write`, `create` or `draw`.
+        action: &'static str,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
     },
     /// The planned stream failed a verification check; nothing was written.
     #[error("verification failed: {0}")]

@@ -6,20 +6,18 @@ use std::path::Path;
 
 use crate::error::{Result, WaiterError};
 
-fn io(path: &Path, e: std::io::Error) -> WaiterError {
+fn io(path: &Path, source: std::io::Error) -> WaiterError {
     WaiterError::Io {
         path: path.display().to_string(),
-        message: e.to_string(),
+        action: "write",
+        source,
     }
 }
 
 /// An error while writing the temporary file of `target`: named by the
 /// target, the file the user asked for.
-fn io_writing(target: &Path, e: std::io::Error) -> WaiterError {
-    WaiterError::Io {
-        path: target.display().to_string(),
-        message: format!("cannot write: {e}"),
-    }
+fn io_writing(target: &Path, source: std::io::Error) -> WaiterError {
+    io(target, source)
 }
 
 /// Write `path` with `fill`, atomically (temporary file + rename). On any

@@ -17,9 +17,10 @@ pub fn load_payload(path: Option<&std::path::Path>) -> Result<Payload> {
     match path {
         None => Ok(Payload::from_json(PLYWOOD_BLOCK)?),
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| WaiterError::Io {
+            let text = std::fs::read_to_string(path).map_err(|source| WaiterError::Io {
                 path: path.display().to_string(),
-                message: e.to_string(),
+                action: "read",
+                source,
             })?;
             Ok(Payload::from_json(&text)?)
         }
