@@ -156,12 +156,16 @@ pub(crate) fn solve_increasing(mut f: impl FnMut(f64) -> f64, lo: f64, hi: f64) 
 /// The peaks of layers `2..n-1` of a section from its holds, layer 2
 /// first, and the velocity its last level reaches.
 pub(crate) fn section_peaks(top: f64, holds: &[f64]) -> (Vec<f64>, f64) {
-    let mut by_level = Vec::with_capacity(holds.len());
-    section_recursion(top, holds, |_, peak| by_level.push(peak));
+    let mut by_level = [0.0; MAX_ORDER];
+    section_recursion(top, holds, |level, peak| by_level[level] = peak);
     // level j peaks layer n - 1 - j: the last level is the velocity
-    let velocity = by_level.pop().unwrap_or(top);
-    by_level.reverse();
-    (by_level, velocity)
+    match holds.len().checked_sub(1) {
+        Some(last) => (
+            by_level[..last].iter().rev().copied().collect(),
+            by_level[last],
+        ),
+        None => (Vec::new(), top),
+    }
 }
 
 /// The peaks a profile with top magnitude `top` and free durations `free`

@@ -77,8 +77,8 @@ impl Section {
 /// // n = 3, J = 9, T01 = 0.05, T12 = 0.5: A1 = J T01, v = A1 (T01 + T12)
 /// let mut peaks = [0.0; 2];
 /// let duration = section_recursion(9.0, &[0.05, 0.5], |level, p| peaks[level] = p);
-/// assert_eq!(peaks, [9.0 * 0.05, 9.0 * 0.05 * 0.55]);
-/// assert_eq!(duration, 0.6);
+/// assert!((peaks[0] - 0.45).abs() < 1e-15 && (peaks[1] - 0.45 * 0.55).abs() < 1e-15);
+/// assert!((duration - 0.6).abs() < 1e-15); // 2 T01 + T12
 /// ```
 pub fn section_recursion<T>(top: T, holds: &[T], mut peak: impl FnMut(usize, T)) -> T
 where
@@ -87,8 +87,10 @@ where
     // `T::default()` is zero for f64 and for the dual numbers
     let (mut level_peak, mut duration) = (top, T::default());
     for (level, &hold) in holds.iter().enumerate() {
-        level_peak = level_peak * (duration + hold);
-        duration = duration + duration + hold;
+        // D_j + h_j, and D_{j+1} = D_j + (D_j + h_j): three operations
+        let rise = duration + hold;
+        level_peak = level_peak * rise;
+        duration = duration + rise;
         peak(level, level_peak);
     }
     duration
