@@ -75,8 +75,8 @@ impl Section {
 /// ```
 /// use waiter_scurve::section_recursion;
 /// // n = 3, J = 9, T01 = 0.05, T12 = 0.5: A1 = J T01, v = A1 (T01 + T12)
-/// let mut peaks = [0.0; 2];
-/// let duration = section_recursion(9.0, &[0.05, 0.5], |level, p| peaks[level] = p);
+/// let mut peaks = [0.0f64; 2];
+/// let duration: f64 = section_recursion(9.0, &[0.05, 0.5], |level, p| peaks[level] = p);
 /// assert!((peaks[0] - 0.45).abs() < 1e-15 && (peaks[1] - 0.45 * 0.55).abs() < 1e-15);
 /// assert!((duration - 0.6).abs() < 1e-15); // 2 T01 + T12
 /// ```
