@@ -10,12 +10,14 @@ use serde_json::{json, Value};
 use waiter_mintime::LayerCaps;
 
 use waiter::error::{Result, WaiterError};
+use waiter::path::DEFAULT_BLEND;
 use waiter::plan::{
     plan, plan_fit, Plan, PlanRequest, PlanSettings, DEFAULT_JERK, DEFAULT_VELOCITY,
 };
 use waiter::profile::{parse_method, profile_json};
 use waiter::robot::Robot;
 use waiter::stream::{write_stream, Format};
+use waiter::task::{point, Task};
 
 /// A comma-separated list of numbers, as one option value.
 #[derive(Clone, Debug, PartialEq)]
@@ -99,24 +101,38 @@ pub struct PlanArgs {
     /// Payload JSON (default: the compiled-in plywood block).
     #[arg(long)]
     pub payload: Option<PathBuf>,
-    /// Yaw of the payload's +x axis from the move direction (rad).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    pub payload_yaw: f64,
+    /// Yaw of the payload's +x axis from the first segment (rad) [default: 0].
+    #[arg(long, allow_negative_numbers = true)]
+    pub payload_yaw: Option<f64>,
     /// Start configuration q1,...,q7 (default: the ready pose).
     #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub start: Option<Numbers>,
-    /// The largest tray tilt from level accepted at the start pose (rad).
-    #[arg(long, default_value_t = waiter::plan::LEVEL_TOLERANCE, allow_negative_numbers = true)]
-    pub max_start_tilt: f64,
-    /// Horizontal move DX,DY in the base frame (m).
-    #[arg(long = "move", value_parser = parse_list, default_value = "0,0.4", allow_hyphen_values = true)]
-    pub displacement: Numbers,
-    /// Velocity cap (m/s).
-    #[arg(long, default_value_t = DEFAULT_VELOCITY, allow_negative_numbers = true)]
-    pub velocity: f64,
-    /// Jerk cap (m/s^3).
-    #[arg(long, default_value_t = DEFAULT_JERK, allow_negative_numbers = true)]
-    pub jerk: f64,
+    /// The largest tray tilt from level accepted at the start pose (rad)
+    /// [default: 0.001].
+    #[arg(long, allow_negative_numbers = true)]
+    pub max_start_tilt: Option<f64>,
+    /// The end: DX,DY[,DZ] from the start tray position, base frame (m)
+    /// [default: 0,0.4].
+    #[arg(long = "move", value_parser = parse_list, allow_hyphen_values = true)]
+    pub displacement: Option<Numbers>,
+    /// A via point DX,DY[,DZ] from the start tray position (m); repeat for
+    /// more, in order.
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
+    pub via: Vec<Numbers>,
+    /// The largest distance the tray may pass from a via point (m); 0 stops
+    /// at each [default: 0.03].
+    #[arg(long, allow_negative_numbers = true)]
+    pub blend: Option<f64>,
+    /// A task file (JSON: points, blend, caps, payload, start); the other
+    /// options override it.
+    #[arg(long)]
+    pub task: Option<PathBuf>,
+    /// Velocity cap (m/s) [default: 0.3].
+    #[arg(long, allow_negative_numbers = true)]
+    pub velocity: Option<f64>,
+    /// Jerk cap (m/s^3) [default: 9].
+    #[arg(long, allow_negative_numbers = true)]
+    pub jerk: Option<f64>,
     /// Speed-up acceleration, overriding the payload's limit (m/s^2).
     #[arg(long, allow_negative_numbers = true)]
     pub accel: Option<f64>,
@@ -126,12 +142,12 @@ pub struct PlanArgs {
     /// Safety margin on the payload's static limits, (0, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub margin: Option<f64>,
-    /// Profile order.
-    #[arg(long, default_value_t = 3)]
-    pub order: usize,
-    /// minimum-time, divide-and-concur or optimize.
-    #[arg(long, default_value = "minimum-time")]
-    pub method: String,
+    /// Profile order [default: 3].
+    #[arg(long)]
+    pub order: Option<usize>,
+    /// minimum-time, divide-and-concur or optimize [default: minimum-time].
+    #[arg(long)]
+    pub method: Option<String>,
     /// Time/effort weight R of eq. 24 (optimize only).
     #[arg(long, allow_negative_numbers = true)]
     pub effort_weight: Option<f64>,
@@ -158,23 +174,96 @@ impl PlanArgs {
     /// # Errors
     /// [`WaiterError`] for a bad payload file, method or move.
     pub fn request(&self) -> Result<PlanRequest> {
-        let displacement = fixed::<2>("--move", &self.displacement.0)?;
+        let task = match &self.task {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| WaiterError::Io {
+                    path: path.display().to_string(),
+                    action: "read",
+                    source,
+                })?;
+                Task::from_json(&text)?
+            }
+            None => Task::default(),
+        };
+        // the payload: --payload, else the task's (a path relative to the
+        // task file, or the payload itself), else the plywood block
+        let payload = match (&self.payload, &task.payload) {
+            (Some(path), _) => waiter::stability::load_payload(Some(path))?,
+            (None, Some(serde_json::Value::String(file))) => {
+                let base = self.task.as_deref().and_then(std::path::Path::parent);
+                let path = base.map_or_else(|| PathBuf::from(file), |b| b.join(file));
+                waiter::stability::load_payload(Some(&path))?
+            }
+            (None, Some(inline)) => waiter_stability::Payload::from_json(&inline.to_string())?,
+            (None, None) => waiter::stability::load_payload(None)?,
+        };
+        let mut points: Vec<[f64; 3]> = Vec::new();
+        if self.via.is_empty() && self.displacement.is_none() {
+            points = task.points()?.unwrap_or_default();
+        } else {
+            for via in &self.via {
+                points.push(point(&via.0, "--via")?);
+            }
+            match &self.displacement {
+                Some(end) => points.push(point(&end.0, "--move")?),
+                None => {
+                    // --via alone: the task's end, else the default move
+                    let from_task = task.points()?.and_then(|p| p.last().copied());
+                    points.push(from_task.unwrap_or(waiter::plan::DEFAULT_MOVE));
+                }
+            }
+        }
+        if points.is_empty() {
+            points.push(waiter::plan::DEFAULT_MOVE);
+        }
+        let method = self
+            .method
+            .clone()
+            .or(task.method.clone())
+            .unwrap_or_else(|| "minimum-time".into());
         Ok(PlanRequest {
-            payload: waiter::stability::load_payload(self.payload.as_deref())?,
-            payload_yaw: self.payload_yaw,
-            start: self.start.as_ref().map(|s| s.0.clone()),
-            max_start_tilt: self.max_start_tilt,
-            displacement,
-            velocity: self.velocity,
-            jerk: self.jerk,
-            accel: self.accel,
-            decel: self.decel,
-            margin: self.margin,
-            order: self.order,
-            method: parse_method(&self.method)?,
-            effort_weight: self.effort_weight,
+            payload,
+            payload_yaw: self.payload_yaw.or(task.payload_yaw).unwrap_or(0.0),
+            start: self
+                .start
+                .as_ref()
+                .map(|s| s.0.clone())
+                .or(task.start.clone()),
+            max_start_tilt: self
+                .max_start_tilt
+                .or(task.max_start_tilt)
+                .unwrap_or(waiter::plan::LEVEL_TOLERANCE),
+            points,
+            blend: self.blend.or(task.blend).unwrap_or(DEFAULT_BLEND),
+            velocity: self.velocity.or(task.velocity).unwrap_or(DEFAULT_VELOCITY),
+            jerk: self.jerk.or(task.jerk).unwrap_or(DEFAULT_JERK),
+            accel: self.accel.or(task.accel),
+            decel: self.decel.or(task.decel),
+            margin: self.margin.or(task.margin),
+            order: self.order.or(task.order).unwrap_or(3),
+            method: parse_method(&method)?,
+            effort_weight: self.effort_weight.or(task.effort_weight),
         })
     }
+}
+
+/// The path part of the summary: absolute points, blend, length, the
+/// distances to the via points.
+pub fn path_json(plan: &Plan) -> Value {
+    let path = &plan.path;
+    json!({
+        "points": path.points().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+        "blend": path.blend(),
+        "length": path.length(),
+        "via_deviation_m": plan.verification.via_deviation_m,
+        "segments": path.segments().iter().map(|s| json!({
+            "start_time": s.start_time,
+            "duration": s.duration(),
+            "length": s.length,
+            "direction": [s.direction.x, s.direction.y, s.direction.z],
+            "limits": {"speed_up": s.limits.speed_up, "braking": s.limits.braking},
+        })).collect::<Vec<_>>(),
+    })
 }
 
 /// The `waiter plan --json` summary.
@@ -196,6 +285,8 @@ pub fn plan_json(plan: &Plan) -> Value {
             "max_tilt_rad": v.max_tilt_rad,
         },
         "fit_scale": plan.fit_scale,
+        "path": path_json(plan),
+        "stop_and_go_duration": plan.path.stop_and_go_duration(),
     })
 }
 
@@ -213,7 +304,7 @@ pub fn error_json(error: &WaiterError) -> Value {
     if let (Some(f), Some(map)) = (failure, value.as_object_mut()) {
         map.insert(
             "check".into(),
-            json!({"name": f.check, "joint": f.joint, "tick": f.tick, "value": f.value, "limit": f.limit}),
+            json!({"name": f.check, "joint": f.joint, "tick": f.tick, "value": f.value, "limit": f.limit, "segment": f.segment}),
         );
     }
     value

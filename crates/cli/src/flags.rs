@@ -10,7 +10,7 @@ pub fn flag(field: &str) -> String {
     match field {
         // Errors raised by the command line itself already name a flag.
         flag if flag.starts_with("--") => flag.into(),
-        "displacement" => "--move".into(),
+        "points" => "--move/--via".into(),
         "profile_duration" => "--distance/--velocity".into(),
         "samples" => "--rate".into(),
         other => format!("--{}", other.replace('_', "-")),
@@ -37,7 +37,7 @@ mod tests {
     #[test]
     fn fields_map_to_flags() {
         assert_eq!(flag("payload_yaw"), "--payload-yaw");
-        assert_eq!(flag("displacement"), "--move");
+        assert_eq!(flag("points"), "--move/--via");
         assert_eq!(flag("velocity"), "--velocity");
         let e = WaiterError::InvalidArgument {
             name: "max_start_tilt",

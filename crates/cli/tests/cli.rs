@@ -230,7 +230,12 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
             3,
             "joint position",
         ),
-        (&["--move", "2,0"], 2, "out of reach"),
+        // an end (or via point) the arm cannot reach is infeasible, named
+        (
+            &["--move", "2,0"],
+            3,
+            "segment 1 cannot be reached: the target is",
+        ),
         (&["--move", "0.9,0"], 3, "inverse kinematics"),
         (&["--velocity", "NaN"], 2, "--velocity"),
         (&["--jerk", "-9"], 2, "--jerk"),

@@ -26,10 +26,23 @@ pub struct CheckFailure {
     pub value: f64,
     /// The limit it broke.
     pub limit: f64,
+    /// The path segment (1-based) moving at that tick, for a path of more
+    /// than one segment.
+    pub segment: Option<usize>,
 }
 
 impl std::fmt::Display for CheckFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.describe(f)?;
+        match self.segment {
+            Some(segment) => write!(f, " (segment {segment})"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl CheckFailure {
+    fn describe(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         if self.check.ends_with("rocking simulation") {
             return write!(
                 f,
@@ -101,6 +114,22 @@ pub enum WaiterError {
     /// The planned stream failed a verification check; nothing was written.
     #[error("verification failed: {0}")]
     Verification(CheckFailure),
+    /// A task file is not valid JSON for the schema.
+    #[error("task file: {source}")]
+    Task {
+        /// serde_json's error, with line and column.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A point of the path cannot be reached by inverse kinematics.
+    #[error("the end of segment {segment} cannot be reached: {source}")]
+    Unreachable {
+        /// The segment (1-based) that ends there.
+        segment: usize,
+        /// The inverse-kinematics error.
+        #[source]
+        source: KinematicsError,
+    },
     /// The move would take longer than a stream may last.
     #[error("the move would take {duration:.1} s, longer than the {limit} s a stream may last (are the payload's limits tiny?)")]
     TooLong {
@@ -134,6 +163,7 @@ impl WaiterError {
             ) => EXIT_INFEASIBLE,
             WaiterError::Kinematics(KinematicsError::NotConverged { .. }) => EXIT_INFEASIBLE,
             WaiterError::Verification(_)
+            | WaiterError::Unreachable { .. }
             | WaiterError::FitFailed { .. }
             | WaiterError::TooLong { .. } => EXIT_INFEASIBLE,
             _ => EXIT_INVALID,

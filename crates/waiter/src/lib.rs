@@ -36,10 +36,12 @@
 pub mod error;
 pub mod output;
 pub mod paper;
+pub mod path;
 pub mod plan;
 pub mod profile;
 pub mod reproduce;
 pub mod robot;
 pub mod stability;
 pub mod stream;
+pub mod task;
 pub mod verify;

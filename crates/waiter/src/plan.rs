@@ -1,17 +1,17 @@
-//! The pipeline (paper section IV): payload -> tray limits along the move ->
-//! minimum-time profile -> straight-line, level tray path -> closed-loop
-//! resolved rate at 1 kHz -> joint-velocity stream -> independent
-//! verification.
+//! The pipeline (paper section IV): payload -> tray limits along each
+//! segment -> minimum-time profiles -> the level tray path through the via
+//! points, blended ([`crate::path`]) -> closed-loop resolved rate at 1 kHz
+//! -> joint-velocity stream -> independent verification.
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{
     Chain, Frame, IkSettings, InverseKinematics, ResolvedRate, ResolvedRateSettings,
 };
-use waiter_mintime::{LayerCaps, Method, Request, Solution};
+use waiter_mintime::{Method, Solution};
 use waiter_stability::{LimitReport, LimitSettings, Payload, RockingSettings, TrayLimits};
 
 use crate::error::{CheckFailure, Result, WaiterError};
-use crate::profile::plan_profile;
+use crate::path::{plan_path, PathLimits, TrayPath, MAX_PATH_POINTS};
 use crate::robot::Robot;
 use crate::verify::{verify, PayloadCheck, Reference, Verification, VerifySettings};
 
@@ -21,7 +21,7 @@ pub const DEFAULT_VELOCITY: f64 = 0.3;
 pub const DEFAULT_JERK: f64 = 9.0;
 /// The default move: 0.4 m along the base +y axis (a sideways sweep in
 /// front of the robot).
-pub const DEFAULT_MOVE: [f64; 2] = [0.0, 0.4];
+pub const DEFAULT_MOVE: [f64; 3] = [0.0, 0.4, 0.0];
 
 /// How far off level (rad) the tray may be at the start pose before a plan
 /// is refused, unless [`PlanRequest::max_start_tilt`] allows more: 1 mrad
@@ -40,8 +40,9 @@ pub const MAX_STREAM_DURATION: f64 = 600.0;
 pub struct PlanRequest {
     /// The object on the tray.
     pub payload: Payload,
-    /// Yaw of the payload's `+x` axis from the move direction (rad); 0 puts
-    /// `+x` along the move.
+    /// Yaw of the payload's `+x` axis from the first segment's horizontal
+    /// direction (rad); 0 puts `+x` along it. The tray keeps its start yaw,
+    /// so later segments load the payload in other directions.
     pub payload_yaw: f64,
     /// Start configuration; `None` = the robot's default (the ready pose).
     pub start: Option<Vec<f64>>,
@@ -50,8 +51,12 @@ pub struct PlanRequest {
     /// orientation during the move, and the balance check judges the
     /// payload under the real gravity direction at every tick.
     pub max_start_tilt: f64,
-    /// Horizontal move `(dx, dy)` in the base frame (m).
-    pub displacement: [f64; 2],
+    /// The via points, then the end: `(dx, dy, dz)` from the start tray
+    /// position in the base frame (m). One point is a straight move.
+    pub points: Vec<[f64; 3]>,
+    /// The largest distance the tray may pass from a via point (m); 0 stops
+    /// at each one. Default [`crate::path::DEFAULT_BLEND`].
+    pub blend: f64,
     /// Velocity cap (m/s).
     pub velocity: f64,
     /// Jerk cap (m/s^3).
@@ -84,7 +89,8 @@ impl PlanRequest {
             payload_yaw: 0.0,
             start: None,
             max_start_tilt: LEVEL_TOLERANCE,
-            displacement: DEFAULT_MOVE,
+            points: vec![DEFAULT_MOVE],
+            blend: crate::path::DEFAULT_BLEND,
             velocity: DEFAULT_VELOCITY,
             jerk: DEFAULT_JERK,
             accel: None,
@@ -125,15 +131,31 @@ impl PlanRequest {
             (0.0..std::f64::consts::FRAC_PI_2).contains(&self.max_start_tilt),
             "must be in [0, pi/2) rad",
         )?;
-        for &d in &self.displacement {
-            Self::argument("displacement", d, true, "must be finite (m)")?;
+        if self.points.is_empty() || self.points.len() > MAX_PATH_POINTS {
+            return Err(WaiterError::InvalidArgument {
+                name: "points",
+                value: self.points.len().to_string(),
+                reason: format!(
+                    "a path has 1 to {MAX_PATH_POINTS} points (via points and the end)"
+                ),
+            });
         }
-        let distance = self.displacement[0].hypot(self.displacement[1]);
+        for point in &self.points {
+            for &d in point {
+                // 1e3 m is far beyond any arm: refused here, not by IK
+                Self::argument(
+                    "points",
+                    d,
+                    d.abs() <= 1e3,
+                    "must be finite and within 1 km (m)",
+                )?;
+            }
+        }
         Self::argument(
-            "displacement",
-            distance,
-            distance > 0.0,
-            "the move must have a length > 0",
+            "blend",
+            self.blend,
+            self.blend >= 0.0 && self.blend <= 1e3,
+            "must be finite and >= 0 (m)",
         )?;
         Self::argument(
             "velocity",
@@ -163,13 +185,8 @@ impl PlanRequest {
         Ok(())
     }
 
-    /// The move direction in the base frame (unit) and the distance (m).
-    pub fn direction(&self) -> ([f64; 2], f64) {
-        let d = self.displacement[0].hypot(self.displacement[1]);
-        ([self.displacement[0] / d, self.displacement[1] / d], d)
-    }
-
-    /// The move direction in the payload frame.
+    /// The move direction in the payload frame: its `+x` axis is the first
+    /// segment's horizontal direction turned by the payload's yaw.
     pub fn payload_direction(&self) -> [f64; 2] {
         [self.payload_yaw.cos(), -self.payload_yaw.sin()]
     }
@@ -231,13 +248,15 @@ impl Default for PlanSettings {
 pub struct Plan {
     /// Joint names (the chain's).
     pub joint_names: Vec<String>,
-    /// The payload's limits along the move.
+    /// The payload's limits along the first segment's horizontal direction.
     pub limit_report: LimitReport,
-    /// The caps the profile used (payload limits or overrides, times the fit
-    /// scale).
+    /// The caps the first segment's profile used (payload limits or
+    /// overrides along its 3D direction, times the fit scale).
     pub limits: TrayLimits,
-    /// The planned profile.
+    /// The first segment's profile (the whole move for a straight one).
     pub solution: Solution,
+    /// The tray path: every segment's profile and start time.
+    pub path: TrayPath,
     /// Profile time over stream time (`<= 1`): the profile is stretched to a
     /// whole number of ticks.
     pub time_scale: f64,
@@ -282,38 +301,6 @@ impl Plan {
     }
 }
 
-/// The profile request for `caps` and the request's order.
-fn profile_request(request: &PlanRequest, distance: f64, caps: TrayLimits, scale: f64) -> Request {
-    let (a1, a2, j) = (caps.speed_up, caps.braking, request.jerk * scale);
-    let order = request.order;
-    let mut layers = Vec::new();
-    let top = if order == 2 {
-        a1.min(a2)
-    } else {
-        layers.push(LayerCaps {
-            speed_up: a1,
-            braking: a2,
-        });
-        let ratio = j / a1.min(a2);
-        let mut cap = j;
-        for _ in 3..order {
-            layers.push(LayerCaps {
-                speed_up: cap,
-                braking: cap,
-            });
-            cap *= ratio;
-        }
-        cap
-    };
-    Request {
-        order,
-        distance,
-        velocity: request.velocity * scale,
-        layers,
-        top,
-    }
-}
-
 /// Plan, generate and verify at the requested caps times `scale`.
 ///
 /// # Errors
@@ -344,6 +331,7 @@ pub fn plan_scaled(
                 tick: 0,
                 value: *q,
                 limit: if *q <= l.lower { l.lower } else { l.upper },
+                segment: None,
             }));
         }
     }
@@ -362,48 +350,77 @@ pub fn plan_scaled(
             ),
         });
     }
-    let (u, distance) = request.direction();
     let mut limit_settings = LimitSettings::default();
     if let Some(m) = request.margin {
         limit_settings.margin = m;
     }
+    let origin = start_frame.translation;
+    let relative: Vec<Vector3<f64>> = request
+        .points
+        .iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    // The payload's +x: the first segment with a horizontal part, turned
+    // by the payload's yaw; the tray (and so the payload) keeps its yaw.
+    let first_horizontal = {
+        let mut from = Vector3::zeros();
+        let mut found = Vector3::x();
+        for &to in &relative {
+            let d = to - from;
+            let h = d.x.hypot(d.y);
+            if h > 0.0 {
+                found = Vector3::new(d.x / h, d.y / h, 0.0);
+                break;
+            }
+            from = to;
+        }
+        found
+    };
     let payload_direction = request.payload_direction();
     let limit_report = request.payload.limits(payload_direction, &limit_settings)?;
-    let base_caps = TrayLimits {
-        speed_up: request.accel.unwrap_or(limit_report.limits.speed_up),
-        braking: request.decel.unwrap_or(limit_report.limits.braking),
+    let balance = request.payload.balance(&limit_settings)?;
+    let heading = first_horizontal.y.atan2(first_horizontal.x) + request.payload_yaw;
+    let (sin, cos) = heading.sin_cos();
+    // base -> payload: the transpose of the payload's axes in the base frame
+    let base_to_payload = [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]];
+    let path_limits = PathLimits {
+        payload: &request.payload,
+        balance: &balance,
+        base_to_payload,
+        margin: limit_settings.margin,
+        gravity: limit_settings.gravity,
+        first_direction: payload_direction,
+        overrides: (request.accel, request.decel),
+        settings: &limit_settings,
+        velocity: request.velocity,
+        jerk: request.jerk,
+        order: request.order,
+        method: request.method,
+        effort_weight: request.effort_weight,
+        scale,
     };
-    for (name, value) in [
-        ("speed-up limit", base_caps.speed_up),
-        ("braking limit", base_caps.braking),
-    ] {
-        if value.is_nan() || value <= 0.0 {
-            return Err(WaiterError::InvalidArgument {
-                name: "payload",
-                value: value.to_string(),
-                reason: format!("the payload's {name} is not positive: it cannot be moved"),
-            });
-        }
-    }
-    let caps = TrayLimits {
-        speed_up: base_caps.speed_up * scale,
-        braking: base_caps.braking * scale,
-    };
-    let solution = plan_profile(
-        &profile_request(request, distance, caps, scale),
-        request.method,
-        request.effort_weight,
-    )?;
+    let path = plan_path(origin, &relative, request.blend, &path_limits)?;
+    let solution = path.segments()[0].solution.clone();
+    let caps = path.segments()[0].limits;
 
-    // The end pose must be reachable: IK from the start (typed error, exit 3).
-    let mut goal = start_frame;
-    goal.translation += Vector3::new(u[0], u[1], 0.0) * distance;
+    // Every point must be reachable: IK from the start, point by point
+    // (typed error naming the segment, exit 3).
     let mut ik = InverseKinematics::new(chain, IkSettings::default())?;
+    let mut seed = start.clone();
     let mut q_goal = vec![0.0; chain.dof()];
-    ik.solve(chain, &goal.to_isometry(), &start, &mut q_goal)?;
+    for (i, point) in path.points()[1..].iter().enumerate() {
+        let mut goal = start_frame;
+        goal.translation = *point;
+        ik.solve(chain, &goal.to_isometry(), &seed, &mut q_goal)
+            .map_err(|source| WaiterError::Unreachable {
+                segment: i + 1,
+                source,
+            })?;
+        seed.copy_from_slice(&q_goal);
+    }
 
     let period = 1.0 / settings.rate;
-    let duration = solution.duration();
+    let duration = path.duration();
     if duration > MAX_STREAM_DURATION {
         return Err(WaiterError::TooLong {
             duration,
@@ -414,20 +431,35 @@ pub fn plan_scaled(
     let time_scale = duration / (steps as f64 * period);
     let reference = Reference {
         start: start_frame,
-        direction: [u[0], u[1]],
-        profile: &solution.profile,
+        path: &path,
         time_scale,
         period,
         steps,
     };
     let (positions, velocities) = generate(chain, &start, &reference, settings)?;
-    let block = request
-        .payload
-        .rocking_block(payload_direction, limit_settings.gravity)?;
-    let balance = request.payload.balance(&limit_settings)?;
-    // The payload's x axis in the tray frame: the move direction seen from
+    // one rocking block per segment direction (the first is the move's)
+    let blocks = path
+        .segments()
+        .iter()
+        .enumerate()
+        .map(|(i, segment)| {
+            let u = segment.direction;
+            let h = u.x.hypot(u.y);
+            let r = &base_to_payload;
+            let d = if i == 0 || h == 0.0 {
+                payload_direction
+            } else {
+                [
+                    (r[0][0] * u.x + r[0][1] * u.y) / h,
+                    (r[1][0] * u.x + r[1][1] * u.y) / h,
+                ]
+            };
+            request.payload.rocking_block(d, limit_settings.gravity)
+        })
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    // The payload's x axis in the tray frame: the first segment seen from
     // the tray, turned by the payload's yaw.
-    let along_tray = start_frame.rotation.transpose() * Vector3::new(u[0], u[1], 0.0);
+    let along_tray = start_frame.rotation.transpose() * first_horizontal;
     let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
     let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
     let rocking = RockingSettings {
@@ -440,7 +472,7 @@ pub fn plan_scaled(
         in_tray,
         bound: (limit_settings.margin * (1.0 + settings.verify.acceleration_tolerance)).min(1.0),
         gravity: limit_settings.gravity,
-        block: &block,
+        blocks: &blocks,
         rocking: &rocking,
     };
     let verification = verify(
@@ -448,16 +480,22 @@ pub fn plan_scaled(
         &start,
         &velocities,
         &reference,
-        caps,
         &payload_check,
         &settings.verify,
     )
-    .map_err(WaiterError::Verification)?;
+    .map_err(|mut failure| {
+        // name the segment moving at the failing tick
+        if path.segments().len() > 1 {
+            failure.segment = Some(path.segment_at(reference.time(failure.tick)) + 1);
+        }
+        WaiterError::Verification(failure)
+    })?;
     Ok(Plan {
         joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
         limit_report,
         limits: caps,
         solution,
+        path,
         time_scale,
         period,
         positions,
@@ -538,6 +576,7 @@ pub fn plan_fit(
             tick: 0,
             value: 0.0,
             limit: 0.0,
+            segment: None,
         }),
     })
 }

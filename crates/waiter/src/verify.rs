@@ -6,61 +6,44 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use waiter_kinematics::{orientation_error, rotation_log, Chain, Frame};
-use waiter_scurve::SCurve;
 use waiter_stability::{
-    simulate, BalanceCondition, Block, Imbalance, RockingSettings, TrayLimits, TrayMotion, Verdict,
+    simulate, BalanceCondition, Block, Imbalance, RockingSettings, TrayMotion, Verdict,
 };
 
 use crate::error::CheckFailure;
+use crate::path::TrayPath;
 
-/// The tray path: straight line from the start pose along `direction`, the
-/// tray held at its start orientation, progress from the profile stretched
-/// to `steps` ticks.
+/// The tray's reference: the planned path from the start pose, the tray
+/// held at its start orientation, path time stretched to `steps` ticks.
 #[derive(Clone, Copy, Debug)]
 pub struct Reference<'a> {
     /// The tray frame at the start.
     pub start: Frame,
-    /// Unit move direction in the base frame (horizontal).
-    pub direction: [f64; 2],
-    /// The profile (progress along the line, m).
-    pub profile: &'a SCurve,
-    /// Profile time per stream time (`<= 1`).
+    /// The path (absolute positions, base frame).
+    pub path: &'a TrayPath,
+    /// Path time per stream time (`<= 1`).
     pub time_scale: f64,
     /// Control period (s).
     pub period: f64,
-    /// Ticks the profile spans (from tick 1 to tick `steps + 1`).
+    /// Ticks the path spans (from tick 1 to tick `steps + 1`).
     pub steps: usize,
 }
 
 impl Reference<'_> {
-    /// Profile time at `tick`. The profile starts at tick 1: command 0 must
-    /// be at rest, so the robot can first move during tick 1, and a
-    /// reference that already moved by then could only be caught up with
-    /// an acceleration spike (an order-2 profile starts at full
-    /// acceleration). The stream has `steps + 3` commands: the rest
-    /// command, `steps` that follow the profile, and two at rest.
-    fn profile_time(&self, tick: usize) -> f64 {
+    /// Path time at `tick`. The path starts at tick 1: command 0 must be
+    /// at rest, so the robot can first move during tick 1, and a reference
+    /// that already moved by then could only be caught up with an
+    /// acceleration spike (an order-2 profile starts at full acceleration).
+    /// The stream has `steps + 3` commands: the rest command, `steps` that
+    /// follow the path, and two at rest.
+    pub fn time(&self, tick: usize) -> f64 {
         (tick.saturating_sub(1).min(self.steps) as f64 * self.period * self.time_scale)
-            .min(self.profile.duration())
-    }
-
-    fn axis(&self) -> Vector3<f64> {
-        Vector3::new(self.direction[0], self.direction[1], 0.0)
+            .min(self.path.duration())
     }
 
     /// Desired tray position at `tick` (m, base frame).
     pub fn position(&self, tick: usize) -> Vector3<f64> {
-        self.start.translation
-            + self.axis() * self.profile.state_at(self.profile_time(tick)).position()
-    }
-
-    /// Desired tray acceleration along the move at `tick` (m/s^2).
-    pub fn acceleration(&self, tick: usize) -> f64 {
-        self.profile
-            .state_at(self.profile_time(tick))
-            .acceleration()
-            * self.time_scale
-            * self.time_scale
+        self.path.position(self.time(tick))
     }
 }
 
@@ -129,8 +112,9 @@ pub struct PayloadCheck<'a> {
     pub bound: f64,
     /// Gravity (m/s^2, along world `-z`).
     pub gravity: f64,
-    /// The rigid block rocked along the move.
-    pub block: &'a Block,
+    /// The rigid block rocked along each segment, in order (one per
+    /// segment).
+    pub blocks: &'a [Block],
     /// The rocking simulation's settings.
     pub rocking: &'a RockingSettings,
 }
@@ -161,10 +145,12 @@ pub struct Verification {
     pub max_orientation_error_rad: f64,
     /// Fraction of each joint limit used.
     pub joint_limit_usage: Usage,
-    /// Largest realised tray acceleration along the move (m/s^2).
+    /// Largest realised tray acceleration along the moving segment (m/s^2).
     pub max_tray_acceleration: f64,
-    /// Largest realised braking deceleration (m/s^2, positive).
+    /// Largest realised braking deceleration along it (m/s^2, positive).
     pub max_tray_deceleration: f64,
+    /// The smallest distance of the replayed tray from each via point (m).
+    pub via_deviation_m: Vec<f64>,
     /// The 3D balance condition at every tick.
     pub balance: BalanceSummary,
     /// The rocking simulation's verdict on the realised motion.
@@ -191,6 +177,7 @@ fn fail(
         tick,
         value,
         limit,
+        segment: None,
     }
 }
 
@@ -292,7 +279,6 @@ pub fn verify(
     start: &[f64],
     velocities: &[f64],
     reference: &Reference,
-    caps: TrayLimits,
     payload: &PayloadCheck,
     settings: &VerifySettings,
 ) -> Result<Verification, CheckFailure> {
@@ -301,7 +287,7 @@ pub fn verify(
     let dt = reference.period;
     let limits: Vec<_> = chain.joints().iter().map(|j| j.limits).collect();
     let level: Matrix3<f64> = reference.start.rotation;
-    let axis = Vector3::new(reference.direction[0], reference.direction[1], 0.0);
+    let path = reference.path;
     let mut usage = Usage {
         position: vec![0.0; n],
         velocity: vec![0.0; n],
@@ -311,7 +297,6 @@ pub fn verify(
     let mut q = start.to_vec();
     let mut previous_dq = vec![0.0; n];
     let mut previous_ddq = vec![0.0; n];
-    let mut along = Vec::with_capacity(ticks + 1);
     let mut tray_positions = Vec::with_capacity(ticks + 1);
     let mut tray_rotations = Vec::with_capacity(ticks + 1);
     let (mut max_position, mut max_orientation) = (0.0f64, 0.0f64);
@@ -354,7 +339,6 @@ pub fn verify(
         }
         max_position = max_position.max(position_error);
         max_orientation = max_orientation.max(orientation);
-        along.push(tip.translation.dot(&axis));
         tray_positions.push(tip.translation);
         tray_rotations.push(tip.rotation);
         if k == ticks {
@@ -404,61 +388,119 @@ pub fn verify(
         }
     }
     let balance = check_balance(&tray_positions, &tray_rotations, dt, payload)?;
-    // Realised tray acceleration along the move: second differences of the
-    // replayed positions.
-    let accel: Vec<f64> = (0..along.len())
+    // Realised tray accelerations: second differences of the replayed
+    // positions (at rest at both ends).
+    let last = tray_positions.len() - 1;
+    let accel: Vec<Vector3<f64>> = (0..=last)
         .map(|k| {
-            if k == 0 || k + 1 == along.len() {
-                0.0
+            if k == 0 || k == last {
+                Vector3::zeros()
             } else {
-                (along[k + 1] - 2.0 * along[k] + along[k - 1]) / (dt * dt)
+                (tray_positions[k + 1] - 2.0 * tray_positions[k] + tray_positions[k - 1])
+                    / (dt * dt)
             }
         })
         .collect();
-    let upper = caps.speed_up * (1.0 + settings.acceleration_tolerance);
-    let lower = -caps.braking * (1.0 + settings.acceleration_tolerance);
+    // Along the moving segment, against its caps, wherever it moves alone
+    // (in a blend the balance condition above judges the sum).
+    let segments = path.segments();
     let (mut max_a, mut max_d) = (0.0f64, 0.0f64);
-    for (k, &a) in accel.iter().enumerate() {
-        if a > upper {
-            return Err(fail("tray speed-up acceleration", None, k, a, upper));
+    for (k, a) in accel.iter().enumerate() {
+        let t = reference.time(k);
+        let i = path.segment_at(t);
+        let alone = segments
+            .iter()
+            .enumerate()
+            .all(|(j, s)| j == i || t <= s.start_time || t >= s.end_time());
+        let along = a.dot(&segments[i].direction);
+        max_a = max_a.max(along);
+        max_d = max_d.max(-along);
+        if !alone {
+            continue;
         }
-        if a < lower {
-            return Err(fail("tray braking deceleration", None, k, -a, -lower));
+        let caps = segments[i].limits;
+        let upper = caps.speed_up * (1.0 + settings.acceleration_tolerance);
+        let lower = -caps.braking * (1.0 + settings.acceleration_tolerance);
+        if along > upper {
+            return Err(fail("tray speed-up acceleration", None, k, along, upper));
         }
-        max_a = max_a.max(a);
-        max_d = max_d.max(-a);
+        if along < lower {
+            return Err(fail("tray braking deceleration", None, k, -along, -lower));
+        }
     }
-    // Rocking on the realised motion: each tick's acceleration held for a
-    // period centred on it.
-    let outcome = simulate(
-        payload.block,
-        |t| accel[((t / dt + 0.5) as usize).min(accel.len() - 1)],
-        ticks as f64 * dt,
-        payload.rocking,
-    )
-    .map_err(|_| fail("payload model", None, 0, f64::NAN, 0.0))?;
-    if outcome.verdict != Verdict::Stable {
-        let tick = (outcome.lift_off_time.unwrap_or(0.0) / dt).round() as usize;
-        return Err(fail(
-            if outcome.verdict == Verdict::TipOver {
-                "payload tips over in the rocking simulation"
-            } else {
-                "payload wobbles in the rocking simulation"
-            },
-            None,
-            tick,
-            outcome.max_tilt,
-            0.0,
-        ));
+    // Rocking on the realised motion, along each segment's horizontal
+    // direction with its block: each tick's acceleration held for a period
+    // centred on it.
+    let mut worst: Option<waiter_stability::RockingOutcome> = None;
+    for (segment, block) in segments.iter().zip(payload.blocks) {
+        let u = segment.direction;
+        let h = u.x.hypot(u.y);
+        if h == 0.0 {
+            continue; // a vertical segment does not rock the block
+        }
+        let axis = Vector3::new(u.x / h, u.y / h, 0.0);
+        let outcome = simulate(
+            block,
+            |t| accel[((t / dt + 0.5) as usize).min(last)].dot(&axis),
+            ticks as f64 * dt,
+            payload.rocking,
+        )
+        .map_err(|_| fail("payload model", None, 0, f64::NAN, 0.0))?;
+        if outcome.verdict != Verdict::Stable {
+            let tick = (outcome.lift_off_time.unwrap_or(0.0) / dt).round() as usize;
+            return Err(fail(
+                if outcome.verdict == Verdict::TipOver {
+                    "payload tips over in the rocking simulation"
+                } else {
+                    "payload wobbles in the rocking simulation"
+                },
+                None,
+                tick,
+                outcome.max_tilt,
+                0.0,
+            ));
+        }
+        if worst.as_ref().is_none_or(|w| outcome.max_tilt > w.max_tilt) {
+            worst = Some(outcome);
+        }
     }
+    // The distance to each via point: within the blend radius (plus the
+    // position tolerance the tray may be off its path).
+    let points = path.points();
+    let mut via_deviation_m = Vec::with_capacity(points.len().saturating_sub(2));
+    for (v, via) in points[1..points.len() - 1].iter().enumerate() {
+        let (tick, closest) = tray_positions
+            .iter()
+            .map(|p| (p - via).norm())
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |best, (k, d)| {
+                    if d < best.1 {
+                        (k, d)
+                    } else {
+                        best
+                    }
+                },
+            );
+        let allowed = path.blend() + settings.position_tolerance;
+        if !within(closest, allowed) {
+            let mut failure = fail("via point deviation", None, tick, closest, allowed);
+            failure.segment = Some(v + 1);
+            return Err(failure);
+        }
+        via_deviation_m.push(closest);
+    }
+    let (verdict, max_tilt) = worst.map_or((Verdict::Stable, 0.0), |w| (w.verdict, w.max_tilt));
     Ok(Verification {
         max_position_error_m: max_position,
         max_orientation_error_rad: max_orientation,
         joint_limit_usage: usage,
         max_tray_acceleration: max_a,
         max_tray_deceleration: max_d,
+        via_deviation_m,
         balance,
-        payload: outcome.verdict,
-        max_tilt_rad: outcome.max_tilt,
+        payload: verdict,
+        max_tilt_rad: max_tilt,
     })
 }
