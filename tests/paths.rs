@@ -279,7 +279,9 @@ fn random_paths_keep_their_blends_and_the_payload() {
             prop_assert!(path.duration() <= path.stop_and_go_duration() + 1e-12);
             for via in &path.points()[1..path.points().len() - 1] {
                 let d = deviation(&path, *via);
-                prop_assert!(d <= blend + 1e-9, "deviation {} > {}", d, blend);
+                // sampled at 10 kHz here, at 1 kHz and the knots by the
+                // search: a micrometre apart at most
+                prop_assert!(d <= blend + 1e-6, "deviation {} > {}", d, blend);
             }
             let largest_cap = path
                 .segments()
@@ -303,7 +305,12 @@ fn random_paths_keep_their_blends_and_the_payload() {
                 let state = balance.evaluate(&TrayMotion::level(local, 9.81)).unwrap();
                 // exact for order 3: the search checks every knot, and the
                 // admissible set is convex
-                prop_assert!(state.within(0.7 * (1.0 + 1e-9)).is_ok(), "t {}: {:?}", t, state);
+                prop_assert!(
+                    state.within(0.7 * (1.0 + 1e-9)).is_ok(),
+                    "t {}: {:?}",
+                    t,
+                    state
+                );
                 // continuity: over one tick each layer moves by at most its
                 // derivative's bound (the jerk of two segments is 2 J)
                 let step = (t - previous_time(k, dt, path.duration())).abs();

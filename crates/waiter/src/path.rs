@@ -398,7 +398,7 @@ fn polyline(points: &[Vector3<f64>]) -> Result<Vec<(Vector3<f64>, f64)>> {
         let d = to - from;
         // a horizontal segment's direction as the straight planner had it
         let length = if d.z == 0.0 { d.x.hypot(d.y) } else { d.norm() };
-        if !(length >= MIN_SEGMENT_LENGTH) || !length.is_finite() {
+        if length.is_nan() || length < MIN_SEGMENT_LENGTH || length.is_infinite() {
             return Err(WaiterError::InvalidArgument {
                 name: "points",
                 value: format!("segment {} of length {length:e} m", i + 1),
@@ -583,7 +583,8 @@ fn corner_admissible(a: &Segment, b: &Segment, limits: &PathLimits) -> Option<f6
         let offset = a.direction * (pa - a.length) + b.direction * pb;
         let v = a.direction * va + b.direction * vb;
         let acc = a.direction * aa + b.direction * ab;
-        if !(v.norm() <= speed_cap) || !limits.admissible(&acc) {
+        let speed = v.norm();
+        if speed.is_nan() || speed > speed_cap || !limits.admissible(&acc) {
             return None;
         }
         closest = closest.min(offset.norm());
