@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the whole `waiter plan` pipeline (issue 6
 //! targets: the default ~2 s move planned, streamed at 1 kHz and verified in
-//! <= 5 ms, i.e. >= 400x faster than real time; one stream tick <= 1 us).
+//! <= 5 ms, i.e. >= 400x faster than real time; one stream tick <= 1 us;
+//! issue 14: a path with four via points, blended, in <= 15 ms).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -27,7 +28,37 @@ fn bench_plan(c: &mut Criterion) {
             black_box(&command);
         })
     });
+    // four via points around the ready pose, with height changes, blended
+    let mut path = request.clone();
+    path.points = vec![
+        [0.0, 0.2, 0.0],
+        [0.15, 0.25, 0.05],
+        [0.2, 0.05, 0.05],
+        [0.1, -0.15, 0.0],
+        [-0.05, -0.2, -0.03],
+    ];
+    let path_plan = plan(&robot, &path, &settings).expect("four-via path");
+    c.bench_function(
+        "plan/path with four via points (blends + 1 kHz resolved rate + verification)",
+        |b| b.iter(|| black_box(plan(&robot, black_box(&path), &settings).ok())),
+    );
     let rounds = 20;
+    let time = |r: &PlanRequest| {
+        let start = Instant::now();
+        for _ in 0..rounds {
+            black_box(plan(&robot, r, &settings).ok());
+        }
+        start.elapsed().as_secs_f64() / rounds as f64
+    };
+    let (single, four) = (time(&request), time(&path));
+    println!(
+        "path with four via points: {:.2} ms for a {:.3} s path (stop-and-go {:.3} s): {:.2}x the default move's {:.2} ms (target <= 15 ms)",
+        four * 1e3,
+        path_plan.duration(),
+        path_plan.path.stop_and_go_duration(),
+        four / single,
+        single * 1e3
+    );
     let start = Instant::now();
     for _ in 0..rounds {
         black_box(plan(&robot, &request, &settings).ok());

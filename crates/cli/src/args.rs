@@ -251,11 +251,22 @@ impl PlanArgs {
 /// distances to the via points.
 pub fn path_json(plan: &Plan) -> Value {
     let path = &plan.path;
+    // sampled at 10 kHz of the path's own time: the jerk is piecewise
+    // constant, its norm in a blend that of two segments' jerks summed
+    let n = (path.duration() * 1e4).ceil().max(1.0) as usize;
+    let max_jerk_norm = (0..n)
+        .map(|k| {
+            path.state_at(path.duration() * (k as f64 + 0.5) / n as f64)
+                .jerk
+                .norm()
+        })
+        .fold(0.0, f64::max);
     json!({
         "points": path.points().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
         "blend": path.blend(),
         "length": path.length(),
         "via_deviation_m": plan.verification.via_deviation_m,
+        "max_jerk_norm": max_jerk_norm,
         "segments": path.segments().iter().map(|s| json!({
             "start_time": s.start_time,
             "duration": s.duration(),
@@ -445,7 +456,11 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
         .iter()
         .map(|j| j.limits.velocity)
         .collect();
-    crate::figures::write_plan_svg(&plan, &limits, path)?;
+    if plan.path.segments().len() > 1 {
+        crate::figures::write_path_svg(&plan, &request.payload, request.velocity, path)?;
+    } else {
+        crate::figures::write_plan_svg(&plan, &limits, path)?;
+    }
     if args.json {
         outln!("{}", plan_json(&plan));
     } else {

@@ -143,23 +143,38 @@ fn list_options_take_a_leading_minus() {
 }
 
 #[test]
-fn unreachable_targets_are_invalid_input_naming_the_reach() {
-    for args in [
-        &["plan", "--json", "--move", "1e300,0"][..],
-        &["plan", "--json", "--move", "2,0"][..],
-        &["ik", "--json", "--position", "1e300,0,0.5"][..],
+fn unreachable_targets_are_refused_naming_the_reach() {
+    // An absurd magnitude is invalid input (2); a path point beyond the
+    // arm's reach is infeasible (3), naming the segment and the reach; an
+    // IK target beyond it is invalid input.
+    for (args, code, what) in [
+        (
+            &["plan", "--json", "--move", "1e300,0"][..],
+            2,
+            "within 1 km",
+        ),
+        (
+            &["plan", "--json", "--move", "2,0"][..],
+            3,
+            "segment 1 cannot be reached",
+        ),
+        (
+            &["ik", "--json", "--position", "1e300,0,0.5"][..],
+            2,
+            "out of reach",
+        ),
     ] {
         let out = waiter(args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(out.status.code(), Some(code), "{args:?}");
         let text = format!(
             "{}{}",
             String::from_utf8_lossy(&out.stdout),
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(
-            text.contains("out of reach") && text.contains("reaches at most"),
-            "{text}"
-        );
+        assert!(text.contains(what), "{text}");
+        if code != 2 || args[0] == "ik" {
+            assert!(text.contains("reaches at most"), "{text}");
+        }
     }
 }
 

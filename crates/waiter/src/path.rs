@@ -64,10 +64,11 @@ pub const BLEND_SAMPLE_RATE: f64 = 1000.0;
 
 /// Overlaps tried on a uniform grid before bisection refines the largest
 /// admissible one.
-const BLEND_GRID: usize = 16;
+const BLEND_GRID: usize = 8;
 
-/// Bisections between the largest admissible grid overlap and the next.
-const BLEND_BISECTIONS: usize = 20;
+/// Bisections between the largest admissible grid overlap and the next:
+/// the overlap to 1 / (8 * 2^16) of its range, below a microsecond.
+const BLEND_BISECTIONS: usize = 16;
 
 /// Rounding allowed on the acceleration bounds in the blend search
 /// (relative).
@@ -326,11 +327,36 @@ impl PathLimits<'_> {
         plan_profile(&self.request(length, caps), self.method, self.effort_weight)
     }
 
+    /// The horizontal acceleration (per unit of `(g + a_z) / g`) that is
+    /// admissible in every direction: the margin times the smallest
+    /// critical value of the region's lines (the gauge is at most `|sigma|`
+    /// over it) and of friction, `g mu`; a little below, for rounding.
+    fn inner_radius(&self) -> f64 {
+        let tipping = self
+            .balance
+            .region()
+            .lines()
+            .iter()
+            .map(|l| l.critical)
+            .fold(f64::INFINITY, f64::min);
+        let sliding = self
+            .balance
+            .friction()
+            .map_or(f64::INFINITY, |mu| mu * self.gravity);
+        self.margin * tipping.min(sliding) * (1.0 - 1e-6)
+    }
+
     /// Is the acceleration `a` (base frame) admissible: inside the region
     /// with the margin, and its vertical part within `margin * g`?
-    fn admissible(&self, a: &Vector3<f64>) -> bool {
+    /// `inner_radius` is [`PathLimits::inner_radius`]: inside it the answer
+    /// is yes without the balance condition's evaluation.
+    fn admissible(&self, a: &Vector3<f64>, inner_radius: f64) -> bool {
         if a.z.abs() > self.margin * self.gravity * (1.0 + ROUNDING) {
             return false;
+        }
+        let effective = (self.gravity + a.z) / self.gravity;
+        if a.x.hypot(a.y) <= inner_radius * effective {
+            return true;
         }
         let r = &self.base_to_payload;
         let local = [
@@ -576,6 +602,7 @@ fn corner_admissible(a: &Segment, b: &Segment, limits: &PathLimits) -> Option<f6
             .filter(move |t| *t > from && *t < to)
     }
     let uniform = (0..=samples).map(|k| from + (to - from) * k as f64 / samples as f64);
+    let inner_radius = limits.inner_radius();
     let mut closest = f64::INFINITY;
     for t in uniform.chain(knots(a, from, to)).chain(knots(b, from, to)) {
         let [pa, va, aa, _] = a.state_at(t);
@@ -584,7 +611,7 @@ fn corner_admissible(a: &Segment, b: &Segment, limits: &PathLimits) -> Option<f6
         let v = a.direction * va + b.direction * vb;
         let acc = a.direction * aa + b.direction * ab;
         let speed = v.norm();
-        if speed.is_nan() || speed > speed_cap || !limits.admissible(&acc) {
+        if speed.is_nan() || speed > speed_cap || !limits.admissible(&acc, inner_radius) {
             return None;
         }
         closest = closest.min(offset.norm());

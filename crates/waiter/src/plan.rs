@@ -437,26 +437,49 @@ pub fn plan_scaled(
         steps,
     };
     let (positions, velocities) = generate(chain, &start, &reference, settings)?;
-    // one rocking block per segment direction (the first is the move's)
-    let blocks = path
-        .segments()
+    // The rocking block: along the move for a straight one (its
+    // acceleration keeps that direction); for a path, whose acceleration
+    // turns, one block per edge normal of the support region (up to sign),
+    // fed the acceleration's component along it: the region's usage is the
+    // largest of those components over their critical values.
+    let directions: Vec<[f64; 2]> = if path.segments().len() == 1 {
+        vec![payload_direction]
+    } else {
+        let mut unique: Vec<[f64; 2]> = Vec::new();
+        for line in balance.region().lines() {
+            let n = line.normal;
+            let seen = unique.iter().any(|u| {
+                (u[0] * n[1] - u[1] * n[0]).abs() < 1e-9 && (u[0] * n[0] + u[1] * n[1]).abs() > 0.5
+            });
+            if !seen {
+                unique.push(n);
+            }
+        }
+        unique
+    };
+    let blocks = directions
         .iter()
-        .enumerate()
-        .map(|(i, segment)| {
-            let u = segment.direction;
-            let h = u.x.hypot(u.y);
+        .map(|&d| {
+            // the same direction in the base frame (payload -> base is the
+            // transpose of base_to_payload)
             let r = &base_to_payload;
-            let d = if i == 0 || h == 0.0 {
-                payload_direction
+            let axis = [
+                r[0][0] * d[0] + r[1][0] * d[1],
+                r[0][1] * d[0] + r[1][1] * d[1],
+            ];
+            let axis = if path.segments().len() == 1 {
+                let u = path.segments()[0].direction;
+                let h = u.x.hypot(u.y);
+                [u.x / h, u.y / h]
             } else {
-                [
-                    (r[0][0] * u.x + r[0][1] * u.y) / h,
-                    (r[1][0] * u.x + r[1][1] * u.y) / h,
-                ]
+                axis
             };
-            request.payload.rocking_block(d, limit_settings.gravity)
+            Ok((
+                request.payload.rocking_block(d, limit_settings.gravity)?,
+                axis,
+            ))
         })
-        .collect::<std::result::Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<_>>>()?;
     // The payload's x axis in the tray frame: the first segment seen from
     // the tray, turned by the payload's yaw.
     let along_tray = start_frame.rotation.transpose() * first_horizontal;

@@ -112,9 +112,10 @@ pub struct PayloadCheck<'a> {
     pub bound: f64,
     /// Gravity (m/s^2, along world `-z`).
     pub gravity: f64,
-    /// The rigid block rocked along each segment, in order (one per
-    /// segment).
-    pub blocks: &'a [Block],
+    /// The rigid blocks rocked on the realised motion, each with the
+    /// horizontal unit axis (base frame) whose acceleration component it is
+    /// fed.
+    pub blocks: &'a [(Block, [f64; 2])],
     /// The rocking simulation's settings.
     pub rocking: &'a RockingSettings,
 }
@@ -428,17 +429,12 @@ pub fn verify(
             return Err(fail("tray braking deceleration", None, k, -along, -lower));
         }
     }
-    // Rocking on the realised motion, along each segment's horizontal
-    // direction with its block: each tick's acceleration held for a period
+    // Rocking on the realised motion, each block fed the acceleration's
+    // component along its axis: each tick's acceleration held for a period
     // centred on it.
     let mut worst: Option<waiter_stability::RockingOutcome> = None;
-    for (segment, block) in segments.iter().zip(payload.blocks) {
-        let u = segment.direction;
-        let h = u.x.hypot(u.y);
-        if h == 0.0 {
-            continue; // a vertical segment does not rock the block
-        }
-        let axis = Vector3::new(u.x / h, u.y / h, 0.0);
+    for (block, axis) in payload.blocks {
+        let axis = Vector3::new(axis[0], axis[1], 0.0);
         let outcome = simulate(
             block,
             |t| accel[((t / dt + 0.5) as usize).min(last)].dot(&axis),
