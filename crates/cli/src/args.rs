@@ -395,6 +395,21 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                     v.payload,
                     v.max_tilt_rad
                 );
+                if plan.path.segments().len() > 1 {
+                    outln!(
+                        "path        {} segments, {:.3} m, blend {} m: {:.3} s against {:.3} s stopping at each via point; passes them at {} m",
+                        plan.path.segments().len(),
+                        plan.path.length(),
+                        plan.path.blend(),
+                        plan.path.duration(),
+                        plan.path.stop_and_go_duration(),
+                        v.via_deviation_m
+                            .iter()
+                            .map(|d| format!("{d:.4}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                }
                 if plan.fit_scale < 1.0 {
                     outln!("fit scale   {:.4}", plan.fit_scale);
                 }

@@ -128,3 +128,25 @@ fn unreachable_points_and_bad_paths_are_refused() {
         assert!(!never.exists(), "{extra:?} left a file");
     }
 }
+
+#[test]
+fn a_path_beyond_the_joint_limits_names_its_segment_and_fits() {
+    // along +x from the ready pose joint 4 runs out of acceleration in the
+    // second segment (as the straight 0.4 m move does)
+    let args = ["plan", "--json", "--via", "0.2,0", "--move", "0.4,0"];
+    let out = waiter(&args);
+    assert_eq!(out.status.code(), Some(3));
+    let v = json(&out);
+    assert_eq!(v["check"]["name"], "joint acceleration", "{v}");
+    assert_eq!(v["check"]["segment"], 2, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("(segment 2)"), "{v}");
+    // --fit slows the whole path until it passes
+    let mut fit = args.to_vec();
+    fit.push("--fit");
+    let v = success_json(&fit);
+    let scale = v["fit_scale"].as_f64().unwrap();
+    assert!(scale > 0.5 && scale < 1.0, "{scale}");
+    // the collinear via point is passed on the line, not stopped at
+    assert!(v["path"]["via_deviation_m"][0].as_f64().unwrap() < 1e-3);
+    assert!(v["duration"].as_f64().unwrap() < v["stop_and_go_duration"].as_f64().unwrap());
+}

@@ -19,15 +19,18 @@
 //! # Ok(()) }
 //! ```
 //!
-//! Modules: [`plan`] (the pipeline), [`verify`] (independent checks),
+//! Modules: [`plan`] (the pipeline), [`path`] (3D tray paths through via
+//! points, blended corners), [`task`] (task files), [`verify`] (independent
+//! checks),
 //! [`stream`] ([`stream::VelocityStream`], [`stream::CommandClock`] and file
 //! formats), [`profile`], [`stability`] and [`robot`] (the single-step
 //! subcommands), [`reproduce`] and [`paper`] (the paper's tables),
 //! [`output`] (atomic files), [`error`] (one error enum, exit statuses).
 //!
 //! # Limitations
-//! - Straight-line horizontal tray moves with the tray held at its start
-//!   orientation; no obstacle or self-collision checks.
+//! - Polyline tray paths (blended at the via points) with the tray held
+//!   level at its start orientation; no obstacle or self-collision checks;
+//!   the corner search is greedy, corner by corner.
 //! - The stream is planned and verified whole before it is emitted; it is
 //!   not re-planned from measured joint states.
 //! - The compiled-in Panda and plywood block are read from `robots/` by a
