@@ -175,14 +175,7 @@ impl PlanArgs {
     /// [`WaiterError`] for a bad payload file, method or move.
     pub fn request(&self) -> Result<PlanRequest> {
         let task = match &self.task {
-            Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| WaiterError::Io {
-                    path: path.display().to_string(),
-                    action: "read",
-                    source,
-                })?;
-                Task::from_json(&text)?
-            }
+            Some(path) => Task::from_json(&waiter::output::read_text(path)?)?,
             None => Task::default(),
         };
         // the payload: --payload, else the task's (a path relative to the

@@ -3,7 +3,7 @@
 use std::process::Command;
 
 mod common;
-use common::{json, run, temp, waiter};
+use common::{assert_plans_refused, json, run, temp, waiter};
 
 use serde_json::Value;
 
@@ -240,18 +240,7 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
         (&["--velocity", "NaN"], 2, "--velocity"),
         (&["--jerk", "-9"], 2, "--jerk"),
     ];
-    for (extra, code, text) in cases {
-        let mut args = vec!["plan", "--json", "--out", never_s];
-        args.extend_from_slice(extra);
-        let out = waiter(&args);
-        assert_eq!(out.status.code(), Some(code), "{extra:?}");
-        let v = json(&out);
-        assert!(
-            v["error"].as_str().unwrap().contains(text),
-            "{extra:?}: {v}"
-        );
-        assert!(!never.exists(), "{extra:?} left a file");
-    }
+    assert_plans_refused(&cases, "never-plan.csv");
     // The joint-acceleration case names joint 4; --fit slows it until it passes.
     let out = waiter(&["plan", "--json", "--move", "0.4,0"]);
     assert_eq!(json(&out)["check"]["joint"], 4);

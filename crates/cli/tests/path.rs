@@ -3,20 +3,19 @@
 
 mod common;
 
-use common::{json, success_json, temp, waiter};
+use common::{assert_plans_refused, json, success_json, temp, waiter};
+
+/// A corner with a rise: 0.2 m along +y, then 0.15 m along +x rising 5 cm.
+const CORNER: [&str; 4] = ["--via", "0,0.2", "--move", "0.15,0.2,0.05"];
 
 #[test]
 fn a_corner_reports_its_path_and_both_durations() {
-    let v = success_json(&[
-        "plan",
-        "--json",
-        "--via",
-        "0,0.2",
-        "--move",
-        "0.15,0.2,0.05",
-        "--blend",
-        "0.03",
-    ]);
+    let corner = |blend: &'static str| {
+        let mut args = vec!["plan", "--json", "--blend", blend];
+        args.extend(CORNER);
+        success_json(&args)
+    };
+    let v = corner("0.03");
     let path = &v["path"];
     let points = path["points"].as_array().unwrap();
     assert_eq!(points.len(), 3, "{path}");
@@ -35,16 +34,7 @@ fn a_corner_reports_its_path_and_both_durations() {
     );
     assert!(duration < stop_and_go, "{duration} vs {stop_and_go}");
     // stopping at the via point: the sum of the two rest-to-rest times
-    let v0 = success_json(&[
-        "plan",
-        "--json",
-        "--via",
-        "0,0.2",
-        "--move",
-        "0.15,0.2,0.05",
-        "--blend",
-        "0",
-    ]);
+    let v0 = corner("0");
     let segments = v0["path"]["segments"].as_array().unwrap();
     let sum: f64 = segments
         .iter()
@@ -65,18 +55,9 @@ fn a_task_file_gives_the_same_plan_and_options_override_it() {
     .unwrap();
     let task_s = task.to_str().unwrap();
     let from_file = success_json(&["plan", "--json", "--task", task_s]);
-    let from_flags = success_json(&[
-        "plan",
-        "--json",
-        "--via",
-        "0,0.2",
-        "--move",
-        "0.15,0.2,0.05",
-        "--blend",
-        "0.03",
-        "--velocity",
-        "0.25",
-    ]);
+    let mut flags = vec!["plan", "--json", "--blend", "0.03", "--velocity", "0.25"];
+    flags.extend(CORNER);
+    let from_flags = success_json(&flags);
     assert_eq!(from_file, from_flags);
     // a flag beats the file
     let faster = success_json(&["plan", "--json", "--task", task_s, "--velocity", "0.3"]);
@@ -97,8 +78,6 @@ fn a_task_file_gives_the_same_plan_and_options_override_it() {
 
 #[test]
 fn unreachable_points_and_bad_paths_are_refused() {
-    let never = temp("never-path.csv");
-    let never_s = never.to_str().unwrap();
     let cases: [(&[&str], i32, &str); 5] = [
         // a via point beyond the arm: infeasible, the segment named
         (
@@ -115,18 +94,7 @@ fn unreachable_points_and_bad_paths_are_refused() {
         (&["--via", "0,0.2,0,0"], 2, "--via"),
         (&["--blend", "-0.01", "--via", "0,0.2"], 2, "--blend"),
     ];
-    for (extra, code, text) in cases {
-        let mut args = vec!["plan", "--json", "--out", never_s];
-        args.extend_from_slice(extra);
-        let out = waiter(&args);
-        assert_eq!(out.status.code(), Some(code), "{extra:?}");
-        let v = json(&out);
-        assert!(
-            v["error"].as_str().unwrap().contains(text),
-            "{extra:?}: {v}"
-        );
-        assert!(!never.exists(), "{extra:?} left a file");
-    }
+    assert_plans_refused(&cases, "never-path.csv");
 }
 
 #[test]

@@ -1,5 +1,6 @@
-//! Files written atomically: a temporary file beside the target, renamed
-//! over it only when complete, so no error leaves a partial file.
+//! Files written atomically (a temporary file beside the target, renamed
+//! over it only when complete, so no error leaves a partial file), and text
+//! files read with the error naming them.
 
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -12,6 +13,18 @@ fn io(path: &Path, source: std::io::Error) -> WaiterError {
         action: "write",
         source,
     }
+}
+
+/// The whole text of `path`.
+///
+/// # Errors
+/// [`WaiterError::Io`] naming the file.
+pub fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| WaiterError::Io {
+        path: path.display().to_string(),
+        action: "read",
+        source,
+    })
 }
 
 /// An error while writing the temporary file of `target`: named by the

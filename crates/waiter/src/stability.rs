@@ -3,7 +3,7 @@
 use serde_json::{json, Value};
 use waiter_stability::{LimitReport, LimitSettings, Payload};
 
-use crate::error::{Result, WaiterError};
+use crate::error::Result;
 
 /// `robots/payloads/plywood-block.json`: the paper's plywood block (Table II
 /// size and mass, Table III trials), compiled in.
@@ -16,14 +16,7 @@ pub const PLYWOOD_BLOCK: &str = include_str!("../../../robots/payloads/plywood-b
 pub fn load_payload(path: Option<&std::path::Path>) -> Result<Payload> {
     match path {
         None => Ok(Payload::from_json(PLYWOOD_BLOCK)?),
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|source| WaiterError::Io {
-                path: path.display().to_string(),
-                action: "read",
-                source,
-            })?;
-            Ok(Payload::from_json(&text)?)
-        }
+        Some(path) => Ok(Payload::from_json(&crate::output::read_text(path)?)?),
     }
 }
 

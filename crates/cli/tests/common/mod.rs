@@ -50,3 +50,22 @@ pub fn temp(name: &str) -> PathBuf {
 pub fn run(line: &str) -> Output {
     waiter(&line.split_whitespace().collect::<Vec<_>>())
 }
+
+/// `waiter plan --json --out FILE` with each case's extra arguments must
+/// exit with its status, name its text in the error, and leave no file.
+pub fn assert_plans_refused(cases: &[(&[&str], i32, &str)], file: &str) {
+    let never = temp(file);
+    let never_s = never.to_str().expect("a UTF-8 temporary path");
+    for &(extra, code, text) in cases {
+        let mut args = vec!["plan", "--json", "--out", never_s];
+        args.extend_from_slice(extra);
+        let out = waiter(&args);
+        assert_eq!(out.status.code(), Some(code), "{extra:?}");
+        let v = json(&out);
+        assert!(
+            v["error"].as_str().unwrap_or_default().contains(text),
+            "{extra:?}: {v}"
+        );
+        assert!(!never.exists(), "{extra:?} left a file");
+    }
+}
