@@ -465,7 +465,7 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
         .map(|j| j.limits.velocity)
         .collect();
     if plan.path.segments().len() > 1 {
-        crate::figures::write_path_svg(&plan, &request.payload, request.velocity, path)?;
+        crate::path_figure::write_path_svg(&plan, &request.payload, request.velocity, path)?;
     } else {
         crate::figures::write_plan_svg(&plan, &limits, path)?;
     }
