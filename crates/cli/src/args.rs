@@ -11,12 +11,11 @@ use waiter_mintime::LayerCaps;
 
 use waiter::error::{Result, WaiterError};
 use waiter::path::DEFAULT_BLEND;
-use waiter::plan::{
-    plan, plan_fit, Plan, PlanRequest, PlanSettings, DEFAULT_JERK, DEFAULT_VELOCITY,
-};
-use waiter::profile::{parse_method, profile_json};
+use waiter::plan::{plan, plan_fit, PlanRequest, PlanSettings, DEFAULT_JERK, DEFAULT_VELOCITY};
+use waiter::profile::parse_method;
 use waiter::robot::Robot;
 use waiter::stream::{write_stream, Format};
+pub use waiter::summary::{path_json, plan_json};
 use waiter::task::{point, Task};
 
 /// A comma-separated list of numbers, as one option value.
@@ -238,60 +237,6 @@ impl PlanArgs {
             effort_weight: self.effort_weight.or(task.effort_weight),
         })
     }
-}
-
-/// The path part of the summary: absolute points, blend, length, the
-/// distances to the via points.
-pub fn path_json(plan: &Plan) -> Value {
-    let path = &plan.path;
-    // sampled at 10 kHz of the path's own time: the jerk is piecewise
-    // constant, its norm in a blend that of two segments' jerks summed
-    let n = (path.duration() * 1e4).ceil().max(1.0) as usize;
-    let max_jerk_norm = (0..n)
-        .map(|k| {
-            path.state_at(path.duration() * (k as f64 + 0.5) / n as f64)
-                .jerk
-                .norm()
-        })
-        .fold(0.0, f64::max);
-    json!({
-        "points": path.points().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
-        "blend": path.blend(),
-        "length": path.length(),
-        "via_deviation_m": plan.verification.via_deviation_m,
-        "max_jerk_norm": max_jerk_norm,
-        "segments": path.segments().iter().map(|s| json!({
-            "start_time": s.start_time,
-            "duration": s.duration(),
-            "length": s.length,
-            "direction": [s.direction.x, s.direction.y, s.direction.z],
-            "limits": {"speed_up": s.limits.speed_up, "braking": s.limits.braking},
-        })).collect::<Vec<_>>(),
-    })
-}
-
-/// The `waiter plan --json` summary.
-pub fn plan_json(plan: &Plan) -> Value {
-    let v = &plan.verification;
-    json!({
-        "duration": plan.duration(),
-        "ticks": plan.ticks(),
-        "limits": {"speed_up": plan.limits.speed_up, "braking": plan.limits.braking},
-        "profile": profile_json(&plan.solution),
-        "verification": {
-            "max_position_error_m": v.max_position_error_m,
-            "max_orientation_error_rad": v.max_orientation_error_rad,
-            "joint_limit_usage": v.joint_limit_usage,
-            "max_tray_acceleration": v.max_tray_acceleration,
-            "max_tray_deceleration": v.max_tray_deceleration,
-            "balance": v.balance,
-            "payload": v.payload,
-            "max_tilt_rad": v.max_tilt_rad,
-        },
-        "fit_scale": plan.fit_scale,
-        "path": path_json(plan),
-        "stop_and_go_duration": plan.path.stop_and_go_duration(),
-    })
 }
 
 /// The `--json` object describing a failure.

@@ -25,7 +25,8 @@
 //! [`stream`] ([`stream::VelocityStream`], [`stream::CommandClock`] and file
 //! formats), [`profile`], [`stability`] and [`robot`] (the single-step
 //! subcommands), [`reproduce`] and [`paper`] (the paper's tables),
-//! [`output`] (atomic files), [`error`] (one error enum, exit statuses).
+//! [`output`] (atomic files), [`summary`] (the plan's JSON summary),
+//! [`error`] (one error enum, exit statuses).
 //!
 //! # Limitations
 //! - Polyline tray paths (blended at the via points) with the tray held
@@ -46,5 +47,6 @@ pub mod reproduce;
 pub mod robot;
 pub mod stability;
 pub mod stream;
+pub mod summary;
 pub mod task;
 pub mod verify;

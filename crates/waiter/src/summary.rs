@@ -1,0 +1,61 @@
+//! The JSON summary of a plan (`waiter plan --json`), in the library so that
+//! every front end (the command line, the Python module) prints the same.
+
+use serde_json::{json, Value};
+
+use crate::plan::Plan;
+use crate::profile::profile_json;
+
+/// The path part of the summary: absolute points, blend, length, the
+/// distances to the via points.
+pub fn path_json(plan: &Plan) -> Value {
+    let path = &plan.path;
+    // sampled at 10 kHz of the path's own time: the jerk is piecewise
+    // constant, its norm in a blend that of two segments' jerks summed
+    let n = (path.duration() * 1e4).ceil().max(1.0) as usize;
+    let max_jerk_norm = (0..n)
+        .map(|k| {
+            path.state_at(path.duration() * (k as f64 + 0.5) / n as f64)
+                .jerk
+                .norm()
+        })
+        .fold(0.0, f64::max);
+    json!({
+        "points": path.points().iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>(),
+        "blend": path.blend(),
+        "length": path.length(),
+        "via_deviation_m": plan.verification.via_deviation_m,
+        "max_jerk_norm": max_jerk_norm,
+        "segments": path.segments().iter().map(|s| json!({
+            "start_time": s.start_time,
+            "duration": s.duration(),
+            "length": s.length,
+            "direction": [s.direction.x, s.direction.y, s.direction.z],
+            "limits": {"speed_up": s.limits.speed_up, "braking": s.limits.braking},
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The `waiter plan --json` summary.
+pub fn plan_json(plan: &Plan) -> Value {
+    let v = &plan.verification;
+    json!({
+        "duration": plan.duration(),
+        "ticks": plan.ticks(),
+        "limits": {"speed_up": plan.limits.speed_up, "braking": plan.limits.braking},
+        "profile": profile_json(&plan.solution),
+        "verification": {
+            "max_position_error_m": v.max_position_error_m,
+            "max_orientation_error_rad": v.max_orientation_error_rad,
+            "joint_limit_usage": v.joint_limit_usage,
+            "max_tray_acceleration": v.max_tray_acceleration,
+            "max_tray_deceleration": v.max_tray_deceleration,
+            "balance": v.balance,
+            "payload": v.payload,
+            "max_tilt_rad": v.max_tilt_rad,
+        },
+        "fit_scale": plan.fit_scale,
+        "path": path_json(plan),
+        "stop_and_go_duration": plan.path.stop_and_go_duration(),
+    })
+}
