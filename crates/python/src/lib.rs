@@ -253,6 +253,12 @@ struct Profile {
 
 #[pymethods]
 impl Profile {
+    /// The summary, equal to `waiter profile --json`.
+    #[getter]
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &profile_json(&self.solution))
+    }
+
     /// Total duration (s).
     #[getter]
     fn duration(&self) -> f64 {
@@ -269,12 +275,6 @@ impl Profile {
     #[getter]
     fn durations(&self) -> Vec<f64> {
         self.solution.profile.durations().to_vec()
-    }
-
-    /// The summary, equal to `waiter profile --json`.
-    #[getter]
-    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &profile_json(&self.solution))
     }
 
     /// Every layer at `t` (s), position first (m, m/s, m/s^2, ...): for a
