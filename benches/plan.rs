@@ -1,7 +1,8 @@
 //! Criterion benchmarks of the whole `waiter plan` pipeline (issue 6
 //! targets: the default ~2 s move planned, streamed at 1 kHz and verified in
 //! <= 5 ms, i.e. >= 400x faster than real time; one stream tick <= 1 us;
-//! issue 14: a path with four via points, blended, in <= 15 ms).
+//! issue 14: a path with four via points, blended, in <= 15 ms; issue 16:
+//! one closed-loop Tracker tick <= 1.5 us).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -26,6 +27,24 @@ fn bench_plan(c: &mut Criterion) {
                 stream = planned.stream();
             }
             black_box(&command);
+        })
+    });
+    // issue 16: one closed-loop tick (FK + feedback + resolved rate) from
+    // measured joints, against a k-crate Jacobian + pseudo-inverse in the
+    // kinematics bench (target <= 1.5 us)
+    let mut tracker = waiter::track::Tracker::new(&robot, &planned, Default::default())
+        .expect("tracker of the default plan");
+    let mut tick = 0usize;
+    let mut dq = [0.0; 7];
+    c.bench_function("plan/one closed-loop Tracker tick", |b| {
+        b.iter(|| {
+            tick = (tick + 1) % planned.ticks();
+            let t = tick as f64 * planned.period;
+            black_box(
+                tracker
+                    .step(t, black_box(planned.position(tick)), &mut dq)
+                    .ok(),
+            );
         })
     });
     // four via points around the ready pose, with height changes, blended

@@ -25,6 +25,7 @@
 //! [`stream`] ([`stream::VelocityStream`], [`stream::CommandClock`] and file
 //! formats), [`profile`], [`stability`] and [`robot`] (the single-step
 //! subcommands), [`reproduce`] and [`paper`] (the paper's tables),
+//! [`track`] (closed-loop [`track::Tracker`] from measured joints),
 //! [`output`] (atomic files), [`summary`] (the plan's JSON summary),
 //! [`error`] (one error enum, exit statuses).
 //!
@@ -49,4 +50,5 @@ pub mod stability;
 pub mod stream;
 pub mod summary;
 pub mod task;
+pub mod track;
 pub mod verify;

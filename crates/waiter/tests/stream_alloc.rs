@@ -106,3 +106,27 @@ fn callbacks_of_1_2_and_3_ms_send_the_command_of_the_elapsed_time() {
     let (command, finished) = plan.stream().command_at(usize::MAX);
     assert!(finished && command.tick == last);
 }
+
+#[test]
+fn zero_allocations_per_closed_loop_tick() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robot = Robot::panda().unwrap();
+    let plan = default_plan();
+    let mut tracker =
+        waiter::track::Tracker::new(&robot, &plan, waiter::track::TrackerSettings::default())
+            .unwrap();
+    let mut dq = [0.0f64; 7];
+    let before = allocations();
+    let mut moved = 0.0;
+    for k in 0..plan.ticks() {
+        // the planned joints as the measurement: the tracker follows them
+        let status = tracker
+            .step(k as f64 * plan.period, plan.position(k), &mut dq)
+            .unwrap();
+        assert!(status.position_error < 1e-3, "tick {k}: {status:?}");
+        moved += dq[3].abs();
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+    assert!(moved > 0.0);
+}
