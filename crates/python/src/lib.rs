@@ -85,6 +85,16 @@ fn payload_from(py: Python<'_>, payload: Option<&Bound<'_, PyAny>>) -> PyResult<
     }
 }
 
+/// The compiled-in Panda, loaded once (robot models are immutable).
+fn panda() -> PyResult<&'static Robot> {
+    static PANDA: std::sync::OnceLock<Robot> = std::sync::OnceLock::new();
+    if let Some(robot) = PANDA.get() {
+        return Ok(robot);
+    }
+    let robot = Robot::panda().map_err(to_py)?;
+    Ok(PANDA.get_or_init(|| robot))
+}
+
 /// `(dx, dy)` or `(dx, dy, dz)` as a 3D offset.
 fn point(values: Vec<f64>, name: &'static str) -> PyResult<[f64; 3]> {
     waiter::task::point(&values, name).map_err(to_py)
@@ -230,15 +240,15 @@ fn plan(
         method: parse_method(method).map_err(to_py)?,
         effort_weight,
     };
-    let robot = Robot::panda().map_err(to_py)?;
+    let robot = panda()?;
     let settings = PlanSettings::default();
     // the plan runs without the GIL: other Python threads go on
     let planned = py
         .detach(|| {
             if fit {
-                plan_fit(&robot, &request, &settings, |_| {})
+                plan_fit(robot, &request, &settings, |_| {})
             } else {
-                plan_move(&robot, &request, &settings)
+                plan_move(robot, &request, &settings)
             }
         })
         .map_err(to_py)?;
@@ -369,8 +379,7 @@ fn stability<'py>(
 /// --json` prints (flange and tray poses).
 #[pyfunction]
 fn fk<'py>(py: Python<'py>, q: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
-    let robot = Robot::panda().map_err(to_py)?;
-    to_python(py, &waiter::robot::fk_json(&robot, &q).map_err(to_py)?)
+    to_python(py, &waiter::robot::fk_json(panda()?, &q).map_err(to_py)?)
 }
 
 /// Inverse kinematics of the Panda's tray frame: `position` (m) and `rpy`
@@ -384,9 +393,8 @@ fn ik<'py>(
     rpy: Option<(f64, f64, f64)>,
     seed: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let robot = Robot::panda().map_err(to_py)?;
     let (q, report) = waiter::robot::solve_ik(
-        &robot,
+        panda()?,
         [position.0, position.1, position.2],
         rpy.map(|r| [r.0, r.1, r.2]),
         seed.as_deref(),
