@@ -18,17 +18,19 @@ struct Disturbances {
     push: f64,
 }
 
+/// The Panda and its default plan (the plywood block, 0.4 m along +y).
+fn default_plan() -> (Robot, waiter::plan::Plan) {
+    let robot = Robot::panda().unwrap();
+    let request = PlanRequest::paper_default().unwrap();
+    let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    (robot, planned)
+}
+
 /// The tray's distance from its reference at every tick, open or closed
 /// loop, whether the closed loop reported done at the end, and the largest
 /// tray acceleration (second differences) over the 0.3 s after the bump.
 fn simulate(closed: bool, d: &Disturbances) -> (Vec<f64>, bool, f64) {
-    let robot = Robot::panda().unwrap();
-    let plan = plan(
-        &robot,
-        &PlanRequest::paper_default().unwrap(),
-        &PlanSettings::default(),
-    )
-    .unwrap();
+    let (robot, plan) = default_plan();
     let chain = robot.working_chain();
     let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
     let mut q = plan.position(0).to_vec();
@@ -114,13 +116,7 @@ fn the_closed_loop_recovers_from_lag_drops_and_a_bump() {
 
 #[test]
 fn a_tracker_refuses_bad_input() {
-    let robot = Robot::panda().unwrap();
-    let plan = plan(
-        &robot,
-        &PlanRequest::paper_default().unwrap(),
-        &PlanSettings::default(),
-    )
-    .unwrap();
+    let (robot, plan) = default_plan();
     let bad = TrackerSettings {
         position_gain: -1.0,
         ..TrackerSettings::default()
