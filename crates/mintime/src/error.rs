@@ -113,6 +113,17 @@ pub enum MintimeError {
         /// The last step's size (scaled).
         step: f64,
     },
+    /// A start state, target or limit of a state-to-state motion
+    /// ([`crate::stop`], [`crate::to_rest`]) is out of range.
+    #[error("{quantity} is {value}: it must be {requirement}")]
+    InvalidState {
+        /// The quantity (`"velocity"`, `"max_acceleration"`, ...).
+        quantity: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
     /// The planned durations did not form a valid profile.
     #[error(transparent)]
     Profile(#[from] ScurveError),

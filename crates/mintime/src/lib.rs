@@ -21,6 +21,11 @@
 //! - [`JerkLimited`]: the `n = 3` case of `minimum_time` and
 //!   `divide_and_concur` in closed form and fixed-size storage (`Copy`, no
 //!   heap), with `state_at`, for control loops and batch planning.
+//! - [`stop`] and [`to_rest`]: beyond the paper, jerk-limited motion from a
+//!   *moving* state `(p0, v0, a0)` with asymmetric limits: the time-optimal
+//!   stop, and the time-optimal move to rest at a new target (equal to
+//!   Ruckig's state-to-state result), for a safe stop or a re-target
+//!   mid-motion.
 //!
 //! Eq. 23 sums the distinct intervals (`T01 + T12 + T34 + T45 + T56`), not the
 //! total duration (which counts the mirrored `T23 = T01` and `T67 = T45`
@@ -39,6 +44,8 @@
 //! ```
 //!
 //! # Limitations
+//! - [`stop`] and [`to_rest`] are order 3, end at rest, and refuse a start
+//!   that cannot stop accelerating within the limits.
 //! - Rest-to-rest moves of the mirrored family of `waiter-scurve` only (each
 //!   section mirrors its rise and fall); the top magnitude is shared by both
 //!   sections, as in the paper.
@@ -56,6 +63,7 @@ mod jerk;
 mod optimize;
 mod request;
 mod section;
+mod state;
 
 pub use divide::divide_and_concur;
 pub use error::{Field, MintimeError, QpStatus};
@@ -64,3 +72,6 @@ pub use jerk::{JerkLimited, JerkLimits};
 pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};
 pub use request::{LayerCaps, Method, Reached, Request, Solution};
 pub use section::NEGATIVE_SEGMENT_TOLERANCE;
+pub use state::{
+    stop, to_rest, LineState, StateLimits, StateTrajectory, PROFILE_SCAN, STATE_TOLERANCE,
+};

@@ -3,7 +3,8 @@
 
 use rsruckig::prelude::*;
 use waiter_mintime::{
-    divide_and_concur, minimum_time, JerkLimited, JerkLimits, MintimeError, Request,
+    divide_and_concur, minimum_time, stop, to_rest, JerkLimited, JerkLimits, LineState,
+    MintimeError, Request, StateLimits,
 };
 
 /// Relative duration agreement required.
@@ -102,4 +103,101 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
         regimes.iter().all(|&k| k > 500),
         "regime counts {regimes:?}"
     );
+}
+
+/// Ruckig's time-optimal duration from a moving state to rest at `target`.
+fn ruckig_state_to_rest(start: LineState, target: f64, l: &StateLimits) -> f64 {
+    let mut otg = Ruckig::<1, ThrowErrorHandler>::new(None, 0.001);
+    let mut input = InputParameter::new(None);
+    input.current_position[0] = start.position;
+    input.current_velocity[0] = start.velocity;
+    input.current_acceleration[0] = start.acceleration;
+    input.target_position[0] = target;
+    input.max_velocity[0] = l.max_velocity;
+    input.min_velocity = Some(DataArrayOrVec::Stack([l.min_velocity]));
+    input.max_acceleration[0] = l.max_acceleration;
+    input.min_acceleration = Some(DataArrayOrVec::Stack([l.min_acceleration]));
+    input.max_jerk[0] = l.jerk;
+    let mut trajectory = Trajectory::new(None);
+    otg.calculate(&input, &mut trajectory)
+        .expect("ruckig solves every state that can stop accelerating in the limits");
+    trajectory.get_duration()
+}
+
+#[test]
+fn to_rest_equals_ruckig_state_to_state_on_10_000_random_states() {
+    // (another seed with RUCKIG_SEED=N, for sweeps; the default is fixed)
+    let seed = std::env::var("RUCKIG_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(waiter_testkit::DEFAULT_SEED);
+    let mut rng = waiter_testkit::Rng::new(seed);
+    let (mut worst, mut worst_case) = (0.0f64, 0);
+    let mut cruising = 0;
+    let mut case = 0;
+    while case < 10_000 {
+        let j = rng.log_uniform(0.5, 500.0);
+        let l = StateLimits {
+            max_velocity: rng.log_uniform(0.05, 5.0),
+            min_velocity: -rng.log_uniform(0.05, 5.0),
+            max_acceleration: rng.log_uniform(0.05, 20.0),
+            min_acceleration: -rng.log_uniform(0.05, 20.0),
+            jerk: j,
+        };
+        let start = LineState {
+            position: rng.uniform(-1.0, 1.0),
+            velocity: rng.uniform(l.min_velocity, l.max_velocity),
+            acceleration: rng.uniform(l.min_acceleration, l.max_acceleration),
+        };
+        // only the states that can stop accelerating within the limits
+        // (Ruckig brakes the others first, which is not time-optimal)
+        if start.validate(&l).is_err() {
+            continue;
+        }
+        // targets ahead, behind, and on the stopping point's either side
+        let reach = l.max_velocity.max(-l.min_velocity);
+        let target = match case % 3 {
+            0 => start.position + rng.uniform(-1.0, 1.0) * reach,
+            1 => stop(start, &l).unwrap().end().position + rng.uniform(-1e-3, 1e-3) * reach,
+            _ => start.position + rng.uniform(-10.0, 10.0) * reach,
+        };
+        let ours = to_rest(start, target, &l).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        let theirs = ruckig_state_to_rest(start, target, &l);
+        let gap = (ours.duration() - theirs).abs();
+        if gap > worst {
+            (worst, worst_case) = (gap, case);
+        }
+        // it ends at rest on the target, within every limit
+        // (to rounding of the distance travelled: a slow reverse can go tens
+        // of metres out and back)
+        let end = ours.end();
+        let travelled = (0..=200)
+            .map(|k| (ours.state_at(ours.duration() * k as f64 / 200.0)[0] - start.position).abs())
+            .fold(0.0f64, f64::max);
+        let scale = 1.0 + target.abs() + start.position.abs() + travelled;
+        assert!(
+            (end.position - target).abs() <= 1e-9 * scale,
+            "case {case}: ends at {} not {target}",
+            end.position
+        );
+        assert!(end.velocity.abs() <= 1e-9 * reach && end.acceleration.abs() <= 1e-9 * j);
+        for k in 0..=200 {
+            let [_, v, a, jk] = ours.state_at(ours.duration() * k as f64 / 200.0);
+            assert!(v <= l.max_velocity * (1.0 + 1e-9) && v >= l.min_velocity * (1.0 + 1e-9));
+            assert!(
+                a <= l.max_acceleration * (1.0 + 1e-9) + 1e-12
+                    && a >= l.min_acceleration * (1.0 + 1e-9) - 1e-12,
+                "case {case}: a = {a}"
+            );
+            assert!(jk.abs() <= j);
+        }
+        cruising += usize::from(ours.durations()[3] > 0.0);
+        case += 1;
+    }
+    println!(
+        "worst |ours - ruckig| = {worst:.3e} s (case {worst_case}); {cruising} of 10000 cruise"
+    );
+    assert!(worst <= 1e-9, "case {worst_case}: {worst:e} s");
+    // both regimes are exercised
+    assert!(cruising > 1000 && cruising < 9000, "{cruising}");
 }

@@ -308,6 +308,10 @@ impl BalanceState {
     }
 }
 
+/// The relative inset of [`BalanceCondition::level_step`] from the exact
+/// edge of the admissible set (rounding).
+pub const LEVEL_STEP_INSET: f64 = 1e-12;
+
 /// The balance condition of one payload: its support region, friction and
 /// (when known) mass distribution. Immutable; [`Self::evaluate`] does not
 /// allocate.
@@ -381,6 +385,92 @@ impl BalanceCondition {
     /// The mass distribution, if known (payloads with parts).
     pub fn mass_distribution(&self) -> Option<&MassDistribution> {
         self.mass.as_ref()
+    }
+
+    /// The largest `s` in `[0, 1]` for which a level, non-rotating tray
+    /// accelerating at `base + s step` (payload frame, m/s^2) keeps the
+    /// object within `bound` (tipping and, when the friction is known,
+    /// sliding usage at most `bound`, and `f_z > 0`). The constraints are
+    /// linear in the acceleration (the zero-moment point's lines, written
+    /// as `n . f_xy g / critical <= bound f_z`) or a cone (friction), so
+    /// the answer is closed-form. 0 when `base` itself is outside, or for
+    /// a non-finite input. Allocation-free.
+    ///
+    /// A controller adds a correction to a planned acceleration `base`
+    /// with it: at most that fraction of the step keeps the object within
+    /// the bound.
+    pub fn level_step(&self, base: [f64; 3], step: [f64; 3], bound: f64) -> f64 {
+        let g = self.region.gravity;
+        let f0 = [base[0], base[1], base[2] + g];
+        let df = step;
+        if !(f0.iter().chain(&df).all(|x| x.is_finite()) && bound > 0.0) || f0[2] <= 0.0 {
+            return 0.0;
+        }
+        let mut s = 1.0f64;
+        // keep pressing on the tray
+        if df[2] < 0.0 {
+            s = s.min(f0[2] / -df[2] * (1.0 - 1e-12));
+        }
+        for line in &self.region.lines {
+            let n = line.normal;
+            let k = g / line.critical;
+            let c0 = (n[0] * f0[0] + n[1] * f0[1]) * k - bound * f0[2];
+            let c1 = (n[0] * df[0] + n[1] * df[1]) * k - bound * df[2];
+            if c0 > 0.0 || c0.is_nan() {
+                return 0.0;
+            }
+            if c1 > 0.0 {
+                s = s.min(-c0 / c1);
+            }
+        }
+        if let Some(mu) = self.friction {
+            // |f0_xy + s df_xy|^2 - (mu bound (f0_z + s df_z))^2 <= 0
+            let m = mu * bound;
+            let a = df[0] * df[0] + df[1] * df[1] - m * m * df[2] * df[2];
+            let b = 2.0 * (f0[0] * df[0] + f0[1] * df[1] - m * m * f0[2] * df[2]);
+            let c = f0[0] * f0[0] + f0[1] * f0[1] - m * m * f0[2] * f0[2];
+            if c > 0.0 {
+                return 0.0;
+            }
+            // the feasible s form an interval from 0 (a convex cone, f_z > 0):
+            // its end is the first root above 0 where q turns positive
+            let end = if a.abs() <= 1e-300 {
+                if b > 0.0 {
+                    -c / b
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                let disc = b * b - 4.0 * a * c;
+                if disc < 0.0 {
+                    f64::INFINITY
+                } else {
+                    let r = disc.sqrt();
+                    // roots without cancellation
+                    let qq = -0.5 * (b + b.signum() * r);
+                    let (r1, r2) = if qq != 0.0 {
+                        (qq / a, c / qq)
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let (lo, hi) = (r1.min(r2), r1.max(r2));
+                    if a > 0.0 {
+                        hi
+                    } else if lo >= 0.0 {
+                        lo
+                    } else {
+                        f64::INFINITY
+                    }
+                }
+            };
+            s = s.min(end.max(0.0));
+        }
+        // a hair inside the edge, so that the state at `s` is within the
+        // bound after rounding
+        if s < 1.0 {
+            s *= 1.0 - LEVEL_STEP_INSET;
+        }
+        s.clamp(0.0, 1.0)
     }
 
     /// The balance state under `motion`. Allocation-free.

@@ -79,7 +79,7 @@ mod trials;
 
 pub use balance::{
     BalanceCondition, BalanceState, Imbalance, MassDistribution, Reach, SupportLine, SupportRegion,
-    TrayMotion,
+    TrayMotion, LEVEL_STEP_INSET,
 };
 pub use error::{Result, StabilityError};
 pub use geometry::{

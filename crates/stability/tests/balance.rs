@@ -371,3 +371,65 @@ fn a_payload_of_trials_alone_cannot_be_judged_on_a_rotating_tray() {
     };
     assert!(balance.evaluate(&spinning).is_err());
 }
+
+/// `level_step` against the balance state itself: the step it allows is
+/// within the bound, a hair more is not (when it stopped short of 1), on
+/// random bases and steps in 3D, with and without friction binding.
+#[test]
+fn level_step_is_the_exact_edge_of_the_admissible_set() {
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
+    let low_friction = {
+        let mut json: serde_json::Value =
+            serde_json::from_str(include_str!("../../../robots/payloads/tall-glass.json")).unwrap();
+        json["friction"] = serde_json::json!(0.08);
+        Payload::from_json(&json.to_string()).unwrap()
+    };
+    let mut short = [0usize; 2];
+    for payload in [plywood(), glass(), weighted_box(), low_friction] {
+        let balance = payload.balance(&static_settings()).unwrap();
+        for _ in 0..2_000 {
+            let bound = rng.uniform(0.3, 1.0);
+            let base = [
+                rng.uniform(-0.3, 0.3),
+                rng.uniform(-0.3, 0.3),
+                rng.uniform(-2.0, 2.0),
+            ];
+            let step = [
+                rng.uniform(-3.0, 3.0),
+                rng.uniform(-3.0, 3.0),
+                rng.uniform(-12.0, 12.0),
+            ];
+            let at = |s: f64| {
+                let a = [
+                    base[0] + s * step[0],
+                    base[1] + s * step[1],
+                    base[2] + s * step[2],
+                ];
+                balance
+                    .evaluate(&TrayMotion::level(a, G))
+                    .unwrap()
+                    .within(bound)
+            };
+            let s = balance.level_step(base, step, bound);
+            if at(0.0).is_err() {
+                assert_eq!(s, 0.0);
+                continue;
+            }
+            assert!(at(s).is_ok(), "{s}");
+            if s < 1.0 {
+                assert!(at(s + 1e-9 * (1.0 + s)).is_err() || at((s * 1.000001).min(1.0)).is_err());
+                short[usize::from(balance.friction().is_some())] += 1;
+            }
+            // every step shorter than s is admissible too (an interval)
+            assert!(at(0.5 * s).is_ok() && at(0.9 * s).is_ok());
+        }
+    }
+    assert!(short[0] > 100 && short[1] > 100, "{short:?}");
+    // bad input: nothing
+    let balance = plywood().balance(&static_settings()).unwrap();
+    assert_eq!(
+        balance.level_step([f64::NAN, 0.0, 0.0], [1.0, 0.0, 0.0], 1.0),
+        0.0
+    );
+    assert_eq!(balance.level_step([0.0; 3], [1.0, 0.0, 0.0], 0.0), 0.0);
+}
