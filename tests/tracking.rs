@@ -1,131 +1,264 @@
 //! The closed-loop `Tracker` against the open-loop stream on a simulated
-//! velocity-controlled Panda: each command reaches the joints through a
-//! first-order lag after one tick of latency, every 100th cycle is dropped
-//! (the arm keeps the previous command), and a sudden joint offset (a bump)
-//! hits at t = 1 s.
+//! velocity-controlled Panda (`waiter::simulate`): each command reaches the
+//! joints through a first-order lag after one tick of latency, every 100th
+//! cycle is dropped, and a sudden joint offset (a bump) hits at t = 1 s.
+//! Then safe stops at random ticks and re-targets along the line.
 
-use waiter::plan::{plan, PlanRequest, PlanSettings};
+use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
+use waiter::simulate::{simulate, Event, LoopReport, Push, SimulationSettings};
 use waiter::track::{Tracker, TrackerSettings};
+use waiter_mintime::{LineState, StateLimits};
 
 const DT: f64 = 1e-3;
 
-struct Disturbances {
-    lag: f64,
-    drop_every: usize,
-    push_at: f64,
-    push_joint: usize,
-    push: f64,
-}
-
 /// The Panda and its default plan (the plywood block, 0.4 m along +y).
-fn default_plan() -> (Robot, waiter::plan::Plan) {
+fn default_plan() -> (Robot, Plan) {
     let robot = Robot::panda().unwrap();
     let request = PlanRequest::paper_default().unwrap();
     let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
     (robot, planned)
 }
 
-/// The tray's distance from its reference at every tick, open or closed
-/// loop, whether the closed loop reported done at the end, and the largest
-/// tray acceleration (second differences) over the 0.3 s after the bump.
-fn simulate(closed: bool, d: &Disturbances) -> (Vec<f64>, bool, f64) {
-    let (robot, plan) = default_plan();
-    let chain = robot.working_chain();
-    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
-    let mut q = plan.position(0).to_vec();
-    let mut actual = [0.0; 7];
-    let (mut applied, mut pending, mut command) = ([0.0; 7], [0.0; 7], [0.0; 7]);
-    let ticks = plan.ticks() + 1500; // and 1.5 s after the plan ends
-    let mut errors = Vec::with_capacity(ticks);
-    let mut done = false;
-    let mut tray = Vec::with_capacity(ticks);
-    for k in 0..ticks {
-        let t = k as f64 * DT;
-        if (t - d.push_at).abs() < 0.5 * DT {
-            q[d.push_joint] += d.push;
-        }
-        let reference = plan.path.position(tracker.path_time(t));
-        let p = chain.tip_frame(&q).unwrap().translation;
-        errors.push((p - reference).norm());
-        tray.push(p);
-        if closed {
-            done = tracker.step(t, &q, &mut command).unwrap().done;
-        } else if k < plan.ticks() {
-            command.copy_from_slice(plan.velocity(k));
-        } else {
-            command = [0.0; 7];
-        }
-        // one tick of latency; a dropped cycle keeps the last command
-        if d.drop_every == 0 || k % d.drop_every != 0 {
-            applied = pending;
-        }
-        pending = command;
-        for i in 0..7 {
-            actual[i] += (applied[i] - actual[i]) * (DT / d.lag);
-            q[i] += actual[i] * DT;
-        }
+fn bumped() -> SimulationSettings {
+    SimulationSettings {
+        lag: 0.02,
+        drop_every: 100,
+        push: Some(Push {
+            at: 1.0,
+            joint: 0,
+            angle: 0.02,
+        }),
+        ..SimulationSettings::default()
     }
-    let push = (d.push_at / DT).round() as usize;
-    let recovery = (push + 2..push + 300)
-        .map(|k| ((tray[k + 1] - 2.0 * tray[k] + tray[k - 1]) / (DT * DT)).norm())
-        .fold(0.0, f64::max);
-    (errors, done, recovery)
 }
 
 #[test]
-fn the_closed_loop_recovers_from_lag_drops_and_a_bump() {
-    let d = Disturbances {
-        lag: 0.02,
-        drop_every: 100,
-        push_at: 1.0,
-        push_joint: 0,
-        push: 0.02,
-    };
-    let (closed, done, recovery) = simulate(true, &d);
-    let (open, _, _) = simulate(false, &d);
-    let at = |s: f64| (s / DT).round() as usize;
-    let largest =
-        |e: &[f64], from: usize, to: usize| e[from..to].iter().fold(0.0f64, |m, v| m.max(*v));
-    let before = largest(&closed, 0, at(d.push_at));
-    let bump = closed[at(d.push_at)];
-    let recovered = closed[at(d.push_at)..]
-        .iter()
-        .position(|&e| e <= 1e-3)
-        .map(|k| k as f64 * DT);
-    let after = largest(&closed, at(d.push_at + 0.2), closed.len());
-    let open_final = *open.last().unwrap();
-    let closed_final = *closed.last().unwrap();
-    println!(
-        "closed loop: {before:.2e} m before the bump, {bump:.2e} m at it, back within 1 mm after {recovered:?} s, \
-         {after:.2e} m from 0.2 s after it on, {closed_final:.2e} m at the end, largest tray acceleration \
-         in the recovery {recovery:.2} m/s^2; open loop: {:.2e} m largest, {open_final:.2e} m at the end",
-        largest(&open, 0, open.len())
-    );
-    // with the lag and the drops alone the closed loop stays on the path
-    assert!(before < 1e-3, "{before}");
-    // the bump moves the tray by millimetres; the closed loop brings it
-    // back within 1 mm in under 0.2 s and keeps it there
-    assert!(bump > 3e-3, "{bump}");
-    assert!(recovered.is_some_and(|s| s <= 0.2), "{recovered:?}");
+fn the_closed_loop_recovers_from_lag_drops_and_a_bump_with_the_payload_stable() {
+    let (robot, plan) = default_plan();
+    let settings = bumped();
+    let closed = simulate(&robot, &plan, &settings, true).unwrap();
+    let open = simulate(&robot, &plan, &settings, false).unwrap();
+    println!("{closed:#?}\n{open:#?}");
+    let at_push = closed.path_error_at_push_m.unwrap();
+    // the bump moves the tray millimetres off its path
+    assert!(at_push > 3e-3, "{at_push}");
+    // back within 1 mm of the path in under 0.2 s, and kept there
+    let back = closed.back_within_1mm_after_s.unwrap();
+    assert!(back <= 0.2, "{back}");
+    let after = closed.max_path_error_after_recovery_m.unwrap();
     assert!(after < 1e-3, "{after}");
-    assert!(done && closed_final < 1e-4, "{closed_final}");
+    // the payload stays put under the corrected motion
+    assert!(closed.payload.stable, "{:?}", closed.payload);
+    // (the commands are held to the tracker's 0.9; the lag, the drops and
+    // the joint-rate limiter add a little)
+    assert!(
+        closed.payload.max_tipping_usage < 0.95,
+        "{:?}",
+        closed.payload
+    );
+    // the commands stay within the Panda's limits as it differentiates them
+    assert!(closed.joint_velocity_usage < 1.0 && closed.joint_acceleration_usage < 1.0);
+    assert!(closed.joint_jerk_usage < 1.0, "{}", closed.joint_jerk_usage);
+    // it ends on the end point, done
+    assert!(closed.done && closed.final_reference_error_m < 1e-4);
     // the open loop never corrects: ten times the closed loop's error
-    assert!(open_final >= 10.0 * after.max(closed_final), "{open_final}");
+    assert!(
+        open.final_path_error_m >= 10.0 * after.max(closed.final_path_error_m),
+        "{} vs {}",
+        open.final_path_error_m,
+        after
+    );
+    assert!(open.final_reference_error_m >= 10.0 * closed.final_reference_error_m);
+}
+
+#[test]
+fn without_disturbances_the_closed_loop_follows_the_plan_exactly() {
+    let (robot, plan) = default_plan();
+    let settings = SimulationSettings {
+        lag: 0.0,
+        drop_every: 0,
+        ..SimulationSettings::default()
+    };
+    let closed = simulate(&robot, &plan, &settings, true).unwrap();
+    // an arm that reaches each command after one tick: the tray stays within
+    // a tenth of a millimetre and the payload near the plan's margin (the
+    // correction of the one tick of latency adds 3%)
+    assert!(closed.max_reference_error_m < 1e-4, "{closed:?}");
+    assert!(
+        closed.payload.max_tipping_usage <= plan.margin * 1.05,
+        "{:?}",
+        closed.payload
+    );
+}
+
+fn state_limits(plan: &Plan) -> (f64, f64) {
+    (plan.limits.speed_up, plan.limits.braking)
+}
+
+/// A stop at any of 100 random ticks ends at rest, within the payload's
+/// braking limit, in the time and distance the stop profile promised.
+#[test]
+fn a_stop_at_100_random_ticks_ends_at_rest_within_the_braking_limit() {
+    let (robot, plan) = default_plan();
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
+    let (speed_up, braking) = state_limits(&plan);
+    let (mut longest, mut farthest, mut worst_usage) = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..100 {
+        let at = rng.uniform(0.0, plan.duration());
+        let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+        let stop = tracker.stop(at).unwrap();
+        // the limits it used are the payload's along the move (+y is the
+        // block's +x): the plan's own caps, to rounding
+        assert!(
+            (stop.limits.0 - speed_up).abs() < 1e-9 * speed_up,
+            "{stop:?}"
+        );
+        assert!((stop.limits.1 - braking).abs() < 1e-9 * braking, "{stop:?}");
+        // the reference: continuous at the stop, never beyond the caps, at
+        // rest at the end
+        let before = tracker.reference_position(at);
+        let end = tracker.reference_position(at + stop.duration);
+        assert!(((end - before).norm() - stop.distance).abs() < 1e-12);
+        let mut previous = before;
+        let mut previous_v =
+            (plan.path.state_at(tracker.path_time(at)).velocity * plan.time_scale).norm();
+        let mut t = at;
+        while t < at + stop.duration + 0.01 {
+            t += DT;
+            let p = tracker.reference_position(t);
+            let v = (p - previous).norm() / DT;
+            let a = (v - previous_v) / DT;
+            assert!(
+                a <= speed_up * (1.0 + 1e-6) + 1e-3 && a >= -braking * (1.0 + 1e-6) - 1e-3,
+                "at {at}: a = {a} at {t}"
+            );
+            previous = p;
+            previous_v = v;
+        }
+        assert!(previous_v < 1e-9, "{previous_v}");
+        // and through the simulated arm (lag, drops): at rest where the
+        // stop said, the payload within the tracker's bound, the commands
+        // within the Panda's limits
+        let settings = SimulationSettings {
+            event: Some(Event::Stop { at }),
+            settle: 1.0,
+            ..SimulationSettings::default()
+        };
+        let run = simulate(&robot, &plan, &settings, true).unwrap();
+        let m = run.maneuver.unwrap();
+        assert!(run.done && m.end_error_m < 1e-3, "at {at}: {run:?}");
+        assert!(
+            run.payload.stable && run.payload.max_tipping_usage < 0.95,
+            "at {at}: {run:?}"
+        );
+        assert!(run.joint_acceleration_usage < 1.0 && run.joint_jerk_usage < 1.0);
+        worst_usage = worst_usage.max(run.payload.max_tipping_usage);
+        longest = longest.max(stop.duration);
+        farthest = farthest.max(stop.distance);
+    }
+    println!(
+        "longest stop {longest:.4} s, farthest {farthest:.4} m, largest tipping usage {worst_usage:.4}"
+    );
+    // a stop from the cruise at 0.3 m/s against the braking limit takes
+    // at least V / A
+    assert!(longest >= 0.3 / braking && longest < 0.3 / braking + 2.0 * braking / 9.0 + 0.1);
+}
+
+/// The stop through the simulated arm, closed loop: it comes to rest where
+/// the stop profile said, with the payload stable.
+#[test]
+fn a_simulated_stop_comes_to_rest_with_the_payload_stable() {
+    let (robot, plan) = default_plan();
+    let settings = SimulationSettings {
+        event: Some(Event::Stop { at: 1.0 }),
+        ..bumped()
+    };
+    let closed = simulate(&robot, &plan, &settings, true).unwrap();
+    let m = closed.maneuver.unwrap();
+    println!("{m:?} {:?}", closed.payload);
+    assert!(closed.done && m.end_error_m < 1e-3, "{closed:?}");
+    assert!(closed.payload.stable);
+    assert!(m.distance > 0.01 && m.distance < 0.2);
+}
+
+/// Re-targeting along the line of motion: from the state at the re-target,
+/// the tracker's profile is Ruckig's time-optimal state-to-state move (the
+/// mintime tests compare 10,000 random states); here, extend, shorten and
+/// reverse from mid-move end where asked, through the simulated arm.
+#[test]
+fn retargets_along_the_line_extend_shorten_and_reverse() {
+    let (robot, plan) = default_plan();
+    let (speed_up, braking) = state_limits(&plan);
+    for to in [[0.0, 0.5, 0.0], [0.0, 0.3, 0.0], [0.0, 0.05, 0.0]] {
+        let settings = SimulationSettings {
+            event: Some(Event::Retarget { at: 1.0, to }),
+            ..bumped()
+        };
+        let closed: LoopReport = simulate(&robot, &plan, &settings, true).unwrap();
+        let m = closed.maneuver.unwrap();
+        println!("to {to:?}: {m:?}");
+        assert!(closed.done && m.end_error_m < 1e-3, "{closed:?}");
+        assert!(closed.payload.stable);
+        // the same problem solved independently by the state-to-state solver
+        let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+        let state = plan.path.state_at(tracker.path_time(1.0));
+        let start = LineState {
+            position: 0.0,
+            velocity: state.velocity.y * plan.time_scale,
+            acceleration: state.acceleration.y * plan.time_scale * plan.time_scale,
+        };
+        let limits = StateLimits::new(plan.velocity_cap, speed_up, braking, plan.jerk_cap);
+        let origin = plan.path.points()[0];
+        let profile =
+            waiter_mintime::to_rest(start, origin.y + to[1] - state.position.y, &limits).unwrap();
+        let again = tracker
+            .retarget(1.0, (origin + nalgebra::Vector3::from(to)).into())
+            .unwrap();
+        // (the tracker's limits come from the balance condition, inset by
+        // LEVEL_STEP_INSET)
+        assert!(
+            (again.duration - profile.duration()).abs() < 1e-9,
+            "{} vs {}",
+            again.duration,
+            profile.duration()
+        );
+    }
+    // off the line: refused, naming the target
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let origin = plan.path.points()[0];
+    let err = tracker
+        .retarget(1.0, [origin.x + 0.05, origin.y + 0.3, origin.z])
+        .unwrap_err();
+    assert!(err.to_string().contains("target"), "{err}");
 }
 
 #[test]
 fn a_tracker_refuses_bad_input() {
     let (robot, plan) = default_plan();
-    let bad = TrackerSettings {
-        position_gain: -1.0,
-        ..TrackerSettings::default()
-    };
-    assert!(Tracker::new(&robot, &plan, bad).is_err());
+    for bad in [
+        TrackerSettings {
+            position_gain: -1.0,
+            ..TrackerSettings::default()
+        },
+        TrackerSettings {
+            payload_bound: 1.5,
+            ..TrackerSettings::default()
+        },
+        TrackerSettings {
+            max_correction_jerk: f64::NAN,
+            ..TrackerSettings::default()
+        },
+    ] {
+        assert!(Tracker::new(&robot, &plan, bad).is_err());
+    }
     let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
     let mut dq = [0.0; 7];
     assert!(tracker.step(f64::NAN, plan.position(0), &mut dq).is_err());
     assert!(tracker.step(0.0, &plan.position(0)[..6], &mut dq).is_err());
+    assert!(tracker.stop(f64::INFINITY).is_err());
+    assert!(tracker.retarget(1.0, [f64::NAN, 0.0, 0.0]).is_err());
+    assert!(tracker.retarget(1.0, [1e300, 0.0, 0.0]).is_err());
     let mut q = plan.position(0).to_vec();
     q[3] = f64::INFINITY;
     assert!(tracker.step(0.0, &q, &mut dq).is_err());
@@ -135,4 +268,19 @@ fn a_tracker_refuses_bad_input() {
         status.position_error < 1e-12 && dq.iter().all(|v| v.abs() < 1e-9),
         "{dq:?}"
     );
+    // bad simulation settings
+    let bad = SimulationSettings {
+        lag: -1.0,
+        ..SimulationSettings::default()
+    };
+    assert!(simulate(&robot, &plan, &bad, true).is_err());
+    let bad = SimulationSettings {
+        push: Some(Push {
+            at: 1.0,
+            joint: 7,
+            angle: 0.01,
+        }),
+        ..SimulationSettings::default()
+    };
+    assert!(simulate(&robot, &plan, &bad, true).is_err());
 }

@@ -46,6 +46,7 @@ pub mod plan;
 pub mod profile;
 pub mod reproduce;
 pub mod robot;
+pub mod simulate;
 pub mod stability;
 pub mod stream;
 pub mod summary;

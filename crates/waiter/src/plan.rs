@@ -8,7 +8,9 @@ use waiter_kinematics::{
     Chain, Frame, IkSettings, InverseKinematics, ResolvedRate, ResolvedRateSettings,
 };
 use waiter_mintime::{Method, Solution};
-use waiter_stability::{LimitReport, LimitSettings, Payload, RockingSettings, TrayLimits};
+use waiter_stability::{
+    BalanceCondition, LimitReport, LimitSettings, Payload, RockingSettings, TrayLimits,
+};
 
 use crate::error::{CheckFailure, Result, WaiterError};
 use crate::path::{plan_path, PathLimits, TrayPath, MAX_PATH_POINTS};
@@ -270,6 +272,20 @@ pub struct Plan {
     pub verification: Verification,
     /// The scale `--fit` applied to the caps (1 without `--fit`).
     pub fit_scale: f64,
+    /// The payload's balance condition (at the request's limit settings),
+    /// for trackers that correct or stop the tray mid-motion.
+    pub balance: BalanceCondition,
+    /// Base frame -> payload frame rotation while the tray is level (the
+    /// payload keeps its yaw).
+    pub base_to_payload: Matrix3<f64>,
+    /// The payload usage the plan was held to: the safety margin (0.7 of
+    /// the static tipping limit by default).
+    pub margin: f64,
+    /// The tray speed cap the plan used (m/s, the request's times the fit
+    /// scale).
+    pub velocity_cap: f64,
+    /// The tray jerk cap the plan used (m/s^3).
+    pub jerk_cap: f64,
 }
 
 impl Plan {
@@ -525,6 +541,21 @@ pub fn plan_scaled(
         velocities,
         verification,
         fit_scale: scale,
+        base_to_payload: Matrix3::from_row_slice(&[
+            base_to_payload[0][0],
+            base_to_payload[0][1],
+            base_to_payload[0][2],
+            base_to_payload[1][0],
+            base_to_payload[1][1],
+            base_to_payload[1][2],
+            base_to_payload[2][0],
+            base_to_payload[2][1],
+            base_to_payload[2][2],
+        ]),
+        balance,
+        margin: limit_settings.margin,
+        velocity_cap: request.velocity * scale,
+        jerk_cap: request.jerk * scale,
     })
 }
 

@@ -130,3 +130,36 @@ fn zero_allocations_per_closed_loop_tick() {
     assert_eq!(after - before, 0, "{} allocations", after - before);
     assert!(moved > 0.0);
 }
+
+#[test]
+fn zero_allocations_for_a_stop_or_a_retarget_inside_the_loop() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robot = Robot::panda().unwrap();
+    let plan = default_plan();
+    let end = plan.path.points()[1];
+    let mut dq = [0.0f64; 7];
+    for retarget in [false, true] {
+        let mut tracker =
+            waiter::track::Tracker::new(&robot, &plan, waiter::track::TrackerSettings::default())
+                .unwrap();
+        let mut q = plan.position(0).to_vec();
+        let before = allocations();
+        for k in 0..plan.ticks() + 500 {
+            let t = k as f64 * plan.period;
+            if k == 1000 {
+                let m = if retarget {
+                    tracker.retarget(t, [end.x, end.y + 0.05, end.z]).unwrap()
+                } else {
+                    tracker.stop(t).unwrap()
+                };
+                assert!(m.duration > 0.0);
+            }
+            tracker.step(t, &q, &mut dq).unwrap();
+            // an arm that reaches each command
+            for (qi, v) in q.iter_mut().zip(&dq) {
+                *qi += v * plan.period;
+            }
+        }
+        assert_eq!(allocations() - before, 0, "retarget {retarget}");
+    }
+}
