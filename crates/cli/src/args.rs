@@ -259,34 +259,44 @@ pub fn error_json(error: &WaiterError) -> Value {
     value
 }
 
+/// The robot and the verified plan `args` describe (with `--fit`, the
+/// fastest scale that passes, with a progress bar on a terminal).
+///
+/// # Errors
+/// Every [`WaiterError`] of planning.
+pub fn planned(args: &PlanArgs) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
+    let robot = args.robot.robot()?;
+    let request = args.request()?;
+    let settings = PlanSettings::default();
+    let plan = if args.fit {
+        let bar = progress_bar(
+            (waiter::plan::fit_scales().count() + waiter::plan::FIT_BISECTIONS) as u64,
+            "fitting",
+        );
+        let plan = plan_fit(&robot, &request, &settings, |scale| {
+            if let Some(bar) = &bar {
+                bar.set_message(format!("trying scale {scale:.2}"));
+                bar.inc(1);
+            }
+        });
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        plan?
+    } else {
+        plan(&robot, &request, &settings)?
+    };
+    Ok((robot, plan))
+}
+
 /// Run `waiter plan`.
 ///
 /// # Errors
 /// Every [`WaiterError`]; nothing is written unless all checks pass.
 pub fn run_plan(args: &PlanArgs) -> Result<()> {
     let result = (|| {
-        let robot = args.robot.robot()?;
-        let request = args.request()?;
         let format: Format = args.format.parse()?;
-        let settings = PlanSettings::default();
-        let plan = if args.fit {
-            let bar = progress_bar(
-                (waiter::plan::fit_scales().count() + waiter::plan::FIT_BISECTIONS) as u64,
-                "fitting",
-            );
-            let plan = plan_fit(&robot, &request, &settings, |scale| {
-                if let Some(bar) = &bar {
-                    bar.set_message(format!("trying scale {scale:.2}"));
-                    bar.inc(1);
-                }
-            });
-            if let Some(bar) = bar {
-                bar.finish_and_clear();
-            }
-            plan?
-        } else {
-            plan(&robot, &request, &settings)?
-        };
+        let (_, plan) = planned(args)?;
         if let Some(path) = &args.out {
             write_stream(&plan, format, path)?;
         }

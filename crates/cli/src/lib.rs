@@ -1,7 +1,8 @@
 //! The `waiter` command line over the [`waiter`] library: argument parsing
 //! ([`args`]), the mapping from the library's field names to the command
 //! line's flags ([`flags`]), and the SVG figures ([`figures`], plotters and
-//! rayon; [`path_figure`] for paths). Everything a terminal needs (clap, indicatif, plotters, rayon)
+//! rayon; [`path_figure`] for paths), and the live commands `simulate` and
+//! `track` ([`live`]). Everything a terminal needs (clap, indicatif, plotters, rayon)
 //! lives here, so that `waiter` used as a library pulls none of it.
 //!
 //! The binary is `waiter` (`cargo run --release -p waiter-cli -- plan`);
@@ -34,4 +35,5 @@ macro_rules! out {
 pub mod args;
 pub mod figures;
 pub mod flags;
+pub mod live;
 pub mod path_figure;

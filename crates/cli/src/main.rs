@@ -39,6 +39,12 @@ enum Command {
     Plot(Box<waiter_cli::args::PlanArgs>),
     /// The paper's tables next to ours, and its figures as SVG.
     Reproduce(ReproduceArgs),
+    /// Run a plan against a simulated lagging, dropping, bumped Panda, open
+    /// and closed loop side by side (the options of `plan`, and the arm's).
+    Simulate(Box<waiter_cli::live::SimulateArgs>),
+    /// Plan, then follow the plan in closed loop over a line protocol: one
+    /// JSON request per line on standard input, one answer per line.
+    Track(Box<waiter_cli::live::TrackArgs>),
 }
 
 #[derive(Args)]
@@ -374,6 +380,8 @@ fn main() -> ExitCode {
         Command::Plan(args) => waiter_cli::args::run_plan(args),
         Command::Plot(args) => waiter_cli::args::run_plot(args),
         Command::Reproduce(args) => run_reproduce(args),
+        Command::Simulate(args) => waiter_cli::live::run_simulate(args),
+        Command::Track(args) => waiter_cli::live::run_track(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -287,11 +287,23 @@ fn every_numeric_option_survives_extreme_values() {
                 ("--start", 7),
             ],
         ),
+        (
+            "simulate --push-at 1 --push 0.02",
+            vec![
+                ("--lag", 1),
+                ("--push-at", 1),
+                ("--push", 1),
+                ("--settle", 1),
+                ("--stop-at", 1),
+            ],
+        ),
+        ("simulate --retarget-at 1 --to 0,0.3", vec![("--to", 2)]),
     ];
     let base_list = |option: &str, n: usize| -> Vec<&'static str> {
         match option {
             "--direction" => vec!["1", "0"],
             "--move" => vec!["0", "0.4"],
+            "--to" => vec!["0", "0.3"],
             "--position" => vec!["0.35", "0.1", "0.5"],
             "--rpy" => vec!["3.14159", "0", "0"],
             "--q" | "--start" | "--seed" => {

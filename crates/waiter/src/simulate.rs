@@ -100,21 +100,33 @@ impl SimulationSettings {
             })
         };
         if !(self.lag.is_finite() && (0.0..=10.0).contains(&self.lag)) {
-            return bad("lag", self.lag.to_string(), "must be in [0, 10] s");
+            return bad("lag", format!("{:?}", self.lag), "must be in [0, 10] s");
         }
         if !(self.settle.is_finite() && (0.0..=60.0).contains(&self.settle)) {
-            return bad("settle", self.settle.to_string(), "must be in [0, 60] s");
+            return bad(
+                "settle",
+                format!("{:?}", self.settle),
+                "must be in [0, 60] s",
+            );
         }
         let end = plan.duration() + self.settle;
         if let Some(p) = self.push {
             if !(p.at.is_finite() && p.at >= 0.0 && p.at <= end) {
-                return bad("push_at", p.at.to_string(), "must be within the run (s)");
+                return bad(
+                    "push_at",
+                    format!("{:?}", p.at),
+                    "must be within the run (s)",
+                );
             }
             if p.joint >= plan.dof() {
-                return bad("push_joint", p.joint.to_string(), "no such joint");
+                return bad(
+                    "push_joint",
+                    format!("{} (0-based)", p.joint),
+                    &format!("the arm has {} joints", plan.dof()),
+                );
             }
             if !(p.angle.is_finite() && p.angle.abs() <= 0.5) {
-                return bad("push", p.angle.to_string(), "must be within ±0.5 rad");
+                return bad("push", format!("{:?}", p.angle), "must be within ±0.5 rad");
             }
         }
         if let Some(e) = self.event {
@@ -122,7 +134,11 @@ impl SimulationSettings {
                 Event::Stop { at } | Event::Retarget { at, .. } => at,
             };
             if !(at.is_finite() && at >= 0.0 && at <= end) {
-                return bad("event time", at.to_string(), "must be within the run (s)");
+                return bad(
+                    "event time",
+                    format!("{at:?}"),
+                    "must be within the run (s)",
+                );
             }
         }
         self.tracker.validate()

@@ -62,8 +62,9 @@ pub struct TrackerSettings {
     pub orientation_gain: f64,
     /// The payload usage the commanded tray acceleration (reference plus
     /// correction) may reach, as a fraction of the static tipping and
-    /// sliding limits. Default 0.9: the plan's own motion keeps its margin
-    /// (0.7 by default), a correction may use the rest up to 0.9.
+    /// sliding limits. Default 0.8: the plan's own motion keeps its margin
+    /// (0.7 by default), a correction may use the rest up to 0.8 (the lag
+    /// and dropped cycles of a real arm add a few percent on top).
     pub payload_bound: f64,
     /// The largest angular acceleration of the orientation correction
     /// (rad/s^2). Default 1: a step of it in one tick asks the wrist for
@@ -81,7 +82,7 @@ impl Default for TrackerSettings {
         Self {
             position_gain: 50.0,
             orientation_gain: 50.0,
-            payload_bound: 0.9,
+            payload_bound: 0.8,
             max_angular_acceleration: 1.0,
             max_correction_jerk: 1000.0,
             resolved_rate: ResolvedRateSettings {

@@ -1,0 +1,370 @@
+//! `waiter simulate` (a plan against a simulated arm, open and closed loop)
+//! and `waiter track` (the closed loop as a line protocol for robot
+//! bridges). Both plan first, with every option of `waiter plan`.
+
+use std::io::{BufRead, Write};
+
+use clap::Args;
+use serde_json::{json, Map, Value};
+use waiter::error::{Result, WaiterError};
+use waiter::simulate::{simulate, Event, Push, SimulationSettings};
+use waiter::track::{Tracker, TrackerSettings};
+
+use crate::args::{fixed, parse_list, planned, Numbers, PlanArgs};
+
+/// `waiter simulate` options.
+#[derive(Args, Clone, Debug)]
+pub struct SimulateArgs {
+    /// The move, as for `waiter plan` (`--json` prints the reports).
+    #[command(flatten)]
+    pub plan: PlanArgs,
+    /// First-order lag of each joint's velocity (s; 0 = none) [default: 0.02].
+    #[arg(long, allow_negative_numbers = true)]
+    pub lag: Option<f64>,
+    /// Drop every N-th cycle: the arm keeps the previous command (0 = none)
+    /// [default: 100].
+    #[arg(long)]
+    pub drop_every: Option<usize>,
+    /// When a bump hits (s since the first command).
+    #[arg(long, allow_negative_numbers = true)]
+    pub push_at: Option<f64>,
+    /// The bump: a sudden offset of one joint (rad).
+    #[arg(long, allow_negative_numbers = true)]
+    pub push: Option<f64>,
+    /// The joint it moves (1-based) [default: 1].
+    #[arg(long)]
+    pub push_joint: Option<usize>,
+    /// Stop safely at this time (s; closed loop).
+    #[arg(long, allow_negative_numbers = true)]
+    pub stop_at: Option<f64>,
+    /// Re-target at this time (s; closed loop) ...
+    #[arg(long, allow_negative_numbers = true)]
+    pub retarget_at: Option<f64>,
+    /// ... to rest at DX,DY[,DZ] from the start tray position (m), on the
+    /// current line of motion.
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
+    pub to: Option<Numbers>,
+    /// How long to go on after the plan's stream ends (s) [default: 1.5].
+    #[arg(long, allow_negative_numbers = true)]
+    pub settle: Option<f64>,
+}
+
+/// A relative point `DX,DY[,DZ]` (m).
+fn point(name: &'static str, values: &[f64]) -> Result<[f64; 3]> {
+    match values.len() {
+        2 => Ok([values[0], values[1], 0.0]),
+        _ => fixed::<3>(name, values),
+    }
+}
+
+impl SimulateArgs {
+    /// The simulation these options describe.
+    ///
+    /// # Errors
+    /// [`WaiterError::InvalidArgument`] for an option without its partner
+    /// (`--push` without `--push-at`, `--retarget-at` without `--to`), two
+    /// events, or a joint out of range (the values themselves are checked
+    /// by [`SimulationSettings::validate`]).
+    pub fn settings(&self) -> Result<SimulationSettings> {
+        let missing = |name: &'static str, with: &str| {
+            Err(WaiterError::InvalidArgument {
+                name,
+                value: "missing".into(),
+                reason: format!("is needed with {with}"),
+            })
+        };
+        let push = match (self.push_at, self.push) {
+            (Some(at), Some(angle)) => {
+                let joint = self.push_joint.unwrap_or(1);
+                if joint == 0 {
+                    return Err(WaiterError::InvalidArgument {
+                        name: "--push-joint",
+                        value: "0".into(),
+                        reason: "joints count from 1".into(),
+                    });
+                }
+                Some(Push {
+                    at,
+                    joint: joint - 1,
+                    angle,
+                })
+            }
+            (None, None) if self.push_joint.is_none() => None,
+            (Some(_), None) => return missing("--push", "--push-at"),
+            _ => return missing("--push-at", "--push or --push-joint"),
+        };
+        let event = match (self.stop_at, self.retarget_at, &self.to) {
+            (None, None, None) => None,
+            (Some(at), None, None) => Some(Event::Stop { at }),
+            (None, Some(at), Some(to)) => Some(Event::Retarget {
+                at,
+                to: point("--to", &to.0)?,
+            }),
+            (None, Some(_), None) => return missing("--to", "--retarget-at"),
+            (None, None, Some(_)) => return missing("--retarget-at", "--to"),
+            _ => {
+                return Err(WaiterError::InvalidArgument {
+                    name: "--stop-at",
+                    value: "with --retarget-at".into(),
+                    reason: "one event per run: a stop or a re-target".into(),
+                })
+            }
+        };
+        let defaults = SimulationSettings::default();
+        Ok(SimulationSettings {
+            lag: self.lag.unwrap_or(defaults.lag),
+            drop_every: self.drop_every.unwrap_or(defaults.drop_every),
+            push,
+            event,
+            settle: self.settle.unwrap_or(defaults.settle),
+            tracker: TrackerSettings::default(),
+        })
+    }
+}
+
+/// Run `waiter simulate`.
+///
+/// # Errors
+/// Every [`WaiterError`] of planning and simulation.
+pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
+    let settings = args.settings()?;
+    let (robot, plan) = planned(&args.plan)?;
+    if let Some(p) = settings.push.filter(|p| p.joint >= plan.dof()) {
+        return Err(WaiterError::InvalidArgument {
+            name: "--push-joint",
+            value: (p.joint + 1).to_string(),
+            reason: format!("the arm has joints 1 to {}", plan.dof()),
+        });
+    }
+    let open = simulate(&robot, &plan, &settings, false)?;
+    let closed = simulate(&robot, &plan, &settings, true)?;
+    let value = json!({
+        "plan": {"duration": plan.duration(), "ticks": plan.ticks()},
+        "arm": {
+            "lag": settings.lag,
+            "drop_every": settings.drop_every,
+            "push": settings.push.map(|p| json!({"at": p.at, "joint": p.joint + 1, "angle": p.angle})),
+        },
+        "open": open,
+        "closed": closed,
+    });
+    if args.plan.json {
+        outln!("{value}");
+        return Ok(());
+    }
+    let mm = |x: f64| format!("{:.3} mm", x * 1e3);
+    let opt_mm = |x: Option<f64>| x.map_or("-".to_string(), mm);
+    outln!(
+        "plan             {:.3} s, {} ticks",
+        plan.duration(),
+        plan.ticks()
+    );
+    outln!("                 open loop       closed loop");
+    for (name, o, c) in [
+        (
+            "largest error",
+            mm(open.max_path_error_m),
+            mm(closed.max_path_error_m),
+        ),
+        (
+            "final error",
+            mm(open.final_path_error_m),
+            mm(closed.final_path_error_m),
+        ),
+        (
+            "at the bump",
+            opt_mm(open.path_error_at_push_m),
+            opt_mm(closed.path_error_at_push_m),
+        ),
+        (
+            "0.2 s after on",
+            opt_mm(open.max_path_error_after_recovery_m),
+            opt_mm(closed.max_path_error_after_recovery_m),
+        ),
+        ("back in 1 mm", back(&open), back(&closed)),
+        (
+            "tipping usage",
+            format!("{:.3}", open.payload.max_tipping_usage),
+            format!("{:.3}", closed.payload.max_tipping_usage),
+        ),
+        (
+            "payload",
+            verdict(open.payload.stable).into(),
+            verdict(closed.payload.stable).into(),
+        ),
+        (
+            "joint acc/jerk",
+            format!(
+                "{:.2} / {:.2}",
+                open.joint_acceleration_usage, open.joint_jerk_usage
+            ),
+            format!(
+                "{:.2} / {:.2}",
+                closed.joint_acceleration_usage, closed.joint_jerk_usage
+            ),
+        ),
+    ] {
+        outln!("{name:16} {o:15} {c}");
+    }
+    if let Some(m) = closed.maneuver {
+        outln!(
+            "{}             at {:.3} s: {:.3} s, {:.4} m, ends {} off",
+            m.kind,
+            m.start_time,
+            m.duration,
+            m.distance,
+            mm(m.end_error_m)
+        );
+    }
+    Ok(())
+}
+
+/// When a bumped loop was back within 1 mm of its path.
+fn back(report: &waiter::simulate::LoopReport) -> String {
+    match (report.path_error_at_push_m, report.back_within_1mm_after_s) {
+        (None, _) => "-".into(),
+        (Some(_), None) => "never".into(),
+        (Some(_), Some(s)) => format!("{s:.3} s"),
+    }
+}
+
+fn verdict(stable: bool) -> &'static str {
+    if stable {
+        "stays put"
+    } else {
+        "tips or slides"
+    }
+}
+
+/// `waiter track` options: the move, as for `waiter plan`.
+#[derive(Args, Clone, Debug)]
+pub struct TrackArgs {
+    /// The move, as for `waiter plan`.
+    #[command(flatten)]
+    pub plan: PlanArgs,
+}
+
+/// One request line of `waiter track`, parsed.
+struct Request {
+    t: f64,
+    q: Vec<f64>,
+    stop: bool,
+    target: Option<[f64; 3]>,
+}
+
+fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String> {
+    let value: Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
+    let object: &Map<String, Value> = value.as_object().ok_or("not a JSON object")?;
+    for key in object.keys() {
+        if !["t", "q", "stop", "target"].contains(&key.as_str()) {
+            return Err(format!(
+                "unknown field {key:?} (expected t, q, stop, target)"
+            ));
+        }
+    }
+    let number = |v: &Value, what: &str| {
+        v.as_f64()
+            .ok_or_else(|| format!("{what} must be a number, got {v}"))
+    };
+    let t = number(object.get("t").ok_or("missing \"t\" (s)")?, "t")?;
+    let q = object
+        .get("q")
+        .and_then(Value::as_array)
+        .ok_or("missing \"q\" (an array of joint positions, rad)")?
+        .iter()
+        .map(|v| number(v, "q[i]"))
+        .collect::<std::result::Result<Vec<f64>, String>>()?;
+    if q.len() != dof {
+        return Err(format!("q has {} values, the robot {dof} joints", q.len()));
+    }
+    let stop = match object.get("stop") {
+        None => false,
+        Some(v) => v.as_bool().ok_or("stop must be true or false")?,
+    };
+    let target = match object.get("target") {
+        None => None,
+        Some(v) => {
+            let values = v
+                .as_array()
+                .ok_or("target must be [dx, dy] or [dx, dy, dz] (m)")?
+                .iter()
+                .map(|x| number(x, "target[i]"))
+                .collect::<std::result::Result<Vec<f64>, String>>()?;
+            Some(point("target", &values).map_err(|e| e.to_string())?)
+        }
+    };
+    if stop && target.is_some() {
+        return Err("a line asks for a stop or a target, not both".into());
+    }
+    Ok(Request { t, q, stop, target })
+}
+
+/// Run `waiter track`: plan, then answer each request line on standard
+/// input with one line of joint velocities, flushed at once.
+///
+/// # Errors
+/// Every [`WaiterError`] of planning; [`WaiterError::Io`] when standard
+/// input or output fails. A bad line is answered with an error line, and
+/// the stream goes on.
+pub fn run_track(args: &TrackArgs) -> Result<()> {
+    let (robot, plan) = planned(&args.plan)?;
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default())?;
+    let start = plan.path.points()[0];
+    eprintln!(
+        "waiter track: planned {:.3} s ({} ticks); reading {{\"t\": s, \"q\": [..]}} lines",
+        plan.duration(),
+        plan.ticks()
+    );
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let mut dq = vec![0.0; plan.dof()];
+    let io = |source: std::io::Error| WaiterError::Io {
+        path: "standard output".into(),
+        action: "write",
+        source,
+    };
+    for (number, line) in stdin.lock().lines().enumerate() {
+        let line = line.map_err(|source| WaiterError::Io {
+            path: "standard input".into(),
+            action: "read",
+            source,
+        })?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let answer = match parse_request(&line, plan.dof()) {
+            Err(reason) => json!({"error": reason, "line": number + 1}),
+            Ok(request) => answer(&mut tracker, &request, start, &mut dq)
+                .unwrap_or_else(|e| json!({"error": e.to_string(), "line": number + 1})),
+        };
+        writeln!(out, "{answer}").map_err(io)?;
+        out.flush().map_err(io)?;
+    }
+    Ok(())
+}
+
+fn answer(
+    tracker: &mut Tracker,
+    request: &Request,
+    start: nalgebra::Vector3<f64>,
+    dq: &mut [f64],
+) -> Result<Value> {
+    let maneuver = if request.stop {
+        Some(("stop", tracker.stop(request.t)?))
+    } else if let Some(to) = request.target {
+        let target = start + nalgebra::Vector3::from(to);
+        Some(("retarget", tracker.retarget(request.t, target.into())?))
+    } else {
+        None
+    };
+    let status = tracker.step(request.t, &request.q, dq)?;
+    let mut value = json!({"dq": dq, "done": status.done});
+    if let (Some((kind, m)), Some(map)) = (maneuver, value.as_object_mut()) {
+        map.insert(
+            kind.into(),
+            json!({"duration": m.duration, "distance": m.distance}),
+        );
+    }
+    Ok(value)
+}
