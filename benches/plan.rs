@@ -2,7 +2,8 @@
 //! targets: the default ~2 s move planned, streamed at 1 kHz and verified in
 //! <= 5 ms, i.e. >= 400x faster than real time; one stream tick <= 1 us;
 //! issue 14: a path with four via points, blended, in <= 15 ms; issue 16:
-//! one closed-loop Tracker tick <= 1.5 us).
+//! one closed-loop Tracker tick <= 1.5 us beside the open-loop tick and a
+//! `k`-crate Jacobian + pseudo-inverse, a safe stop planned in <= 10 us).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -29,24 +30,134 @@ fn bench_plan(c: &mut Criterion) {
             black_box(&command);
         })
     });
-    // issue 16: one closed-loop tick (FK + feedback + resolved rate) from
-    // measured joints, against a k-crate Jacobian + pseudo-inverse in the
-    // kinematics bench (target <= 1.5 us)
+    // issue 16: one closed-loop tick (FK + payload-safe feedback + resolved
+    // rate + joint-rate limiter) from measured joints, on the plan and off
+    // it (a bumped arm: joint 1 2 cm.rad off, the correction working)
     let mut tracker = waiter::track::Tracker::new(&robot, &planned, Default::default())
         .expect("tracker of the default plan");
     let mut tick = 0usize;
     let mut dq = [0.0; 7];
+    let mut on_path = || {
+        tick = (tick + 1) % planned.ticks();
+        let t = tick as f64 * planned.period;
+        black_box(
+            tracker
+                .step(t, black_box(planned.position(tick)), &mut dq)
+                .ok(),
+        );
+    };
     c.bench_function("plan/one closed-loop Tracker tick", |b| {
-        b.iter(|| {
-            tick = (tick + 1) % planned.ticks();
-            let t = tick as f64 * planned.period;
-            black_box(
-                tracker
-                    .step(t, black_box(planned.position(tick)), &mut dq)
-                    .ok(),
-            );
-        })
+        b.iter(&mut on_path)
     });
+    let bumped: Vec<Vec<f64>> = (0..planned.ticks())
+        .map(|k| {
+            let mut q = planned.position(k).to_vec();
+            q[0] += 0.02;
+            q
+        })
+        .collect();
+    let mut bumped_tracker = waiter::track::Tracker::new(&robot, &planned, Default::default())
+        .expect("tracker of the default plan");
+    let mut bumped_tick = 0usize;
+    let mut dq2 = [0.0; 7];
+    let mut off_path = || {
+        bumped_tick = (bumped_tick + 1) % planned.ticks();
+        let t = bumped_tick as f64 * planned.period;
+        black_box(
+            bumped_tracker
+                .step(t, black_box(&bumped[bumped_tick]), &mut dq2)
+                .ok(),
+        );
+    };
+    c.bench_function("plan/one closed-loop Tracker tick, correcting", |b| {
+        b.iter(&mut off_path)
+    });
+    // a safe stop and a re-target planned inside a tick (target <= 10 us)
+    let stopper = waiter::track::Tracker::new(&robot, &planned, Default::default())
+        .expect("tracker of the default plan");
+    let end = planned.path.points()[1];
+    // (each on a fresh copy of the tracker, made outside the timing)
+    let stop_at = |k: usize| (k * 37 % planned.ticks()) as f64 * planned.period;
+    let mut at = 0usize;
+    c.bench_function("plan/a safe stop planned", |b| {
+        b.iter_batched_ref(
+            || stopper.clone(),
+            |t| {
+                at += 1;
+                black_box(t.stop(stop_at(at)).ok())
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    c.bench_function("plan/a re-target planned", |b| {
+        b.iter_batched_ref(
+            || stopper.clone(),
+            |t| {
+                at += 1;
+                black_box(t.retarget(stop_at(at), [end.x, end.y + 0.1, end.z]).ok())
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    // the peer in the same run: k's Jacobian + SVD pseudo-inverse of one twist
+    let k_chain = k::Chain::<f64>::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/robots/panda/panda.urdf"
+    ))
+    .expect("k loads the URDF");
+    let k_arm = k::SerialChain::from_end(k_chain.find("panda_tray_joint").expect("tray joint"));
+    let k_twist = k::nalgebra::DVector::from_column_slice(&[0.0, 0.3, 0.0, 0.0, 0.0, 0.0]);
+    let mut k_tick = 0usize;
+    let mut k_step = || {
+        k_tick = (k_tick + 1) % planned.ticks();
+        k_arm.set_joint_positions_unchecked(black_box(planned.position(k_tick)));
+        k_arm.update_transforms();
+        let jac = k::jacobian(&k_arm);
+        let pinv = jac.pseudo_inverse(1e-12).expect("pseudo-inverse");
+        black_box(pinv * &k_twist);
+    };
+    let mut open_tick = || {
+        if !stream.next_into(&mut command) {
+            stream = planned.stream();
+        }
+        black_box(&command);
+    };
+    let per_call = |rounds: usize, f: &mut dyn FnMut()| {
+        let start = Instant::now();
+        for _ in 0..rounds {
+            f();
+        }
+        start.elapsed().as_secs_f64() / rounds as f64
+    };
+    let closed = per_call(100_000, &mut on_path);
+    let correcting = per_call(100_000, &mut off_path);
+    let open = per_call(1_000_000, &mut open_tick);
+    let peer = per_call(100_000, &mut k_step);
+    let maneuver = |retarget: bool| {
+        let mut copies: Vec<_> = (0..2_000).map(|_| stopper.clone()).collect();
+        let start = Instant::now();
+        for (k, t) in copies.iter_mut().enumerate() {
+            if retarget {
+                black_box(t.retarget(stop_at(k), [end.x, end.y + 0.1, end.z]).ok());
+            } else {
+                black_box(t.stop(stop_at(k)).ok());
+            }
+        }
+        start.elapsed().as_secs_f64() / copies.len() as f64
+    };
+    let (stop, retarget) = (maneuver(false), maneuver(true));
+    println!(
+        "closed-loop tick: {:.2} us on the path, {:.2} us correcting (target <= 1.5 us); open-loop tick {:.1} ns; \
+         k Jacobian + pseudo-inverse {:.2} us = {:.1}x the closed-loop tick; safe stop planned in {:.2} us, \
+         re-target in {:.2} us (target <= 10 us)",
+        closed * 1e6,
+        correcting * 1e6,
+        open * 1e9,
+        peer * 1e6,
+        peer / closed,
+        stop * 1e6,
+        retarget * 1e6
+    );
     // four via points around the ready pose, with height changes, blended
     let mut path = request.clone();
     path.points = vec![

@@ -75,6 +75,8 @@ pub struct ResolvedRate {
     settings: ResolvedRateSettings,
     jacobian: Matrix6xX<f64>,
     normal: DampedNormal,
+    /// The damping `lambda^2` of the last linearisation.
+    damping: f64,
 }
 
 impl ResolvedRate {
@@ -88,6 +90,7 @@ impl ResolvedRate {
             settings,
             jacobian: Matrix6xX::zeros(chain.dof()),
             normal: DampedNormal::new(),
+            damping: 0.0,
         })
     }
 
@@ -104,6 +107,7 @@ impl ResolvedRate {
     /// Joint velocities `dq` (written into the caller's buffer) that move the
     /// tip with `twist` (linear m/s then angular rad/s, base frame) from
     /// `q`, pulling towards `rest` in the null space. Does not allocate.
+    /// The same as [`Self::linearize`] at `q` and then [`Self::solve`].
     ///
     /// # Errors
     /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
@@ -116,6 +120,20 @@ impl ResolvedRate {
         rest: &[f64],
         dq: &mut [f64],
     ) -> Result<RateReport> {
+        let report = self.linearize(chain, q)?;
+        self.solve(q, twist, rest, dq)?;
+        Ok(report)
+    }
+
+    /// Linearise at `q`: the Jacobian, the damped normal matrix and its
+    /// damping, and the tip frame (returned), for [`Self::solve`] at the same
+    /// `q`. A controller whose twist depends on the tip's pose (feedback)
+    /// computes the kinematics once this way. Does not allocate.
+    ///
+    /// # Errors
+    /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
+    /// for a `q` of the wrong length or not finite.
+    pub fn linearize(&mut self, chain: &Chain, q: &[f64]) -> Result<RateReport> {
         let n = chain.dof();
         if self.jacobian.ncols() != n {
             return Err(KinematicsError::Dimension {
@@ -124,6 +142,39 @@ impl ResolvedRate {
                 found: n,
             });
         }
+        check_slice("q", q, n)?;
+        let tip = chain.jacobian_unchecked(q, &mut self.jacobian);
+        self.normal.set_gram(&self.jacobian);
+        let manipulability = self.normal.manipulability();
+        let w0 = self.settings.manipulability_threshold;
+        self.damping = if manipulability < w0 {
+            let lambda = self.settings.max_damping * (1.0 - manipulability / w0);
+            lambda * lambda
+        } else {
+            0.0
+        };
+        Ok(RateReport {
+            manipulability,
+            damping: self.damping,
+            tip,
+        })
+    }
+
+    /// The joint velocities for `twist` at the configuration `q` of the last
+    /// [`Self::linearize`] (pass the same `q`: it sets the null-space pull
+    /// towards `rest`). Does not allocate.
+    ///
+    /// # Errors
+    /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
+    /// for bad slices or a non-finite twist.
+    pub fn solve(
+        &self,
+        q: &[f64],
+        twist: &Vector6<f64>,
+        rest: &[f64],
+        dq: &mut [f64],
+    ) -> Result<()> {
+        let n = self.jacobian.ncols();
         check_slice("q", q, n)?;
         check_slice("rest", rest, n)?;
         check_slice("twist", twist.as_slice(), 6)?;
@@ -134,7 +185,6 @@ impl ResolvedRate {
                 found: dq.len(),
             });
         }
-        let tip = chain.jacobian_unchecked(q, &mut self.jacobian);
         let j = &self.jacobian;
         let gain = self.settings.posture_gain;
         for i in 0..dq.len() {
@@ -145,24 +195,11 @@ impl ResolvedRate {
         for (i, column) in j.column_iter().enumerate() {
             rhs -= column * dq[i];
         }
-        self.normal.set_gram(j);
-        let manipulability = self.normal.manipulability();
-        let w0 = self.settings.manipulability_threshold;
-        let damping = if manipulability < w0 {
-            let lambda = self.settings.max_damping * (1.0 - manipulability / w0);
-            lambda * lambda
-        } else {
-            0.0
-        };
-        let y = self.normal.solve(damping, &rhs);
+        let y = self.normal.solve(self.damping, &rhs);
         for (i, column) in j.column_iter().enumerate() {
             dq[i] += column.dot(&y);
         }
-        Ok(RateReport {
-            manipulability,
-            damping,
-            tip,
-        })
+        Ok(())
     }
 }
 

@@ -9,10 +9,15 @@
 //! whole before the robot moves. Then, inside the 1 kHz callback (which
 //! does not allocate):
 //!
-//! - the command is chosen by the time elapsed since the motion started
-//!   ([`CommandClock`], the sum of the durations libfranka reports), so a
-//!   dropped cycle skips a command instead of shifting the rest of the
-//!   stream later than it was verified;
+//! - a closed-loop [`Tracker`] computes each command from the measured
+//!   joints (`robot_state.q`) and the time elapsed since the motion
+//!   started ([`CommandClock`], the sum of the durations libfranka
+//!   reports): the planned tray twist at that time plus a payload-safe
+//!   correction of the tray's pose error, so lag, a dropped cycle or a bump
+//!   is corrected instead of carried to the end;
+//! - Ctrl-C asks for a **safe stop**: the tracker replaces the rest of the
+//!   plan by the time-optimal jerk-limited stop within the payload's
+//!   braking limit, follows it to rest, and the motion ends there;
 //! - libfranka's rate limiter is **off** and its low-pass filter **off**
 //!   (cutoff at `MAX_CUTOFF_FREQUENCY`, 1 kHz): libfranka-rs turns both on
 //!   when given `None` (a 100 Hz filter), and then the robot would execute
@@ -26,10 +31,21 @@
 //! whatever the arm was configured with.
 use std::time::Duration;
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use franka::{ControllerMode, JointVelocities, MotionFinished, RobotState, MAX_CUTOFF_FREQUENCY};
 use waiter::plan::{plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
 use waiter::stream::CommandClock;
+use waiter::track::{Tracker, TrackerSettings};
+
+/// Set by Ctrl-C (SIGINT): stop safely.
+static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_interrupt(_signal: libc::c_int) {
+    // async-signal-safe: one atomic store
+    STOP_REQUESTED.store(true, Ordering::SeqCst);
+}
 
 /// Joint torque thresholds of the collision reflex (Nm), for the
 /// acceleration and the nominal phase alike: about a quarter of joints
@@ -72,15 +88,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         plan.verification.balance.max_tipping_usage
     );
 
-    let stream = plan.stream();
+    // SAFETY: the handler only stores to an atomic, which is
+    // async-signal-safe; it is installed before the control thread starts.
+    unsafe {
+        libc::signal(
+            libc::SIGINT,
+            on_interrupt as extern "C" fn(libc::c_int) as libc::sighandler_t,
+        );
+    }
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default())?;
     let mut clock = CommandClock::new(Duration::from_secs_f64(plan.period));
     let mut command = [0.0; 7];
+    let mut stopping = false;
     arm.control_joint_velocities(
-        |_state: &RobotState, since_last: &Duration| {
-            let (next, last) = stream.command_at(clock.advance(*since_last));
-            command.copy_from_slice(next.velocities);
+        |state: &RobotState, since_last: &Duration| {
+            let t = clock.advance(*since_last) as f64 * plan.period;
+            if STOP_REQUESTED.load(Ordering::SeqCst) && !stopping {
+                stopping = tracker.stop(t).is_ok();
+            }
+            let done = match tracker.step(t, &state.q, &mut command) {
+                Ok(status) => status.done,
+                Err(_) => {
+                    // non-finite measurements: command rest, and let
+                    // libfranka's own limits and reflexes take over
+                    command = [0.0; 7];
+                    true
+                }
+            };
             let velocities = JointVelocities::new(command);
-            if last {
+            if done {
                 velocities.motion_finished()
             } else {
                 velocities
@@ -90,5 +126,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         false,
         MAX_CUTOFF_FREQUENCY,
     )?;
+    if stopping {
+        println!("stopped safely on Ctrl-C");
+    }
     Ok(())
 }

@@ -189,7 +189,7 @@ pub const RATE_LIMIT_SHARE: f64 = 0.95;
 const PROBE: f64 = 1e3;
 
 /// Follows a [`Plan`]'s tray path from measured joint positions.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Tracker<'a> {
     chain: &'a Chain,
     plan: &'a Plan,
@@ -317,7 +317,9 @@ impl<'a> Tracker<'a> {
     /// the wrong length; kinematics errors for non-finite joints.
     pub fn step(&mut self, t: f64, q: &[f64], dq: &mut [f64]) -> Result<TrackStatus> {
         check_time(t)?;
-        let tip = self.chain.tip_frame(q)?;
+        // the kinematics once: the tip for the feedback, the Jacobian for
+        // the resolved rate
+        let tip = self.rate.linearize(self.chain, q)?.tip;
         let reference = self.reference_at(t);
         let dt = self.plan.period;
         let error = reference.position - tip.translation;
@@ -403,7 +405,7 @@ impl<'a> Tracker<'a> {
             self.spin.y,
             self.spin.z,
         );
-        self.rate.step(self.chain, q, &twist, &self.rest, dq)?;
+        self.rate.solve(q, &twist, &self.rest, dq)?;
         self.limit_rate(dq);
         Ok(TrackStatus {
             position_error: distance,
