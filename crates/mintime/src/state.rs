@@ -296,6 +296,20 @@ fn velocity_change(v0: f64, a0: f64, v1: f64, limits: &StateLimits) -> ([(f64, f
 /// is (Ruckig's velocity interface with a zero target). Allocation-free and
 /// closed-form.
 ///
+/// ```
+/// use waiter_mintime::{stop, to_rest, LineState, StateLimits};
+/// // cruising at 0.3 m/s, braking limit 0.39 m/s^2, J = 9 m/s^3
+/// let limits = StateLimits::new(0.3, 0.6, 0.39, 9.0);
+/// let moving = LineState { position: 0.0, velocity: 0.3, acceleration: 0.0 };
+/// let s = stop(moving, &limits)?;
+/// // ramp to -0.39 (0.0433 s), hold, ramp back: 0.3 / 0.39 + 0.39 / 9
+/// assert!((s.duration() - (0.3 / 0.39 + 0.39 / 9.0)).abs() < 1e-12);
+/// // or come to rest 5 cm further than the stop would
+/// let farther = to_rest(moving, s.end().position + 0.05, &limits)?;
+/// assert!((farther.end().position - s.end().position - 0.05).abs() < 1e-12);
+/// # Ok::<(), waiter_mintime::MintimeError>(())
+/// ```
+///
 /// # Errors
 /// [`MintimeError::InvalidState`] for bad limits or a start outside them.
 pub fn stop(start: LineState, limits: &StateLimits) -> Result<StateTrajectory, MintimeError> {

@@ -285,3 +285,72 @@ fn optimize_distinct_intervals_objective() {
         },
     );
 }
+
+/// `stop` and `to_rest` from random moving states: the limits respected at
+/// every sample, velocity and acceleration continuous (steps within what
+/// the jerk and the acceleration allow over a sample), at rest at the end,
+/// `to_rest` on its target.
+#[test]
+fn moving_state_solvers_respect_limits_end_at_rest_and_stay_continuous() {
+    use waiter_mintime::{stop, to_rest, LineState, StateLimits};
+    let strategy = (
+        log_uniform(0.05, 5.0),
+        log_uniform(0.05, 5.0),
+        log_uniform(0.05, 20.0),
+        log_uniform(0.05, 20.0),
+        log_uniform(0.5, 500.0),
+        (0.0..1.0f64, 0.0..1.0f64, -5.0..5.0f64),
+    );
+    let checked = std::cell::Cell::new(0usize);
+    runner(7, 400)
+        .run(&strategy, |(vmax, vmin, amax, amin, j, (fv, fa, d))| {
+            let l = StateLimits {
+                max_velocity: vmax,
+                min_velocity: -vmin,
+                max_acceleration: amax,
+                min_acceleration: -amin,
+                jerk: j,
+            };
+            let start = LineState {
+                position: 0.0,
+                velocity: -vmin + fv * (vmax + vmin),
+                acceleration: -amin + fa * (amax + amin),
+            };
+            if start.validate(&l).is_err() {
+                return Ok(());
+            }
+            checked.set(checked.get() + 1);
+            for (profile, target) in [
+                (stop(start, &l).unwrap(), None),
+                (to_rest(start, d, &l).unwrap(), Some(d)),
+            ] {
+                let end = profile.end();
+                prop_assert!(end.velocity.abs() <= 1e-9 * vmax.max(vmin));
+                prop_assert!(end.acceleration.abs() <= 1e-9 * j);
+                if let Some(d) = target {
+                    prop_assert!(
+                        (end.position - d).abs() <= 1e-9 * (1.0 + d.abs() + 100.0 * vmax.max(vmin))
+                    );
+                }
+                let n = 2_000;
+                let dt = profile.duration() / n as f64;
+                let mut previous = profile.state_at(0.0);
+                for k in 1..=n {
+                    let s = profile.state_at(k as f64 * dt);
+                    prop_assert!(s[1] <= vmax * (1.0 + 1e-9) && s[1] >= -vmin * (1.0 + 1e-9));
+                    prop_assert!(
+                        s[2] <= amax * (1.0 + 1e-9) + 1e-12 && s[2] >= -amin * (1.0 + 1e-9) - 1e-12
+                    );
+                    prop_assert!((s[2] - previous[2]).abs() <= j * dt * (1.0 + 1e-9) + 1e-12);
+                    prop_assert!(
+                        (s[1] - previous[1]).abs() <= amax.max(amin) * dt * (1.0 + 1e-9) + 1e-12
+                    );
+                    previous = s;
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert!(checked.get() >= 100, "{} states checked", checked.get());
+    assert!(checked.get() >= 100, "{} states checked", checked.get());
+}

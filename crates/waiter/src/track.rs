@@ -14,17 +14,22 @@
 //! re-target profile). The correction `c` steers towards
 //! `c* = e/|e| min(K_p |e|, sqrt(2 b |e|))` for the tray position error
 //! `e`: proportional near the path, and far from it no faster than it can
-//! brake at `b`, half the deceleration the payload allows along `-e`. It
-//! moves towards `c*` by a step that keeps the payload balanced: the
-//! commanded tray acceleration `a_ref + dc/dt` stays inside the balance
-//! condition at [`TrackerSettings::payload_bound`] (the closed-form
+//! brake at `b`, half the deceleration the payload allows along `-e`. Its
+//! rate moves towards what reaches `c*` by at most
+//! [`TrackerSettings::max_correction_jerk`] per second, and is then drawn
+//! back from the reference's acceleration until the commanded tray
+//! acceleration `a_ref + dc/dt` is inside the balance condition at
+//! [`TrackerSettings::payload_bound`] (the closed-form
 //! [`BalanceCondition::level_step`](waiter_stability::BalanceCondition::level_step)),
 //! the part across the path first, the part along it with what is left.
 //! Because the admissible accelerations form a convex set, an arm that
 //! reaches its commands through a lag (a weighted average of past
 //! commands) moves the tray within it too. The orientation correction
-//! `w_c -> K_o e_R` changes by at most
-//! [`TrackerSettings::max_angular_acceleration`] per second.
+//! `w_c` follows the same law at
+//! [`TrackerSettings::max_angular_acceleration`]. Each joint's command is
+//! then held within [`RATE_LIMIT_SHARE`] of its velocity, acceleration and
+//! jerk limits as the robot differentiates commands (a bump is a step in
+//! the measurement; the commands must not step with it).
 //!
 //! [`Tracker::stop`] replaces the reference by the time-optimal jerk-limited
 //! stop along the current direction of motion (`waiter_mintime::stop`),
@@ -189,6 +194,28 @@ pub const RATE_LIMIT_SHARE: f64 = 0.95;
 const PROBE: f64 = 1e3;
 
 /// Follows a [`Plan`]'s tray path from measured joint positions.
+///
+/// ```
+/// use waiter::plan::{plan, PlanRequest, PlanSettings};
+/// use waiter::robot::Robot;
+/// use waiter::track::{Tracker, TrackerSettings};
+/// let robot = Robot::panda()?;
+/// let planned = plan(&robot, &PlanRequest::paper_default()?, &PlanSettings::default())?;
+/// let mut tracker = Tracker::new(&robot, &planned, TrackerSettings::default())?;
+/// let mut q = planned.position(0).to_vec();
+/// let mut dq = [0.0; 7];
+/// for tick in 0..1000 {
+///     let t = tick as f64 * planned.period;
+///     if tick == 800 {
+///         // stop from full speed, within the block's braking limit
+///         let stop = tracker.stop(t)?;
+///         assert!(stop.duration > 0.7 && stop.distance < 0.15);
+///     }
+///     tracker.step(t, &q, &mut dq)?; // q: measured; here an ideal arm
+///     q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * planned.period);
+/// }
+/// # Ok::<(), waiter::error::WaiterError>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Tracker<'a> {
     chain: &'a Chain,
