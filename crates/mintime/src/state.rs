@@ -76,20 +76,13 @@ impl StateLimits {
     /// # Errors
     /// [`MintimeError::InvalidState`] naming the limit.
     pub fn validate(&self) -> Result<(), MintimeError> {
-        let bad = |quantity: &'static str, value: f64, requirement: &'static str| {
-            Err(MintimeError::InvalidState {
-                quantity,
-                value,
-                requirement,
-            })
-        };
         for (quantity, value) in [
             ("max_velocity", self.max_velocity),
             ("max_acceleration", self.max_acceleration),
             ("jerk", self.jerk),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return bad(quantity, value, "finite and > 0");
+                return invalid(quantity, value, "finite and > 0");
             }
         }
         for (quantity, value) in [
@@ -97,11 +90,24 @@ impl StateLimits {
             ("min_acceleration", self.min_acceleration),
         ] {
             if !(value.is_finite() && value < 0.0) {
-                return bad(quantity, value, "finite and < 0");
+                return invalid(quantity, value, "finite and < 0");
             }
         }
         Ok(())
     }
+}
+
+/// The error for a state quantity or limit out of range.
+fn invalid<T>(
+    quantity: &'static str,
+    value: f64,
+    requirement: &'static str,
+) -> Result<T, MintimeError> {
+    Err(MintimeError::InvalidState {
+        quantity,
+        value,
+        requirement,
+    })
 }
 
 /// A state on a line: position (m), velocity (m/s), acceleration (m/s^2).
@@ -122,26 +128,19 @@ impl LineState {
     /// # Errors
     /// [`MintimeError::InvalidState`] naming the quantity.
     pub fn validate(&self, limits: &StateLimits) -> Result<(), MintimeError> {
-        let bad = |quantity: &'static str, value: f64, requirement: &'static str| {
-            Err(MintimeError::InvalidState {
-                quantity,
-                value,
-                requirement,
-            })
-        };
         for (quantity, value) in [
             ("position", self.position),
             ("velocity", self.velocity),
             ("acceleration", self.acceleration),
         ] {
             if !value.is_finite() {
-                return bad(quantity, value, "finite");
+                return invalid(quantity, value, "finite");
             }
         }
         let slack = STATE_TOLERANCE * limits.max_acceleration.max(-limits.min_acceleration);
         let a = self.acceleration;
         if a > limits.max_acceleration + slack || a < limits.min_acceleration - slack {
-            return bad(
+            return invalid(
                 "acceleration",
                 a,
                 "within [min_acceleration, max_acceleration]",
@@ -150,7 +149,7 @@ impl LineState {
         let settles = self.velocity + a * a.abs() / (2.0 * limits.jerk);
         let slack = STATE_TOLERANCE * limits.max_velocity.max(-limits.min_velocity);
         if settles > limits.max_velocity + slack || settles < limits.min_velocity - slack {
-            return bad(
+            return invalid(
                 "velocity",
                 self.velocity,
                 "such that v + a|a|/(2J) is within the velocity limits",

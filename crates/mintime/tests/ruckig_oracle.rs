@@ -11,11 +11,16 @@ use waiter_mintime::{
 const AGREEMENT: f64 = 1e-9;
 
 fn ruckig_duration(s: f64, v: f64, a1: f64, a2: f64, j: f64) -> f64 {
+    duration_of(&waiter_testkit::ruckig_input([s, v, a1, a2, j]))
+}
+
+/// Ruckig's time-optimal duration for `input`.
+fn duration_of(input: &InputParameter<1>) -> f64 {
     let mut otg = Ruckig::<1, ThrowErrorHandler>::new(None, 0.001);
-    let input = waiter_testkit::ruckig_input([s, v, a1, a2, j]);
     let mut trajectory = Trajectory::new(None);
-    otg.calculate(&input, &mut trajectory)
-        .expect("ruckig solves every valid rest-to-rest problem");
+    otg.calculate(input, &mut trajectory).expect(
+        "ruckig solves every problem given (rest-to-rest, or a state that can stop accelerating)",
+    );
     trajectory.get_duration()
 }
 
@@ -107,7 +112,6 @@ fn minimum_time_equals_ruckig_on_10_000_random_problems() {
 
 /// Ruckig's time-optimal duration from a moving state to rest at `target`.
 fn ruckig_state_to_rest(start: LineState, target: f64, l: &StateLimits) -> f64 {
-    let mut otg = Ruckig::<1, ThrowErrorHandler>::new(None, 0.001);
     let mut input = InputParameter::new(None);
     input.current_position[0] = start.position;
     input.current_velocity[0] = start.velocity;
@@ -118,10 +122,7 @@ fn ruckig_state_to_rest(start: LineState, target: f64, l: &StateLimits) -> f64 {
     input.max_acceleration[0] = l.max_acceleration;
     input.min_acceleration = Some(DataArrayOrVec::Stack([l.min_acceleration]));
     input.max_jerk[0] = l.jerk;
-    let mut trajectory = Trajectory::new(None);
-    otg.calculate(&input, &mut trajectory)
-        .expect("ruckig solves every state that can stop accelerating in the limits");
-    trajectory.get_duration()
+    duration_of(&input)
 }
 
 #[test]
