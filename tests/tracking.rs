@@ -50,10 +50,10 @@ fn the_closed_loop_recovers_from_lag_drops_and_a_bump_with_the_payload_stable() 
     assert!(after < 1e-3, "{after}");
     // the payload stays put under the corrected motion
     assert!(closed.payload.stable, "{:?}", closed.payload);
-    // (the commands are held to the tracker's 0.9; the lag, the drops and
+    // (the commands are held to the tracker's 0.8; the lag, the drops and
     // the joint-rate limiter add a little)
     assert!(
-        closed.payload.max_tipping_usage < 0.95,
+        closed.payload.max_tipping_usage < 0.85,
         "{:?}",
         closed.payload
     );
@@ -149,7 +149,7 @@ fn a_stop_at_100_random_ticks_ends_at_rest_within_the_braking_limit() {
         let m = run.maneuver.unwrap();
         assert!(run.done && m.end_error_m < 1e-3, "at {at}: {run:?}");
         assert!(
-            run.payload.stable && run.payload.max_tipping_usage < 0.95,
+            run.payload.stable && run.payload.max_tipping_usage < 0.85,
             "at {at}: {run:?}"
         );
         assert!(run.joint_acceleration_usage < 1.0 && run.joint_jerk_usage < 1.0);
