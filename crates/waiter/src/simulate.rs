@@ -256,14 +256,14 @@ pub fn simulate(
             }
         }
         if Some(k) == event_tick {
-            maneuver = Some(match settings.event {
-                Some(Event::Stop { .. }) => ("stop", tracker.stop(t)?),
+            match settings.event {
+                Some(Event::Stop { .. }) => maneuver = Some(("stop", tracker.stop(t)?)),
                 Some(Event::Retarget { to, .. }) => {
                     let target = start.translation + Vector3::from(to);
-                    ("retarget", tracker.retarget(t, target.into())?)
+                    maneuver = Some(("retarget", tracker.retarget(t, target.into())?));
                 }
-                None => unreachable!("an event tick comes from an event"),
-            });
+                None => {}
+            }
         }
         let tip = chain.tip_frame(&q)?;
         tray.push(tip.translation);
