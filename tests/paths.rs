@@ -111,6 +111,8 @@ impl Setup {
             method: Method::MinimumTime,
             effort_weight: None,
             scale: 1.0,
+            tilt: None,
+            higher: &[],
         }
     }
 }

@@ -141,9 +141,27 @@ pub struct PlanArgs {
     /// Safety margin on the payload's static limits, (0, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub margin: Option<f64>,
-    /// Profile order [default: 3].
+    /// Profile order [default: 3; 5 with --tilt].
     #[arg(long)]
     pub order: Option<usize>,
+    /// Tilt the tray so that the payload's effective gravity stays along
+    /// its normal; the planner then chooses the jerk, snap and crackle
+    /// the arm can execute (minimum time against the joint limits).
+    #[arg(long)]
+    pub tilt: bool,
+    /// The largest tray tilt from level with --tilt (rad) [default: 0.35].
+    #[arg(long, allow_negative_numbers = true, requires = "tilt")]
+    pub max_tilt: Option<f64>,
+    /// Snap cap with --tilt (m/s^4) [default: the planner's choice].
+    #[arg(long, allow_negative_numbers = true, requires = "tilt")]
+    pub snap: Option<f64>,
+    /// Crackle cap with --tilt (m/s^5) [default: the planner's choice].
+    #[arg(long, allow_negative_numbers = true, requires = "tilt")]
+    pub crackle: Option<f64>,
+    /// The share of the load's angle the tray tilts by with --tilt, (0, 1]
+    /// (1: full compensation) [default: the planner's choice].
+    #[arg(long, allow_negative_numbers = true, requires = "tilt")]
+    pub compensation: Option<f64>,
     /// minimum-time, divide-and-concur or optimize [default: minimum-time].
     #[arg(long)]
     pub method: Option<String>,
@@ -232,9 +250,19 @@ impl PlanArgs {
             accel: self.accel.or(task.accel),
             decel: self.decel.or(task.decel),
             margin: self.margin.or(task.margin),
-            order: self.order.or(task.order).unwrap_or(3),
+            order: self.order.or(task.order).unwrap_or(if self.tilt {
+                waiter::tilt::MIN_TILT_ORDER
+            } else {
+                3
+            }),
             method: parse_method(&method)?,
             effort_weight: self.effort_weight.or(task.effort_weight),
+            tilt: self.tilt.then(|| waiter::tilt::Tilt {
+                max_tilt: self.max_tilt.unwrap_or(waiter::tilt::DEFAULT_MAX_TILT),
+                snap: self.snap,
+                crackle: self.crackle,
+                compensation: self.compensation,
+            }),
         })
     }
 }

@@ -188,13 +188,16 @@ fn rows<'py>(py: Python<'py>, values: &[f64], cols: usize) -> PyResult<Bound<'py
 /// `(dx, dy, dz)` from the start tray position in the base frame (m);
 /// `blend` the largest distance the tray may pass from a via point (m);
 /// `payload` `None` (the plywood block), a payload file's path or a payload
-/// dict; `start` the start configuration (rad; `None` = the ready pose).
+/// dict; `start` the start configuration (rad; `None` = the ready pose);
+/// `tilt` tilts the tray to cancel the inertial load (as `waiter plan
+/// --tilt`), up to `max_tilt` (rad), with `order` 5 unless given.
 #[pyfunction]
 #[pyo3(signature = (
     r#move = None, via = None, blend = DEFAULT_BLEND, payload = None, velocity = DEFAULT_VELOCITY,
-    jerk = DEFAULT_JERK, accel = None, decel = None, margin = None, order = 3,
+    jerk = DEFAULT_JERK, accel = None, decel = None, margin = None, order = None,
     method = "minimum-time", effort_weight = None, payload_yaw = 0.0, start = None,
-    max_start_tilt = LEVEL_TOLERANCE, fit = false
+    max_start_tilt = LEVEL_TOLERANCE, fit = false, tilt = false,
+    max_tilt = waiter::tilt::DEFAULT_MAX_TILT
 ))]
 #[allow(clippy::too_many_arguments)]
 fn plan(
@@ -208,13 +211,15 @@ fn plan(
     accel: Option<f64>,
     decel: Option<f64>,
     margin: Option<f64>,
-    order: usize,
+    order: Option<usize>,
     method: &str,
     effort_weight: Option<f64>,
     payload_yaw: f64,
     start: Option<Vec<f64>>,
     max_start_tilt: f64,
     fit: bool,
+    tilt: bool,
+    max_tilt: f64,
 ) -> PyResult<Plan> {
     let mut points = Vec::new();
     for v in via.unwrap_or_default() {
@@ -236,9 +241,17 @@ fn plan(
         accel,
         decel,
         margin,
-        order,
+        order: order.unwrap_or(if tilt {
+            waiter::tilt::MIN_TILT_ORDER
+        } else {
+            3
+        }),
         method: parse_method(method).map_err(to_py)?,
         effort_weight,
+        tilt: tilt.then_some(waiter::tilt::Tilt {
+            max_tilt,
+            ..waiter::tilt::Tilt::default()
+        }),
     };
     let robot = panda()?;
     let settings = PlanSettings::default();

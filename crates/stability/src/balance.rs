@@ -58,6 +58,51 @@ pub struct SupportLine {
 pub struct SupportRegion {
     lines: Vec<SupportLine>,
     gravity: f64,
+    /// The gauge's polar points `u_i = g n_i / c_i` of the lines with a
+    /// positive critical value: their convex hull, counter-clockwise,
+    /// vertex `j` starting edge `j`, rotated so that the edges' outward
+    /// normal angles (`normal_angles`) increase. The gauge is `max(0, max_i
+    /// u_i . sigma)`, the hull's support function: a binary search.
+    hull: Vec<[f64; 2]>,
+    normal_angles: Vec<f64>,
+    /// The normals of lines through the origin (critical 0).
+    through_origin: Vec<[f64; 2]>,
+}
+
+/// Hulls with fewer vertices than this are searched linearly by
+/// [`SupportRegion::gauge`].
+const LINEAR_GAUGE: usize = 16;
+
+/// The convex hull of `points`, counter-clockwise from the lowest-leftmost
+/// (Andrew's monotone chain; collinear points dropped).
+fn convex_hull(mut points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    points.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    points.dedup();
+    if points.len() < 3 {
+        return points;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(points.len() + 1);
+    for pass in 0..2 {
+        let start = hull.len();
+        let ordered: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for &p in ordered {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop(); // the last point starts the other chain
+    }
+    hull
 }
 
 /// How far the region reaches along a direction.
@@ -82,21 +127,57 @@ impl SupportRegion {
         let mut unit_lines = Vec::with_capacity(lines.len());
         for (i, line) in lines.into_iter().enumerate() {
             let norm = line.normal[0].hypot(line.normal[1]);
-            crate::error::check(
-                &format!("support line {i} normal"),
-                norm,
-                norm > 0.0,
-                "> 0 in length",
-            )?;
-            crate::error::non_negative(&format!("support line {i} critical"), line.critical)?;
+            // (the names are formatted only for an error: a cylinder has
+            // thousands of lines)
+            if !(norm > 0.0 && norm.is_finite()) {
+                crate::error::check(
+                    &format!("support line {i} normal"),
+                    norm,
+                    false,
+                    "> 0 in length",
+                )?;
+            }
+            if !(line.critical >= 0.0 && line.critical.is_finite()) {
+                crate::error::non_negative(&format!("support line {i} critical"), line.critical)?;
+            }
             unit_lines.push(SupportLine {
                 normal: [line.normal[0] / norm, line.normal[1] / norm],
                 ..line
             });
         }
+        let mut through_origin = Vec::new();
+        let mut polar = Vec::with_capacity(unit_lines.len());
+        for line in &unit_lines {
+            if line.critical > 0.0 {
+                let scale = gravity / line.critical;
+                polar.push([line.normal[0] * scale, line.normal[1] * scale]);
+            } else {
+                through_origin.push(line.normal);
+            }
+        }
+        let mut hull = convex_hull(polar);
+        let mut normal_angles: Vec<f64> = (0..hull.len())
+            .map(|j| {
+                let (a, b) = (hull[j], hull[(j + 1) % hull.len()]);
+                // outward normal of a counter-clockwise edge: (e_y, -e_x)
+                (-(b[0] - a[0])).atan2(b[1] - a[1])
+            })
+            .collect();
+        if let Some(first) = normal_angles
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(j, _)| j)
+        {
+            hull.rotate_left(first);
+            normal_angles.rotate_left(first);
+        }
         Ok(Self {
             lines: unit_lines,
             gravity,
+            hull,
+            normal_angles,
+            through_origin,
         })
     }
 
@@ -116,6 +197,34 @@ impl SupportRegion {
     /// infinite outside a line through the origin, NaN for a NaN load.
     /// Allocation-free.
     pub fn gauge(&self, sigma: [f64; 2]) -> f64 {
+        if !(sigma[0].is_finite() && sigma[1].is_finite()) {
+            return f64::NAN;
+        }
+        for n in &self.through_origin {
+            if n[0] * sigma[0] + n[1] * sigma[1] > 0.0 {
+                return f64::INFINITY;
+            }
+        }
+        let dot = |u: &[f64; 2]| u[0] * sigma[0] + u[1] * sigma[1];
+        let hull = &self.hull;
+        if hull.len() < LINEAR_GAUGE {
+            return hull.iter().map(dot).fold(0.0, f64::max);
+        }
+        // the vertex between the edges whose outward normals bracket
+        // sigma's direction maximises u . sigma; its neighbours are
+        // evaluated too, against rounding in the angles
+        let angle = sigma[1].atan2(sigma[0]);
+        let j = self.normal_angles.partition_point(|&a| a < angle) % hull.len();
+        let n = hull.len();
+        dot(&hull[(j + n - 1) % n])
+            .max(dot(&hull[j]))
+            .max(dot(&hull[(j + 1) % n]))
+            .max(0.0)
+    }
+
+    /// [`Self::gauge`] by a scan of every line (the definition), for tests
+    /// of the fast search.
+    pub fn gauge_by_scan(&self, sigma: [f64; 2]) -> f64 {
         if !(sigma[0].is_finite() && sigma[1].is_finite()) {
             return f64::NAN;
         }

@@ -4,7 +4,8 @@
 //! sliding, and the rotation terms against an independent point-mass sum.
 
 use waiter_stability::{
-    Imbalance, LimitSettings, LimitSource, Payload, TippingTrials, TrayMotion, PAPER_GRAVITY,
+    Imbalance, LimitSettings, LimitSource, Payload, SupportLine, SupportRegion, TippingTrials,
+    TrayMotion, PAPER_GRAVITY,
 };
 
 const G: f64 = PAPER_GRAVITY;
@@ -432,4 +433,71 @@ fn level_step_is_the_exact_edge_of_the_admissible_set() {
         0.0
     );
     assert_eq!(balance.level_step([0.0; 3], [1.0, 0.0, 0.0], 0.0), 0.0);
+}
+
+/// The gauge's binary search over the polar hull equals the scan of every
+/// line (its definition) for the shipped payloads (4,096 lines for a
+/// cylinder; the plywood's trial lines and box footprint), a region with a
+/// line through the origin, and loads in every direction and magnitude,
+/// to rounding (1e-12 relative: the two sums cancel differently).
+#[test]
+fn the_gauge_search_equals_the_scan_of_every_line() {
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
+    let settings = LimitSettings::default();
+    let mut regions: Vec<SupportRegion> =
+        ["plywood-block", "tall-glass", "flute", "box-with-weight"]
+            .iter()
+            .map(|name| {
+                let path = format!(
+                    "{}/../../robots/payloads/{name}.json",
+                    env!("CARGO_MANIFEST_DIR")
+                );
+                let payload = Payload::from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
+                payload.balance(&settings).unwrap().region().clone()
+            })
+            .collect();
+    regions.push(
+        SupportRegion::new(
+            vec![
+                SupportLine {
+                    normal: [1.0, 0.0],
+                    critical: 0.0,
+                    source: LimitSource::Trials,
+                },
+                SupportLine {
+                    normal: [-1.0, 0.5],
+                    critical: 2.0,
+                    source: LimitSource::Geometry,
+                },
+            ],
+            9.81,
+        )
+        .unwrap(),
+    );
+    let mut worst = 0.0f64;
+    for region in &regions {
+        for _ in 0..4_000 {
+            let angle = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+            let size = rng.log_uniform(1e-6, 10.0);
+            let sigma = [size * angle.cos(), size * angle.sin()];
+            let (fast, scan) = (region.gauge(sigma), region.gauge_by_scan(sigma));
+            if scan.is_infinite() {
+                assert_eq!(fast, scan, "{sigma:?}");
+            } else {
+                let error = (fast - scan).abs() / scan.max(1e-300);
+                worst = worst.max(error);
+                assert!(error <= 1e-12, "{sigma:?}: {fast} against {scan}");
+            }
+        }
+        // the axes and the exact directions of lines
+        for line in region.lines() {
+            let sigma = [0.01 * line.normal[0], 0.01 * line.normal[1]];
+            let (fast, scan) = (region.gauge(sigma), region.gauge_by_scan(sigma));
+            assert!(
+                fast == scan || (fast - scan).abs() <= 1e-14 * scan,
+                "{sigma:?}"
+            );
+        }
+    }
+    eprintln!("worst relative difference {worst:e}");
 }

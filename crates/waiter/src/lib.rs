@@ -51,5 +51,6 @@ pub mod stability;
 pub mod stream;
 pub mod summary;
 pub mod task;
+pub mod tilt;
 pub mod track;
 pub mod verify;

@@ -249,6 +249,17 @@ pub struct PathLimits<'a> {
     pub effort_weight: Option<f64>,
     /// Scale of every cap (`--fit`), `(0, 1]`.
     pub scale: f64,
+    /// `Some(angle)` (rad) when the tray tilts to cancel the inertial load
+    /// ([`crate::tilt`]): the acceleration is then bounded by the angle of
+    /// the load `a - g` from the vertical, `|a_h| <= tan(angle) (g + a_z)`,
+    /// instead of the payload's level-tray limits (the tilt takes the load
+    /// off the payload, up to what it leaves, which the angle accounts
+    /// for).
+    pub tilt: Option<f64>,
+    /// Explicit caps of the layers above the jerk (snap, crackle, ...),
+    /// in order; a layer beyond the slice gets the default growth
+    /// ([`profile_request`]). Not scaled by `scale`.
+    pub higher: &'a [f64],
 }
 
 impl PathLimits<'_> {
@@ -264,6 +275,14 @@ impl PathLimits<'_> {
                 r[1][0] * horizontal[0] + r[1][1] * horizontal[1],
             ]
         };
+        if let Some(angle) = self.tilt {
+            // compensated up to the load angle, in every direction
+            let cap = self.gravity * angle.tan();
+            return Ok((
+                self.overrides.0.map_or(cap, |a| a.min(cap)),
+                self.overrides.1.map_or(cap, |a| a.min(cap)),
+            ));
+        }
         let report = self.payload.limits(d, self.settings)?;
         Ok((
             self.overrides.0.unwrap_or(report.limits.speed_up),
@@ -314,12 +333,13 @@ impl PathLimits<'_> {
     /// The profile request of a segment of `length` with `caps` (already
     /// scaled).
     fn request(&self, length: f64, caps: TrayLimits) -> Request {
-        profile_request(
+        profile_request_with(
             self.order,
             length,
             self.velocity * self.scale,
             self.jerk * self.scale,
             caps,
+            self.higher,
         )
     }
 
@@ -331,7 +351,15 @@ impl PathLimits<'_> {
     /// admissible in every direction: the margin times the smallest
     /// critical value of the region's lines (the gauge is at most `|sigma|`
     /// over it) and of friction, `g mu`; a little below, for rounding.
-    fn inner_radius(&self) -> f64 {
+    pub fn inner_radius(&self) -> f64 {
+        if let Some(angle) = self.tilt {
+            let overrides = self
+                .overrides
+                .0
+                .unwrap_or(f64::INFINITY)
+                .min(self.overrides.1.unwrap_or(f64::INFINITY));
+            return (self.gravity * angle.tan()).min(overrides) * (1.0 - 1e-6);
+        }
         let tipping = self
             .balance
             .region()
@@ -357,6 +385,10 @@ impl PathLimits<'_> {
         let effective = (self.gravity + a.z) / self.gravity;
         if a.x.hypot(a.y) <= inner_radius * effective {
             return true;
+        }
+        if self.tilt.is_some() {
+            // the tilt cap is the whole condition
+            return false;
         }
         let r = &self.base_to_payload;
         let local = [
@@ -385,6 +417,28 @@ pub fn profile_request(
     jerk: f64,
     caps: TrayLimits,
 ) -> Request {
+    profile_request_with(order, distance, velocity, jerk, caps, &[])
+}
+
+/// [`profile_request`] with explicit caps of the layers above the jerk:
+/// `higher[0]` the snap, `higher[1]` the crackle, ...; the layers beyond
+/// `higher` keep the growth `J / A` per layer from the last one given.
+///
+/// ```
+/// use waiter_stability::TrayLimits;
+/// let caps = TrayLimits { speed_up: 3.0, braking: 3.0 };
+/// let r = waiter::path::profile_request_with(5, 0.4, 1.0, 9.0, caps, &[100.0, 2000.0]);
+/// assert_eq!(r.layers[2].speed_up, 100.0);
+/// assert_eq!(r.top, 2000.0);
+/// ```
+pub fn profile_request_with(
+    order: usize,
+    distance: f64,
+    velocity: f64,
+    jerk: f64,
+    caps: TrayLimits,
+    higher: &[f64],
+) -> Request {
     let (a1, a2) = (caps.speed_up, caps.braking);
     let mut layers = Vec::new();
     let top = if order == 2 {
@@ -396,12 +450,12 @@ pub fn profile_request(
         });
         let ratio = jerk / a1.min(a2);
         let mut cap = jerk;
-        for _ in 3..order {
+        for k in 3..order {
             layers.push(LayerCaps {
                 speed_up: cap,
                 braking: cap,
             });
-            cap *= ratio;
+            cap = higher.get(k - 3).copied().unwrap_or(cap * ratio);
         }
         cap
     };

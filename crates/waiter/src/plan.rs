@@ -9,12 +9,14 @@ use waiter_kinematics::{
 };
 use waiter_mintime::{Method, Solution};
 use waiter_stability::{
-    BalanceCondition, LimitReport, LimitSettings, Payload, RockingSettings, TrayLimits,
+    BalanceCondition, BalanceState, LimitReport, LimitSettings, Payload, RockingSettings,
+    TrayLimits,
 };
 
 use crate::error::{CheckFailure, Result, WaiterError};
 use crate::path::{plan_path, PathLimits, TrayPath, MAX_PATH_POINTS};
 use crate::robot::Robot;
+use crate::tilt::{Tilt, TiltReference, TiltReport, MIN_TILT_ORDER};
 use crate::verify::{verify, PayloadCheck, Reference, Verification, VerifySettings};
 
 /// The paper's experiment: velocity cap 0.3 m/s.
@@ -77,6 +79,10 @@ pub struct PlanRequest {
     pub method: Method,
     /// Eq. 24's time/effort weight (optimize only).
     pub effort_weight: Option<f64>,
+    /// `Some`: tilt the tray to cancel the inertial load
+    /// ([`crate::tilt`]); the order must then be at least
+    /// [`crate::tilt::MIN_TILT_ORDER`]. `None` (default): a level tray.
+    pub tilt: Option<Tilt>,
 }
 
 impl PlanRequest {
@@ -101,6 +107,7 @@ impl PlanRequest {
             order: 3,
             method: Method::MinimumTime,
             effort_weight: None,
+            tilt: None,
         })
     }
 
@@ -183,6 +190,27 @@ impl PlanRequest {
                 value: self.order.to_string(),
                 reason: format!("must be in 2..={}", waiter_scurve::MAX_ORDER),
             });
+        }
+        if let Some(tilt) = &self.tilt {
+            tilt.validate()?;
+            if self.order < MIN_TILT_ORDER {
+                return Err(WaiterError::InvalidArgument {
+                    name: "order",
+                    value: self.order.to_string(),
+                    reason: format!(
+                        "a tilting tray needs order >= {MIN_TILT_ORDER}: its angular jerk follows \
+                         the crackle, and a lower order steps the tray's angular velocity or \
+                         acceleration"
+                    ),
+                });
+            }
+            if self.method != Method::MinimumTime || self.effort_weight.is_some() {
+                return Err(WaiterError::InvalidArgument {
+                    name: "method",
+                    value: self.method.name().into(),
+                    reason: "a tilting plan is minimum time against the robot's limits".into(),
+                });
+            }
         }
         Ok(())
     }
@@ -286,6 +314,15 @@ pub struct Plan {
     pub velocity_cap: f64,
     /// The tray jerk cap the plan used (m/s^3).
     pub jerk_cap: f64,
+    /// What the tilting search found; `None` for a level tray.
+    pub tilt: Option<TiltReport>,
+    /// How the tray turns with the acceleration; `None` for a level tray.
+    pub tilt_reference: Option<TiltReference>,
+    /// The tray's orientation at the start (base frame).
+    pub start_rotation: Matrix3<f64>,
+    /// The payload frame's orientation in the tray frame (a rotation about
+    /// the tray normal).
+    pub in_tray: Matrix3<f64>,
 }
 
 impl Plan {
@@ -315,6 +352,52 @@ impl Plan {
         let n = self.dof();
         &self.velocities[tick * n..(tick + 1) * n]
     }
+
+    /// The payload's balance state at every tick as the robot executes the
+    /// stream: forward kinematics of the joint positions each command
+    /// starts from, then [`crate::verify::for_each_balance_state`] (the
+    /// rotation terms included). The load `sigma` of each state is what
+    /// the pictures trace inside the support region.
+    ///
+    /// # Errors
+    /// Kinematics errors for a robot other than the plan's; a
+    /// [`WaiterError::Verification`] "payload model" failure.
+    pub fn load_trace(&self, robot: &Robot) -> Result<Vec<BalanceState>> {
+        let chain = robot.working_chain();
+        let mut positions = Vec::with_capacity(self.ticks());
+        let mut rotations = Vec::with_capacity(self.ticks());
+        for k in 0..self.ticks() {
+            let tip = chain.tip_frame(self.position(k))?;
+            positions.push(tip.translation);
+            rotations.push(tip.rotation);
+        }
+        let mut states = Vec::with_capacity(positions.len());
+        crate::verify::for_each_balance_state(
+            &positions,
+            &rotations,
+            self.period,
+            &self.balance,
+            &self.in_tray,
+            self.balance.region().gravity(),
+            |_, state| {
+                states.push(*state);
+                Ok(())
+            },
+        )
+        .map_err(WaiterError::Verification)?;
+        Ok(states)
+    }
+
+    /// The planned tray pose at path time `t` (s): the tray origin (m,
+    /// base frame) and its orientation; level at the start orientation, or
+    /// turned about the payload's centre of mass on a tilting plan.
+    pub fn tray_pose(&self, t: f64) -> (Vector3<f64>, Matrix3<f64>) {
+        let state = self.path.state_at(t);
+        match &self.tilt_reference {
+            None => (state.position, self.start_rotation),
+            Some(tilt) => tilt.pose(&state),
+        }
+    }
 }
 
 /// Plan, generate and verify at the requested caps times `scale`.
@@ -330,6 +413,34 @@ pub fn plan_scaled(
 ) -> Result<Plan> {
     request.validate()?;
     settings.validate()?;
+    if request.tilt.is_some() {
+        return crate::tilt::plan_tilted(robot, request, settings, scale);
+    }
+    plan_with(robot, request, settings, scale, None)
+}
+
+/// The caps of a tilting plan's profile (the search's variables).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TiltCaps {
+    /// The share of the load's angle the tray tilts by, `(0, 1]`.
+    pub compensation: f64,
+    /// The largest angle of the load `a - g` from the vertical (rad).
+    pub load_angle: f64,
+    /// Jerk (m/s^3).
+    pub jerk: f64,
+    /// Snap, crackle (m/s^4, m/s^5).
+    pub higher: [f64; 2],
+}
+
+/// One plan: a level tray (`tilt` `None`), or a tilting one with the
+/// profile's caps; the request is valid.
+pub(crate) fn plan_with(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+    tilt_caps: Option<&TiltCaps>,
+) -> Result<Plan> {
     let chain = robot.working_chain();
     let start = match &request.start {
         Some(s) => s.clone(),
@@ -408,12 +519,14 @@ pub fn plan_scaled(
         first_direction: payload_direction,
         overrides: (request.accel, request.decel),
         settings: &limit_settings,
-        velocity: request.velocity,
-        jerk: request.jerk,
+        velocity: request.velocity * tilt_caps.map_or(1.0, |_| scale),
+        jerk: tilt_caps.map_or(request.jerk, |t| t.jerk),
         order: request.order,
         method: request.method,
         effort_weight: request.effort_weight,
-        scale,
+        scale: tilt_caps.map_or(scale, |_| 1.0),
+        tilt: tilt_caps.map(|t| t.load_angle),
+        higher: tilt_caps.map_or(&[], |t| &t.higher),
     };
     let path = plan_path(origin, &relative, request.blend, &path_limits)?;
     let solution = path.segments()[0].solution.clone();
@@ -445,12 +558,40 @@ pub fn plan_scaled(
     }
     let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
     let time_scale = duration / (steps as f64 * period);
+    // The payload's x axis in the tray frame: the first segment seen from
+    // the tray, turned by the payload's yaw.
+    let along_tray = start_frame.rotation.transpose() * first_horizontal;
+    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
+    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
+    let tilt_reference = match (tilt_caps, request.tilt) {
+        (Some(_), Some(asked)) => {
+            let mass = balance
+                .mass_distribution()
+                .ok_or_else(|| WaiterError::InvalidArgument {
+                    name: "payload",
+                    value: request.payload.name().into(),
+                    reason: "a tilting tray needs the payload's parts (its centre of mass and \
+                             inertia) for the rotation terms"
+                        .into(),
+                })?;
+            let c = mass.centre_of_mass;
+            Some(TiltReference {
+                start_rotation: start_frame.rotation,
+                centre_of_mass: in_tray * Vector3::new(c[0], c[1], c[2]),
+                gravity: limit_settings.gravity,
+                max_tilt: asked.max_tilt,
+                compensation: tilt_caps.map_or(1.0, |t| t.compensation),
+            })
+        }
+        _ => None,
+    };
     let reference = Reference {
         start: start_frame,
         path: &path,
         time_scale,
         period,
         steps,
+        tilt: tilt_reference,
     };
     let (positions, velocities) = generate(chain, &start, &reference, settings)?;
     // The rocking block: along the move for a straight one (its
@@ -496,11 +637,6 @@ pub fn plan_scaled(
             ))
         })
         .collect::<Result<Vec<_>>>()?;
-    // The payload's x axis in the tray frame: the first segment seen from
-    // the tray, turned by the payload's yaw.
-    let along_tray = start_frame.rotation.transpose() * first_horizontal;
-    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
-    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
     let rocking = RockingSettings {
         gravity: limit_settings.gravity,
         friction: request.payload.friction(),
@@ -514,6 +650,7 @@ pub fn plan_scaled(
         blocks: &blocks,
         rocking: &rocking,
     };
+    let tilt_reference = reference.tilt;
     let verification = verify(
         chain,
         &start,
@@ -555,7 +692,11 @@ pub fn plan_scaled(
         balance,
         margin: limit_settings.margin,
         velocity_cap: request.velocity * scale,
-        jerk_cap: request.jerk * scale,
+        jerk_cap: tilt_caps.map_or(request.jerk * scale, |t| t.jerk),
+        tilt: None,
+        tilt_reference,
+        start_rotation: start_frame.rotation,
+        in_tray,
     })
 }
 
@@ -590,6 +731,11 @@ pub fn plan_fit(
     settings: &PlanSettings,
     mut progress: impl FnMut(f64),
 ) -> Result<Plan> {
+    if request.tilt.is_some() {
+        // the tilting search already finds the fastest caps that verify
+        progress(1.0);
+        return plan_scaled(robot, request, settings, 1.0);
+    }
     let mut last = None;
     let mut smallest = 1.0;
     let mut failing = None;
@@ -652,19 +798,24 @@ fn generate(
     let mut rate = ResolvedRate::new(chain, settings.resolved_rate)?;
     let mut q = start.to_vec();
     let mut dq = vec![0.0; n];
-    let level: Matrix3<f64> = reference.start.rotation;
     for k in 0..ticks {
         positions[k * n..(k + 1) * n].copy_from_slice(&q);
         if k == 0 || k > reference.steps {
             dq.fill(0.0);
         } else {
             let tip: Frame = chain.tip_frame(&q)?;
-            let now = reference.position(k);
-            let next = reference.position(k + 1);
+            let (now, turned) = reference.pose(k);
+            let (next, turned_next) = reference.pose(k + 1);
             let feed_forward = (next - now) / reference.period;
             let linear = feed_forward + (now - tip.translation) * settings.position_gain;
-            let angular = waiter_kinematics::orientation_error(&level, &tip.rotation)
+            let mut angular = waiter_kinematics::orientation_error(&turned, &tip.rotation)
                 * settings.orientation_gain;
+            if reference.tilt.is_some() {
+                // the rotation from this tick's orientation to the next's,
+                // as the position's feed-forward (world frame)
+                angular += waiter_kinematics::rotation_log(&(turned_next * turned.transpose()))
+                    / reference.period;
+            }
             let twist = Vector6::new(
                 linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
             );

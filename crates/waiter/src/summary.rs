@@ -39,7 +39,7 @@ pub fn path_json(plan: &Plan) -> Value {
 /// The `waiter plan --json` summary.
 pub fn plan_json(plan: &Plan) -> Value {
     let v = &plan.verification;
-    json!({
+    let mut summary = json!({
         "duration": plan.duration(),
         "ticks": plan.ticks(),
         "limits": {"speed_up": plan.limits.speed_up, "braking": plan.limits.braking},
@@ -53,9 +53,19 @@ pub fn plan_json(plan: &Plan) -> Value {
             "balance": v.balance,
             "payload": v.payload,
             "max_tilt_rad": v.max_tilt_rad,
+            "max_tray_tilt_rad": v.max_tray_tilt_rad,
         },
         "fit_scale": plan.fit_scale,
         "path": path_json(plan),
         "stop_and_go_duration": plan.path.stop_and_go_duration(),
-    })
+    });
+    // a tilting plan: what its search found (the tilt, the caps it chose,
+    // the binding constraint) and the level tray's duration
+    if let (Some(tilt), Some(map)) = (&plan.tilt, summary.as_object_mut()) {
+        map.insert(
+            "tilt".into(),
+            serde_json::to_value(tilt).unwrap_or(Value::Null),
+        );
+    }
+    summary
 }

@@ -240,8 +240,8 @@ impl<'a> Tracker<'a> {
     /// A tracker of `plan` on `robot` (the robot it was planned for).
     ///
     /// # Errors
-    /// [`WaiterError::InvalidArgument`] for bad settings or a plan of
-    /// another robot; kinematics errors.
+    /// [`WaiterError::InvalidArgument`] for bad settings, a plan of
+    /// another robot or a tilting plan; kinematics errors.
     pub fn new(robot: &'a Robot, plan: &'a Plan, settings: TrackerSettings) -> Result<Self> {
         settings.validate()?;
         let chain = robot.working_chain();
@@ -250,6 +250,16 @@ impl<'a> Tracker<'a> {
                 name: "plan",
                 value: format!("{} joints", plan.dof()),
                 reason: format!("the robot has {} joints", chain.dof()),
+            });
+        }
+        if plan.tilt_reference.is_some() {
+            // the correction, stop and re-target judge a level tray
+            return Err(WaiterError::InvalidArgument {
+                name: "plan",
+                value: "a tilting plan".into(),
+                reason: "the tracker follows level-tray plans; stream a tilting plan as \
+                         planned (its commands are verified whole)"
+                    .into(),
             });
         }
         let rest = plan.position(0).to_vec();

@@ -7,11 +7,13 @@ use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use waiter_kinematics::{orientation_error, rotation_log, Chain, Frame};
 use waiter_stability::{
-    simulate, BalanceCondition, Block, Imbalance, RockingSettings, TrayMotion, Verdict,
+    simulate, BalanceCondition, BalanceState, Block, Imbalance, RockingSettings, TrayMotion,
+    Verdict,
 };
 
 use crate::error::CheckFailure;
 use crate::path::TrayPath;
+use crate::tilt::TiltReference;
 
 /// The tray's reference: the planned path from the start pose, the tray
 /// held at its start orientation, path time stretched to `steps` ticks.
@@ -27,6 +29,9 @@ pub struct Reference<'a> {
     pub period: f64,
     /// Ticks the path spans (from tick 1 to tick `steps + 1`).
     pub steps: usize,
+    /// `Some` when the tray tilts with the acceleration ([`crate::tilt`]):
+    /// the path is then the centre of mass's, and the tray turns about it.
+    pub tilt: Option<TiltReference>,
 }
 
 impl Reference<'_> {
@@ -43,7 +48,30 @@ impl Reference<'_> {
 
     /// Desired tray position at `tick` (m, base frame).
     pub fn position(&self, tick: usize) -> Vector3<f64> {
-        self.path.position(self.time(tick))
+        match &self.tilt {
+            None => self.path.position(self.time(tick)),
+            Some(tilt) => tilt.pose(&self.path.state_at(self.time(tick))).0,
+        }
+    }
+
+    /// Desired tray pose at `tick`: position (m, base frame) and
+    /// orientation.
+    pub fn pose(&self, tick: usize) -> (Vector3<f64>, Matrix3<f64>) {
+        match &self.tilt {
+            None => (self.path.position(self.time(tick)), self.start.rotation),
+            Some(tilt) => tilt.pose(&self.path.state_at(self.time(tick))),
+        }
+    }
+
+    /// Where the payload's reference point is for the replayed tray pose,
+    /// comparable with the path: the tray origin on a level tray; on a
+    /// tilting one, the centre of mass less its offset at the start (which
+    /// the path's positions are for).
+    pub fn path_point(&self, translation: &Vector3<f64>, rotation: &Matrix3<f64>) -> Vector3<f64> {
+        match &self.tilt {
+            None => *translation,
+            Some(tilt) => translation + (rotation - tilt.start_rotation) * tilt.centre_of_mass,
+        }
     }
 }
 
@@ -158,6 +186,8 @@ pub struct Verification {
     pub payload: Verdict,
     /// Its largest tilt (rad).
     pub max_tilt_rad: f64,
+    /// The replayed tray's largest tilt from level (rad).
+    pub max_tray_tilt_rad: f64,
 }
 
 /// `value <= limit`, false for NaN (a NaN command fails every check).
@@ -182,31 +212,29 @@ fn fail(
     }
 }
 
-/// The balance condition at every replayed tray pose: the tray's
-/// acceleration from second differences of its positions, its angular
-/// velocity and acceleration from the rotation increments
-/// `log(R[k+1] R[k]^T)`, gravity from its orientation; at the first and
-/// last pose the stream is at rest.
+/// The balance condition's state at every replayed tray pose, in order,
+/// handed to `visit` with its tick: the tray's acceleration from second
+/// differences of its positions, its angular velocity and acceleration
+/// from the rotation increments `log(R[k+1] R[k]^T)`, gravity from its
+/// orientation; at the first and last pose the stream is at rest.
+/// `in_tray` is the payload frame's orientation in the tray frame.
 ///
 /// # Errors
-/// The first tick where the payload lifts off, tips over or slides.
-pub fn check_balance(
+/// The first error of `visit`; a "payload model" failure when the
+/// condition cannot be evaluated.
+pub fn for_each_balance_state(
     positions: &[Vector3<f64>],
     rotations: &[Matrix3<f64>],
     dt: f64,
-    payload: &PayloadCheck,
-) -> Result<BalanceSummary, CheckFailure> {
-    let mut summary = BalanceSummary {
-        max_tipping_usage: 0.0,
-        max_tipping_tick: 0,
-        max_sliding_usage: payload.balance.friction().map(|_| 0.0),
-        min_normal_load: f64::INFINITY,
-        bound: payload.bound,
-    };
+    balance: &BalanceCondition,
+    in_tray: &Matrix3<f64>,
+    gravity: f64,
+    mut visit: impl FnMut(usize, &BalanceState) -> Result<(), CheckFailure>,
+) -> Result<(), CheckFailure> {
     // Without parts the rotation terms are unknown: the tray is held at
     // its start orientation within the orientation tolerance, and only
     // gravity's direction and the acceleration are judged.
-    let rotation_terms = payload.balance.mass_distribution().is_some();
+    let rotation_terms = balance.mass_distribution().is_some();
     let last = positions.len().saturating_sub(1);
     // The rotation increment log(R[k+1] R[k]^T) of each step, shared by the
     // ticks on either side of it.
@@ -225,47 +253,80 @@ pub fn check_balance(
             al = (ahead - behind) / (dt * dt);
         }
         behind = ahead;
-        let r = rotations[k] * payload.in_tray;
+        let r = rotations[k] * in_tray;
         let rows = [
             [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
             [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
             [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
         ];
-        let motion = TrayMotion::from_world(&rows, a.into(), w.into(), al.into(), payload.gravity);
-        let state = payload
-            .balance
+        let motion = TrayMotion::from_world(&rows, a.into(), w.into(), al.into(), gravity);
+        let state = balance
             .evaluate(&motion)
             .map_err(|_| fail("payload model", None, k, f64::NAN, 0.0))?;
-        if let Err(imbalance) = state.within(payload.bound) {
-            return Err(match imbalance {
-                Imbalance::LiftsOff => {
-                    fail("payload lifts off", None, k, state.contact_force[2], 0.0)
-                }
-                Imbalance::TipsOver => fail(
-                    "payload tips over",
-                    None,
-                    k,
-                    state.tipping_usage,
-                    payload.bound,
-                ),
-                Imbalance::Slides => fail(
-                    "payload slides",
-                    None,
-                    k,
-                    state.sliding_usage.unwrap_or(f64::NAN),
-                    payload.bound,
-                ),
-            });
-        }
-        if state.tipping_usage > summary.max_tipping_usage {
-            summary.max_tipping_usage = state.tipping_usage;
-            summary.max_tipping_tick = k;
-        }
-        if let (Some(max), Some(s)) = (summary.max_sliding_usage.as_mut(), state.sliding_usage) {
-            *max = max.max(s);
-        }
-        summary.min_normal_load = summary.min_normal_load.min(state.contact_force[2]);
+        visit(k, &state)?;
     }
+    Ok(())
+}
+
+/// The balance condition at every replayed tray pose
+/// ([`for_each_balance_state`]), held to the payload check's bound.
+///
+/// # Errors
+/// The first tick where the payload lifts off, tips over or slides.
+pub fn check_balance(
+    positions: &[Vector3<f64>],
+    rotations: &[Matrix3<f64>],
+    dt: f64,
+    payload: &PayloadCheck,
+) -> Result<BalanceSummary, CheckFailure> {
+    let mut summary = BalanceSummary {
+        max_tipping_usage: 0.0,
+        max_tipping_tick: 0,
+        max_sliding_usage: payload.balance.friction().map(|_| 0.0),
+        min_normal_load: f64::INFINITY,
+        bound: payload.bound,
+    };
+    for_each_balance_state(
+        positions,
+        rotations,
+        dt,
+        payload.balance,
+        &payload.in_tray,
+        payload.gravity,
+        |k, state| {
+            if let Err(imbalance) = state.within(payload.bound) {
+                return Err(match imbalance {
+                    Imbalance::LiftsOff => {
+                        fail("payload lifts off", None, k, state.contact_force[2], 0.0)
+                    }
+                    Imbalance::TipsOver => fail(
+                        "payload tips over",
+                        None,
+                        k,
+                        state.tipping_usage,
+                        payload.bound,
+                    ),
+                    Imbalance::Slides => fail(
+                        "payload slides",
+                        None,
+                        k,
+                        state.sliding_usage.unwrap_or(f64::NAN),
+                        payload.bound,
+                    ),
+                });
+            }
+            if state.tipping_usage > summary.max_tipping_usage {
+                summary.max_tipping_usage = state.tipping_usage;
+                summary.max_tipping_tick = k;
+            }
+            if let (Some(max), Some(s)) = (summary.max_sliding_usage.as_mut(), state.sliding_usage)
+            {
+                *max = max.max(s);
+            }
+            summary.min_normal_load = summary.min_normal_load.min(state.contact_force[2]);
+            Ok(())
+        },
+    )?;
     Ok(summary)
 }
 
@@ -287,7 +348,6 @@ pub fn verify(
     let ticks = velocities.len() / n;
     let dt = reference.period;
     let limits: Vec<_> = chain.joints().iter().map(|j| j.limits).collect();
-    let level: Matrix3<f64> = reference.start.rotation;
     let path = reference.path;
     let mut usage = Usage {
         position: vec![0.0; n],
@@ -300,7 +360,9 @@ pub fn verify(
     let mut previous_ddq = vec![0.0; n];
     let mut tray_positions = Vec::with_capacity(ticks + 1);
     let mut tray_rotations = Vec::with_capacity(ticks + 1);
+    let mut path_points = Vec::with_capacity(ticks + 1);
     let (mut max_position, mut max_orientation) = (0.0f64, 0.0f64);
+    let mut max_tray_tilt = 0.0f64;
     for k in 0..=ticks {
         // Position limits, strictly inside, at every state the robot visits.
         for i in 0..n {
@@ -318,7 +380,8 @@ pub fn verify(
         let tip = chain
             .tip_frame(&q)
             .map_err(|_| fail("forward kinematics", None, k, f64::NAN, 0.0))?;
-        let position_error = (tip.translation - reference.position(k)).norm();
+        let (target_position, target_rotation) = reference.pose(k);
+        let position_error = (tip.translation - target_position).norm();
         if position_error > settings.position_tolerance {
             return Err(fail(
                 "tray position",
@@ -328,7 +391,7 @@ pub fn verify(
                 settings.position_tolerance,
             ));
         }
-        let orientation = orientation_error(&level, &tip.rotation).norm();
+        let orientation = orientation_error(&target_rotation, &tip.rotation).norm();
         if orientation > settings.orientation_tolerance {
             return Err(fail(
                 "tray orientation",
@@ -340,6 +403,16 @@ pub fn verify(
         }
         max_position = max_position.max(position_error);
         max_orientation = max_orientation.max(orientation);
+        let normal = tip.rotation.column(2);
+        let tray_tilt = normal.x.hypot(normal.y).atan2(normal.z);
+        if let Some(tilt) = &reference.tilt {
+            let cap = tilt.max_tilt + settings.orientation_tolerance;
+            if !within(tray_tilt, cap) {
+                return Err(fail("tray tilt", None, k, tray_tilt, cap));
+            }
+        }
+        max_tray_tilt = max_tray_tilt.max(tray_tilt);
+        path_points.push(reference.path_point(&tip.translation, &tip.rotation));
         tray_positions.push(tip.translation);
         tray_rotations.push(tip.rotation);
         if k == ticks {
@@ -391,17 +464,33 @@ pub fn verify(
     let balance = check_balance(&tray_positions, &tray_rotations, dt, payload)?;
     // Realised tray accelerations: second differences of the replayed
     // positions (at rest at both ends).
-    let last = tray_positions.len() - 1;
+    // (the centre of mass's, on a tilting tray)
+    let last = path_points.len() - 1;
     let accel: Vec<Vector3<f64>> = (0..=last)
         .map(|k| {
             if k == 0 || k == last {
                 Vector3::zeros()
             } else {
-                (tray_positions[k + 1] - 2.0 * tray_positions[k] + tray_positions[k - 1])
-                    / (dt * dt)
+                (path_points[k + 1] - 2.0 * path_points[k] + path_points[k - 1]) / (dt * dt)
             }
         })
         .collect();
+    // What the rocking blocks are fed: on a level tray the acceleration;
+    // on a tilting one the level-tray acceleration that loads the payload
+    // as the tilted tray does, `g f_xy / f_z` of the load `f = a + g z` in
+    // the tray frame, turned back by the start orientation.
+    let rocking_load: Vec<Vector3<f64>> = match &reference.tilt {
+        None => accel.clone(),
+        Some(tilt) => accel
+            .iter()
+            .zip(&tray_rotations)
+            .map(|(a, r)| {
+                let f = r.transpose() * Vector3::new(a.x, a.y, a.z + tilt.gravity);
+                tilt.start_rotation
+                    * Vector3::new(tilt.gravity * f.x / f.z, tilt.gravity * f.y / f.z, 0.0)
+            })
+            .collect(),
+    };
     // Along the moving segment, against its caps, wherever it moves alone
     // (in a blend the balance condition above judges the sum).
     let segments = path.segments();
@@ -437,7 +526,7 @@ pub fn verify(
         let axis = Vector3::new(axis[0], axis[1], 0.0);
         let outcome = simulate(
             block,
-            |t| accel[((t / dt + 0.5) as usize).min(last)].dot(&axis),
+            |t| rocking_load[((t / dt + 0.5) as usize).min(last)].dot(&axis),
             ticks as f64 * dt,
             payload.rocking,
         )
@@ -465,7 +554,7 @@ pub fn verify(
     let points = path.points();
     let mut via_deviation_m = Vec::with_capacity(points.len().saturating_sub(2));
     for (v, via) in points[1..points.len() - 1].iter().enumerate() {
-        let (tick, closest) = tray_positions
+        let (tick, closest) = path_points
             .iter()
             .map(|p| (p - via).norm())
             .enumerate()
@@ -498,5 +587,6 @@ pub fn verify(
         balance,
         payload: verdict,
         max_tilt_rad: max_tilt,
+        max_tray_tilt_rad: max_tray_tilt,
     })
 }
