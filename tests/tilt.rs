@@ -1,0 +1,566 @@
+//! Tilting the tray like a waiter: the issue's figures (at most 0.65x and
+//! 0.75x of the level plan's duration), the tray's pose against the load
+//! it compensates, the rotation terms in the payload's balance, and an
+//! independent rigid-body engine (rapier3d): the plywood-equivalent block
+//! and a tall glass stay up on the tilting tray and fall over when the
+//! same centre-of-mass motion is carried on a level tray.
+
+use std::sync::OnceLock;
+
+use nalgebra::{Matrix3, Vector3};
+use rapier3d::prelude::*;
+use waiter::error::WaiterError;
+use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
+use waiter::robot::Robot;
+use waiter::tilt::{Tilt, JOINT_USAGE_TARGET};
+use waiter_stability::{LimitSettings, Payload, TrayMotion};
+
+const GRAVITY: f64 = 9.81;
+
+fn robot() -> &'static Robot {
+    static ROBOT: OnceLock<Robot> = OnceLock::new();
+    ROBOT.get_or_init(|| Robot::panda().unwrap())
+}
+
+fn payload(name: &str) -> Payload {
+    let path = format!("{}/robots/payloads/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    Payload::from_json(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The default move at V = 1 m/s and jerk `jerk`, with the tray tilting.
+fn request(name: &str, jerk: f64) -> PlanRequest {
+    PlanRequest {
+        payload: payload(name),
+        velocity: 1.0,
+        jerk,
+        order: 5,
+        tilt: Some(Tilt::default()),
+        ..PlanRequest::paper_default().unwrap()
+    }
+}
+
+fn tilted(name: &str, jerk: f64) -> Plan {
+    plan(robot(), &request(name, jerk), &PlanSettings::default()).unwrap()
+}
+
+fn plywood_30() -> &'static Plan {
+    static PLAN: OnceLock<Plan> = OnceLock::new();
+    PLAN.get_or_init(|| tilted("plywood-block", 30.0))
+}
+
+fn plywood_9() -> &'static Plan {
+    static PLAN: OnceLock<Plan> = OnceLock::new();
+    PLAN.get_or_init(|| tilted("plywood-block", 9.0))
+}
+
+fn flute_9() -> &'static Plan {
+    static PLAN: OnceLock<Plan> = OnceLock::new();
+    PLAN.get_or_init(|| tilted("flute", 9.0))
+}
+
+fn level_duration(name: &str, jerk: f64) -> f64 {
+    let level = PlanRequest {
+        tilt: None,
+        order: 3,
+        ..request(name, jerk)
+    };
+    plan(robot(), &level, &PlanSettings::default())
+        .unwrap()
+        .duration()
+}
+
+#[test]
+fn the_tilted_default_move_takes_at_most_065x_and_075x_of_the_level_plan() {
+    for (jerk, plan, bound) in [(30.0, plywood_30(), 0.65), (9.0, plywood_9(), 0.75)] {
+        let level = level_duration("plywood-block", jerk);
+        let report = plan.tilt.as_ref().unwrap();
+        // the report's level duration is the level plan's
+        assert_eq!(report.level_duration, Some(level));
+        let ratio = plan.duration() / level;
+        eprintln!(
+            "J = {jerk}: tilted {:.3} s, level {level:.3} s, ratio {ratio:.3}; {:?}; compensation \
+             {}, jerk {}, snap {:.1}, crackle {:.0}, tilt {:.4} rad, {} plans",
+            plan.duration(),
+            report.binding,
+            report.compensation,
+            report.jerk,
+            report.snap,
+            report.crackle,
+            report.max_rad,
+            report.evaluations
+        );
+        assert!(ratio <= bound, "J = {jerk}: {ratio}");
+        // verified with every joint inside its limits (and the search's
+        // target), the tray within its tilt cap
+        let usage = &plan.verification.joint_limit_usage;
+        for values in [&usage.velocity, &usage.acceleration, &usage.jerk] {
+            for &u in values.iter() {
+                assert!(u <= JOINT_USAGE_TARGET, "{usage:?}");
+            }
+        }
+        assert!(report.max_rad <= 0.35 + 1e-3 && report.max_rad > 0.1);
+        assert!(report.binding.usage <= 1.0 && report.binding.usage > 0.9);
+        assert!(plan.verification.balance.max_tipping_usage <= plan.verification.balance.bound);
+        // the profile is order 5 within the user's caps
+        assert_eq!(plan.solution.profile.order(), 5);
+        assert!(report.jerk <= jerk);
+        assert!(plan.solution.reached.velocity <= 1.0 + 1e-12);
+    }
+}
+
+#[test]
+fn a_tall_glass_is_carried_tilted_and_verified() {
+    let plan = flute_9();
+    let report = plan.tilt.as_ref().unwrap();
+    let level = level_duration("flute", 9.0);
+    eprintln!(
+        "flute, J = 9: tilted {:.3} s, level {level:.3} s, ratio {:.3}; {:?}; compensation {}, \
+         tilt {:.4} rad, tipping {:.3}, sliding {:?}",
+        plan.duration(),
+        plan.duration() / level,
+        report.binding,
+        report.compensation,
+        report.max_rad,
+        plan.verification.balance.max_tipping_usage,
+        plan.verification.balance.max_sliding_usage,
+    );
+    // the glass's own limit is much higher than the plywood's (b / h = 0.2
+    // against 0.088): the level plan is already fast, and the arm's
+    // limits, not the glass, set the tilted plan's pace
+    assert!(
+        plan.duration() < level,
+        "{} against {level}",
+        plan.duration()
+    );
+    assert!(
+        report.binding.constraint.starts_with("joint") || report.binding.constraint == "jerk cap"
+    );
+    let balance = &plan.verification.balance;
+    assert!(balance.max_tipping_usage <= balance.bound);
+    assert!(balance.max_sliding_usage.unwrap() <= balance.bound);
+}
+
+/// The path time of stream tick `k` (the reference starts at tick 1).
+fn path_time(plan: &Plan, k: usize) -> f64 {
+    (k.saturating_sub(1) as f64 * plan.period * plan.time_scale).min(plan.path.duration())
+}
+
+#[test]
+fn the_tray_tilts_with_the_load_about_the_centre_of_mass() {
+    for plan in [plywood_9(), flute_9()] {
+        let chain = robot().working_chain();
+        let tilt = plan.tilt_reference.unwrap();
+        let report = plan.tilt.as_ref().unwrap();
+        let c = tilt.centre_of_mass;
+        let (mut worst_angle, mut worst_centre) = (0.0f64, 0.0f64);
+        for k in 0..plan.ticks() {
+            let t = path_time(plan, k);
+            let tip = chain.tip_frame(plan.position(k)).unwrap();
+            // the tray normal against the planned load's direction, turned
+            // by the compensation's share of its angle, about the same axis
+            let a = plan.path.state_at(t).acceleration;
+            let load = Vector3::new(a.x, a.y, a.z + GRAVITY);
+            let phi = load.xy().norm().atan2(load.z);
+            let normal = tip.rotation.column(2).into_owned();
+            let tilt_angle = normal.xy().norm().atan2(normal.z);
+            worst_angle = worst_angle.max((tilt_angle - report.compensation * phi).abs());
+            if phi > 0.01 {
+                // the normal leans the same way as the load
+                assert!(normal.xy().dot(&load.xy()) > 0.0, "tick {k}");
+            }
+            // the centre of mass stays on the path: the tray origin plus
+            // the turned offset, less the offset at the start
+            let centre = tip.translation + tip.rotation * c - plan.start_rotation * c;
+            worst_centre = worst_centre.max((centre - plan.path.position(t)).norm());
+        }
+        eprintln!("tilt against the load: {worst_angle:.2e} rad; centre of mass off the path: {worst_centre:.2e} m");
+        // within the verification's orientation and position tolerances
+        assert!(worst_angle <= 0.1f64.to_radians(), "{worst_angle}");
+        assert!(worst_centre <= 5e-4 + 1e-9, "{worst_centre}");
+    }
+}
+
+/// The rotation increment's vector (world frame): `log(b a^T)`, from the
+/// unit quaternion, `2 atan2(|v|, w) v / |v|` (accurate at small angles).
+fn rotation_vector(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Vector3<f64> {
+    let q = nalgebra::UnitQuaternion::from_matrix(&(b * a.transpose()));
+    let (v, w) = (q.imag(), q.w);
+    let s = v.norm();
+    if s == 0.0 {
+        Vector3::zeros()
+    } else {
+        v * (2.0 * s.atan2(w) / s)
+    }
+}
+
+#[test]
+fn the_rotation_terms_are_in_the_payload_check() {
+    for (plan, name) in [(plywood_9(), "plywood-block"), (flute_9(), "flute")] {
+        let chain = robot().working_chain();
+        let poses: Vec<_> = (0..plan.ticks())
+            .map(|k| chain.tip_frame(plan.position(k)).unwrap())
+            .collect();
+        let balance = payload(name).balance(&LimitSettings::default()).unwrap();
+        let dt = plan.period;
+        let trace = plan.load_trace(robot()).unwrap();
+        let (mut with, mut without, mut worst) = (0.0f64, 0.0f64, 0.0f64);
+        for k in 1..poses.len() - 1 {
+            let a = (poses[k + 1].translation - 2.0 * poses[k].translation
+                + poses[k - 1].translation)
+                / (dt * dt);
+            let ahead = rotation_vector(&poses[k].rotation, &poses[k + 1].rotation);
+            let behind = rotation_vector(&poses[k - 1].rotation, &poses[k].rotation);
+            let (w, al) = ((ahead + behind) / (2.0 * dt), (ahead - behind) / (dt * dt));
+            let r = poses[k].rotation * plan.in_tray;
+            let rows = [
+                [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+                [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+                [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+            ];
+            let rotating = TrayMotion::from_world(&rows, a.into(), w.into(), al.into(), GRAVITY);
+            // the tray origin's acceleration with the rotation dropped:
+            // the motion a rigid translation of the same frame would have
+            let frozen = TrayMotion::from_world(&rows, a.into(), [0.0; 3], [0.0; 3], GRAVITY);
+            let u = balance.evaluate(&rotating).unwrap().tipping_usage;
+            worst = worst.max((u - trace[k].tipping_usage).abs());
+            with = with.max(u);
+            without = without.max(balance.evaluate(&frozen).unwrap().tipping_usage);
+        }
+        eprintln!("{name}: tipping usage with the rotation terms {with:.3}, without {without:.3}");
+        // the plan's own trace is this computation
+        assert!(worst < 1e-6, "{worst}");
+        assert!(with <= plan.verification.balance.bound);
+        // dropping them misjudges the payload: the tray origin's
+        // acceleration alone differs from the centre of mass's by
+        // al x c + w x (w x c), and the inertia's moment is gone
+        assert!((with - without).abs() > 0.05, "{with} {without}");
+    }
+}
+
+#[test]
+fn bad_tilt_requests_get_typed_errors() {
+    let settings = PlanSettings::default();
+    let refused = |request: PlanRequest, name: &str| match plan(robot(), &request, &settings) {
+        Err(WaiterError::InvalidArgument { name: got, .. }) => assert_eq!(got, name),
+        other => panic!("{name}: {:?}", other.map(|p| p.duration())),
+    };
+    let with_tilt = |tilt: Tilt| PlanRequest {
+        tilt: Some(tilt),
+        ..request("plywood-block", 9.0)
+    };
+    refused(
+        PlanRequest {
+            order: 3,
+            ..request("plywood-block", 9.0)
+        },
+        "order",
+    );
+    refused(
+        PlanRequest {
+            order: 4,
+            ..request("plywood-block", 9.0)
+        },
+        "order",
+    );
+    for bad in [0.0, -0.1, f64::NAN, f64::INFINITY, 1.0, 1e300] {
+        refused(
+            with_tilt(Tilt {
+                max_tilt: bad,
+                ..Tilt::default()
+            }),
+            "max_tilt",
+        );
+    }
+    for bad in [0.0, 1.5, f64::NAN] {
+        refused(
+            with_tilt(Tilt {
+                compensation: Some(bad),
+                ..Tilt::default()
+            }),
+            "compensation",
+        );
+    }
+    refused(
+        with_tilt(Tilt {
+            snap: Some(-1.0),
+            ..Tilt::default()
+        }),
+        "snap",
+    );
+    refused(
+        with_tilt(Tilt {
+            crackle: Some(f64::NAN),
+            ..Tilt::default()
+        }),
+        "crackle",
+    );
+    refused(
+        PlanRequest {
+            method: waiter_mintime::Method::Optimize,
+            ..request("plywood-block", 9.0)
+        },
+        "method",
+    );
+    // trials alone: no centre of mass to turn about, no rotation terms
+    let trials_only = Payload::from_json(
+        r#"{"name": "trials only", "tipping_trials": {"backward": [0.09], "forward": [0.06]}}"#,
+    )
+    .unwrap();
+    refused(
+        PlanRequest {
+            payload: trials_only,
+            ..request("plywood-block", 9.0)
+        },
+        "payload",
+    );
+}
+
+#[test]
+fn a_tilted_path_through_a_via_point_verifies() {
+    let request = PlanRequest {
+        points: vec![[0.0, 0.2, 0.0], [0.15, 0.2, 0.05]],
+        velocity: 0.6,
+        tilt: Some(Tilt {
+            compensation: Some(1.0),
+            ..Tilt::default()
+        }),
+        ..request("plywood-block", 9.0)
+    };
+    let plan = plan(robot(), &request, &PlanSettings::default()).unwrap();
+    let report = plan.tilt.as_ref().unwrap();
+    let level = report.level_duration.unwrap();
+    eprintln!(
+        "via path: tilted {:.3} s, level {level:.3} s, via deviation {:?}, {:?}",
+        plan.duration(),
+        plan.verification.via_deviation_m,
+        report.binding
+    );
+    assert!(
+        plan.duration() < 0.85 * level,
+        "{} against {level}",
+        plan.duration()
+    );
+    assert_eq!(plan.path.segments().len(), 2);
+    assert!(plan.verification.via_deviation_m[0] <= 0.03 + 5e-4);
+    // the blend overlaps the segments
+    assert!(plan.path.duration() < plan.path.stop_and_go_duration());
+}
+
+// ---- rapier3d: the payload on the moving tray ----
+
+/// Seconds at rest before the tray moves (the contact settles).
+const SETTLE: f64 = 0.3;
+/// rapier's length unit (m): its geometric tolerances (the 5 mm slop, the
+/// 2 cm prediction distance at 1 m) scale with it. The plywood block's
+/// support levers are 2.7 and 4.2 mm, below the default slop: at 1 cm the
+/// slop is 50 um. (At 1 m the block rocks off a tilting tray that the
+/// model and rapier at 5 mm and 2 cm both find safe; 0.5 cm and 2 cm give
+/// the same verdicts as 1 cm.)
+const LENGTH_UNIT: f32 = 0.01;
+/// Seconds after the plan ends that the tray is held still.
+const AFTER: f64 = 0.5;
+/// The object counts as tipped past this rotation relative to the tray
+/// (rad).
+const TIPPED: f64 = 0.05;
+/// It counts as sliding past this slip relative to the tray (m).
+const SLID: f64 = 0.005;
+
+#[derive(Debug, PartialEq, Eq, Clone, Copy)]
+enum Outcome {
+    Stays,
+    Tips,
+    Slides,
+}
+
+/// What the simulated object is: a box with the payload's support levers
+/// (the plywood-equivalent block), or a cylinder.
+#[derive(Clone, Copy, Debug)]
+enum Body {
+    /// Footprint `[-rear, front] x [-side, side]` around the centre of
+    /// mass's ground point (payload frame), centre of mass at `height`.
+    Block {
+        rear: f64,
+        front: f64,
+        side: f64,
+        height: f64,
+    },
+    /// A solid cylinder standing on its base.
+    Cylinder { radius: f64, height: f64 },
+}
+
+fn to_glam(v: &Vector3<f64>) -> Vector {
+    Vector::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+fn to_rotation(r: &Matrix3<f64>) -> Rotation {
+    let m = Matrix::from_cols(
+        Vector::new(r[(0, 0)] as f32, r[(1, 0)] as f32, r[(2, 0)] as f32),
+        Vector::new(r[(0, 1)] as f32, r[(1, 1)] as f32, r[(2, 1)] as f32),
+        Vector::new(r[(0, 2)] as f32, r[(1, 2)] as f32, r[(2, 2)] as f32),
+    );
+    Rotation::from_mat3(&m).normalize()
+}
+
+/// Carry `body` (friction `mu`) on a kinematic tray whose pose at path time
+/// `t` is `pose(t)`, for `duration` s of path time. The body starts at rest
+/// on the tray in the payload frame `in_tray` (the tray frame's origin on
+/// the surface).
+fn carry(
+    body: Body,
+    mu: f64,
+    in_tray: &Matrix3<f64>,
+    duration: f64,
+    pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
+) -> (Outcome, f64, f64) {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
+    world.integration_parameters.dt = 5e-4;
+    world.integration_parameters.length_unit = LENGTH_UNIT;
+    let dt = world.integration_parameters.dt as f64;
+    let (p0, r0) = pose(0.0);
+    let (tray, _) = world.insert(
+        RigidBodyBuilder::kinematic_position_based()
+            .pose(Pose::from_parts(to_glam(&p0), to_rotation(&r0))),
+        ColliderBuilder::cuboid(0.3, 0.3, 0.01)
+            .translation(Vector::new(0.0, 0.0, -0.01))
+            .friction(mu as f32)
+            .restitution(0.0),
+    );
+    // the payload frame in the world at the start
+    let frame = r0 * in_tray;
+    let (collider, centre) = match body {
+        Body::Block {
+            rear,
+            front,
+            side,
+            height,
+        } => {
+            let (lx, ly, lz) = (rear + front, 2.0 * side, 2.0 * height);
+            let centre_x = 0.5 * (front - rear);
+            let mass = 0.1f32;
+            let inertia = Vector::new(
+                (mass as f64 * (ly * ly + lz * lz) / 12.0) as f32,
+                (mass as f64 * (lx * lx + lz * lz) / 12.0) as f32,
+                (mass as f64 * (lx * lx + ly * ly) / 12.0) as f32,
+            );
+            (
+                ColliderBuilder::cuboid((0.5 * lx) as f32, (0.5 * ly) as f32, (0.5 * lz) as f32)
+                    .mass_properties(MassProperties::new(
+                        Vector::new(-centre_x as f32, 0.0, 0.0),
+                        mass,
+                        inertia,
+                    )),
+                Vector3::new(centre_x, 0.0, height),
+            )
+        }
+        Body::Cylinder { radius, height } => (
+            // rapier's cylinders stand along their y axis: turned to z
+            ColliderBuilder::cylinder((0.5 * height) as f32, radius as f32)
+                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+                .density(500.0),
+            Vector3::new(0.0, 0.0, 0.5 * height),
+        ),
+    };
+    let (object, _) = world.insert(
+        RigidBodyBuilder::dynamic()
+            .pose(Pose::from_parts(
+                to_glam(&(p0 + frame * centre)),
+                to_rotation(&frame),
+            ))
+            .can_sleep(false),
+        collider.friction(mu as f32).restitution(0.0),
+    );
+    let base = -to_glam(&centre);
+    let relative = |world: &PhysicsWorld| {
+        let t = &world.bodies[tray];
+        let o = &world.bodies[object];
+        let rotation = t.rotation().inverse() * *o.rotation();
+        let offset = t.rotation().inverse() * (o.translation() - t.translation());
+        (rotation, offset)
+    };
+    let steps = ((SETTLE + duration + AFTER) / dt).ceil() as usize;
+    let mut start = None;
+    let (mut largest_turn, mut largest_slip) = (0.0f64, 0.0f64);
+    for k in 0..steps {
+        let time = (k + 1) as f64 * dt;
+        let (p, r) = pose((time - SETTLE).clamp(0.0, duration));
+        world.bodies[tray]
+            .set_next_kinematic_position(Pose::from_parts(to_glam(&p), to_rotation(&r)));
+        world.step();
+        if time < SETTLE {
+            continue;
+        }
+        let (rotation, offset) = relative(&world);
+        let (rotation0, offset0) = *start.get_or_insert((rotation, offset));
+        let turned = (rotation0.inverse() * rotation).to_scaled_axis().length() as f64;
+        largest_turn = largest_turn.max(turned);
+        if turned > TIPPED {
+            return (Outcome::Tips, largest_turn, largest_slip);
+        }
+        // the slip of the object's base centre (not of its centre, which
+        // moves as it rocks)
+        let slip = (offset - offset0) + (rotation * base - rotation0 * base);
+        let slip = (slip.x as f64).hypot(slip.y as f64);
+        largest_slip = largest_slip.max(slip);
+        if slip > SLID {
+            return (Outcome::Slides, largest_turn, largest_slip);
+        }
+    }
+    (Outcome::Stays, largest_turn, largest_slip)
+}
+
+/// The plywood block as the balance condition sees it: the support levers
+/// along +-x and +-y from its region, its centre of mass height.
+fn plywood_equivalent() -> Body {
+    let balance = payload("plywood-block")
+        .balance(&LimitSettings::default())
+        .unwrap();
+    let h = balance.mass_distribution().unwrap().centre_of_mass[2];
+    let lever = |u: [f64; 2]| balance.region().reach(u).unwrap().critical * h / GRAVITY;
+    Body::Block {
+        rear: lever([1.0, 0.0]),
+        front: lever([-1.0, 0.0]),
+        side: lever([0.0, 1.0]),
+        height: h,
+    }
+}
+
+#[test]
+fn rapier_the_objects_stay_up_on_the_tilting_tray_and_fall_over_on_a_level_one() {
+    let flute = Body::Cylinder {
+        radius: 0.025,
+        height: 0.25,
+    };
+    for (name, body, mu, plan) in [
+        ("plywood", plywood_equivalent(), 1.5, plywood_9()),
+        ("plywood (J = 30)", plywood_equivalent(), 1.5, plywood_30()),
+        ("flute", flute, 0.5, flute_9()),
+    ] {
+        let duration = plan.path.duration();
+        let tilting = carry(body, mu, &plan.in_tray, duration, |t| plan.tray_pose(t));
+        // the same centre-of-mass path on a level tray: the tray origin is
+        // the path itself
+        let level = carry(body, mu, &plan.in_tray, duration, |t| {
+            (plan.path.position(t), plan.start_rotation)
+        });
+        let peak = (0..=1000)
+            .map(|k| {
+                plan.path
+                    .state_at(duration * k as f64 / 1000.0)
+                    .acceleration
+                    .norm()
+            })
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name}: peak acceleration {peak:.2} m/s^2; tilting tray: {:?} (largest turn {:.4} rad, slip {:.2e} m), level tray: {:?}",
+            tilting.0, tilting.1, tilting.2, level.0
+        );
+        assert_eq!(tilting.0, Outcome::Stays, "{name}");
+        assert_eq!(level.0, Outcome::Tips, "{name}");
+        // well inside the thresholds on the tilting tray
+        assert!(
+            tilting.1 < 0.5 * TIPPED && tilting.2 < 0.5 * SLID,
+            "{name}: {tilting:?}"
+        );
+    }
+}
