@@ -389,6 +389,34 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                 if plan.fit_scale < 1.0 {
                     outln!("fit scale   {:.4}", plan.fit_scale);
                 }
+                if let Some(tilt) = &plan.tilt {
+                    outln!(
+                        "tilt        up to {:.4} rad (cap {} rad), {:.0}% compensation; level tray: {}",
+                        tilt.max_rad,
+                        tilt.max_tilt_cap,
+                        100.0 * tilt.compensation,
+                        tilt.level_duration.map_or("cannot be planned".to_string(), |d| format!(
+                            "{d:.3} s ({:.3}x)",
+                            plan.duration() / d
+                        ))
+                    );
+                    outln!(
+                        "profile     order {}, jerk {:.3} m/s^3, snap {:.4} m/s^4, crackle {:.4} m/s^5 ({} plans tried)",
+                        plan.solution.profile.order(),
+                        tilt.jerk,
+                        tilt.snap,
+                        tilt.crackle,
+                        tilt.evaluations
+                    );
+                    outln!(
+                        "binding     {}{} at {:.1}%",
+                        tilt.binding.constraint,
+                        tilt.binding
+                            .joint
+                            .map_or(String::new(), |j| format!(" of joint {j}")),
+                        100.0 * tilt.binding.usage
+                    );
+                }
                 match &args.out {
                     Some(path) => outln!("stream      {}", path.display()),
                     None => outln!("stream      not written (give --out FILE)"),
@@ -447,7 +475,9 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
         .iter()
         .map(|j| j.limits.velocity)
         .collect();
-    if plan.path.segments().len() > 1 {
+    if plan.tilt.is_some() {
+        crate::tilt_figure::write_tilt_svg(&robot, &plan, path)?;
+    } else if plan.path.segments().len() > 1 {
         crate::path_figure::write_path_svg(&plan, &request.payload, request.velocity, path)?;
     } else {
         crate::figures::write_plan_svg(&plan, &limits, path)?;

@@ -37,3 +37,4 @@ pub mod figures;
 pub mod flags;
 pub mod live;
 pub mod path_figure;
+pub mod tilt_figure;

@@ -298,6 +298,17 @@ fn every_numeric_option_survives_extreme_values() {
             ],
         ),
         ("simulate --retarget-at 1 --to 0,0.3", vec![("--to", 2)]),
+        (
+            // (the snap and crackle capped, so each valid case is a short
+            // search)
+            "plan --tilt --snap 100 --crackle 1e5 --compensation 1",
+            vec![
+                ("--max-tilt", 1),
+                ("--snap", 1),
+                ("--crackle", 1),
+                ("--compensation", 1),
+            ],
+        ),
     ];
     let base_list = |option: &str, n: usize| -> Vec<&'static str> {
         match option {

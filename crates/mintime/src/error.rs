@@ -124,6 +124,19 @@ pub enum MintimeError {
         /// What it must be.
         requirement: &'static str,
     },
+    /// The caps are too far apart to plan in floating point (e.g. a snap
+    /// of 1e-300 beside a jerk of 9): the profile the solver found does
+    /// not cover the distance.
+    #[error(
+        "the caps cannot be planned in floating point: the profile covers {covered:e} m of \
+         {distance:e} m (check the magnitudes of the caps)"
+    )]
+    IllConditioned {
+        /// The distance asked for (m).
+        distance: f64,
+        /// The distance the profile covers (m).
+        covered: f64,
+    },
     /// The planned durations did not form a valid profile.
     #[error(transparent)]
     Profile(#[from] ScurveError),

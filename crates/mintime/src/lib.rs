@@ -70,7 +70,7 @@ pub use error::{Field, MintimeError, QpStatus};
 pub use exact::minimum_time;
 pub use jerk::{JerkLimited, JerkLimits};
 pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};
-pub use request::{LayerCaps, Method, Reached, Request, Solution};
+pub use request::{LayerCaps, Method, Reached, Request, Solution, COVERAGE_TOLERANCE};
 pub use section::NEGATIVE_SEGMENT_TOLERANCE;
 pub use state::{
     stop, to_rest, LineState, StateLimits, StateTrajectory, PROFILE_SCAN, STATE_TOLERANCE,

@@ -207,6 +207,12 @@ pub struct Reached {
     pub braking: Vec<f64>,
 }
 
+/// The relative error in the distance a planned profile may have (1e-6):
+/// the exact solvers are at rounding (1e-12), the optimizer at its
+/// constraint tolerance; anything further is a failure
+/// ([`MintimeError::IllConditioned`]).
+pub const COVERAGE_TOLERANCE: f64 = 1e-6;
+
 /// A planned rest-to-rest profile: immutable, query its [`SCurve`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Solution {
@@ -237,6 +243,16 @@ impl Solution {
         reached: Reached,
     ) -> Result<Self, MintimeError> {
         let profile = SCurve::from_free_durations(request.order, request.top_magnitude(), &free)?;
+        // Every planner's self-check: the profile covers the distance (caps
+        // many orders of magnitude apart can defeat the arithmetic, and a
+        // profile that stops short must not be used).
+        let covered = profile.final_state().position();
+        if !((covered - request.distance).abs() <= COVERAGE_TOLERANCE * request.distance) {
+            return Err(MintimeError::IllConditioned {
+                distance: request.distance,
+                covered,
+            });
+        }
         Ok(Self {
             method,
             free,
