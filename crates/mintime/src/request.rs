@@ -247,7 +247,8 @@ impl Solution {
         // many orders of magnitude apart can defeat the arithmetic, and a
         // profile that stops short must not be used).
         let covered = profile.final_state().position();
-        if !((covered - request.distance).abs() <= COVERAGE_TOLERANCE * request.distance) {
+        let within = (covered - request.distance).abs() <= COVERAGE_TOLERANCE * request.distance;
+        if !within {
             return Err(MintimeError::IllConditioned {
                 distance: request.distance,
                 covered,
