@@ -75,15 +75,19 @@ def plan(
     accel: Optional[float] = None,
     decel: Optional[float] = None,
     margin: Optional[float] = None,
-    order: int = 3,
+    order: Optional[int] = None,
     method: Method = "minimum-time",
     effort_weight: Optional[float] = None,
     payload_yaw: float = 0.0,
     start: Optional[Sequence[float]] = None,
     max_start_tilt: float = 0.001,
     fit: bool = False,
+    tilt: bool = False,
+    max_tilt: float = 0.35,
 ) -> Plan:
-    """Plan, generate and verify a tray move (as `waiter plan`). Raises
+    """Plan, generate and verify a tray move (as `waiter plan`); `tilt`
+    tilts the tray to cancel the inertial load (as `--tilt`, up to
+    `max_tilt` rad; `order` defaults to 5 then, else 3). Raises
     ValueError, Infeasible or OSError."""
 
 def profile(

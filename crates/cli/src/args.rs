@@ -408,13 +408,18 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                         tilt.crackle,
                         tilt.evaluations
                     );
+                    let name = |b: &waiter::tilt::Binding| {
+                        format!(
+                            "{}{} at {:.1}%",
+                            b.constraint,
+                            b.joint.map_or(String::new(), |j| format!(" of joint {j}")),
+                            100.0 * b.usage
+                        )
+                    };
                     outln!(
-                        "binding     {}{} at {:.1}%",
-                        tilt.binding.constraint,
-                        tilt.binding
-                            .joint
-                            .map_or(String::new(), |j| format!(" of joint {j}")),
-                        100.0 * tilt.binding.usage
+                        "binding     {}; the closest joint limit: {}",
+                        name(&tilt.binding),
+                        name(&tilt.joint_binding)
                     );
                 }
                 match &args.out {

@@ -105,6 +105,16 @@ def test_fk_and_ik_equal_the_command_line():
     assert waiter.ik((0.35, 0.1, 0.5)) == cli("ik", "--position", "0.35,0.1,0.5")[1]
 
 
+def test_a_tilted_plan_equals_the_command_line():
+    plan = waiter.plan(tilt=True, velocity=1.0, jerk=30.0)
+    code, expected = cli("plan", "--tilt", "--velocity", "1.0", "--jerk", "30")
+    assert code == 0 and plan.summary == expected
+    tilt = plan.summary["tilt"]
+    assert plan.duration <= 0.65 * tilt["level_duration"]
+    assert plan.summary["profile"]["order"] == 5
+    assert 0.1 < tilt["max_rad"] <= 0.35 + 1e-3
+
+
 @pytest.mark.parametrize(
     "call, exception, text",
     [
@@ -122,6 +132,8 @@ def test_fk_and_ik_equal_the_command_line():
         (lambda: waiter.profile(0.2, 0.8, 10, 15, 100, method="divide-and-concur"), waiter.Infeasible, "T12"),
         (lambda: waiter.profile(0.4, 0.3, 0.7, 0.4, 9.0).state_at("now"), ValueError, "float"),
         (lambda: waiter.fk([0.0] * 6), ValueError, "7"),
+        (lambda: waiter.plan(tilt=True, max_tilt=0.0), ValueError, "max_tilt"),
+        (lambda: waiter.plan(tilt=True, order=3), ValueError, "order"),
     ],
 )
 def test_bad_input_raises_the_right_exception(call, exception, text):

@@ -26,13 +26,16 @@
 //! formats), [`profile`], [`stability`] and [`robot`] (the single-step
 //! subcommands), [`reproduce`] and [`paper`] (the paper's tables),
 //! [`track`] (closed-loop [`track::Tracker`] from measured joints),
+//! [`tilt`] (the tray tilted to cancel the inertial load, minimum time
+//! against the robot),
 //! [`output`] (atomic files), [`summary`] (the plan's JSON summary),
 //! [`error`] (one error enum, exit statuses).
 //!
 //! # Limitations
 //! - Polyline tray paths (blended at the via points) with the tray held
-//!   level at its start orientation; no obstacle or self-collision checks;
-//!   the corner search is greedy, corner by corner.
+//!   level at its start orientation, or tilted with the acceleration
+//!   ([`tilt`]); no obstacle or self-collision checks; the corner search is
+//!   greedy, corner by corner.
 //! - The stream is planned and verified whole before it is emitted; it is
 //!   not re-planned from measured joint states.
 //! - The compiled-in Panda and plywood block are read from `robots/` by a

@@ -259,6 +259,9 @@ pub struct TiltReport {
     pub crackle: f64,
     /// The constraint closest to its limit in the plan kept.
     pub binding: Binding,
+    /// The joint limit closest to its limit (velocity, acceleration or
+    /// jerk as the robot differentiates the commands).
+    pub joint_binding: Binding,
     /// Plans tried by the search.
     pub evaluations: usize,
 }
@@ -294,7 +297,7 @@ pub const JERK_SHARES: [f64; 6] = [1.0, 0.8, 0.6, 0.45, 0.3, 0.2];
 /// less than the load's angle turns less (less joint load from the
 /// rotation) and leaves the payload the rest, within its
 /// [`residual_angle`].
-pub const COMPENSATIONS: [f64; 3] = [1.0, 0.8, 0.6];
+pub const COMPENSATIONS: [f64; 5] = [1.0, 0.8, 0.6, 0.4, 0.2];
 
 /// The share of the payload's own tolerance (the margin's level-tray
 /// limit, as an angle) a partly compensating tray leaves it to take: 0.5;
@@ -734,6 +737,7 @@ pub fn plan_tilted(
         snap: caps.higher[0],
         crackle: caps.higher[1],
         binding: binding(&plan, request, jerk_cap),
+        joint_binding: joint_binding(&plan),
         evaluations: search.evaluations,
     });
     Ok(plan)
