@@ -3,7 +3,8 @@
 //! <= 5 ms, i.e. >= 400x faster than real time; one stream tick <= 1 us;
 //! issue 14: a path with four via points, blended, in <= 15 ms; issue 16:
 //! one closed-loop Tracker tick <= 1.5 us beside the open-loop tick and a
-//! `k`-crate Jacobian + pseudo-inverse, a safe stop planned in <= 10 us).
+//! `k`-crate Jacobian + pseudo-inverse, a safe stop planned in <= 10 us;
+//! issue 15: the tilting plan's search, no target).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -202,9 +203,51 @@ fn bench_plan(c: &mut Criterion) {
     );
 }
 
+/// Issue 15: a tilting plan is a search (compensation, jerk, snap,
+/// crackle), each candidate planned, streamed and verified; the figure
+/// printed is the time per candidate beside the default (level) plan's.
+fn bench_tilt(c: &mut Criterion) {
+    let robot = Robot::panda().expect("compiled-in Panda");
+    let settings = PlanSettings::default();
+    let level = PlanRequest::paper_default().expect("compiled-in payload");
+    let request = PlanRequest {
+        velocity: 1.0,
+        jerk: 30.0,
+        order: waiter::tilt::MIN_TILT_ORDER,
+        tilt: Some(waiter::tilt::Tilt::default()),
+        ..level.clone()
+    };
+    c.bench_function(
+        "plan/tilted default move, V 1, J 30 (the search: every candidate planned, streamed, verified)",
+        |b| b.iter(|| black_box(plan(&robot, black_box(&request), &settings).ok())),
+    );
+    let start = Instant::now();
+    let tilted = plan(&robot, &request, &settings).expect("tilted plan");
+    let whole = start.elapsed().as_secs_f64();
+    let report = tilted.tilt.as_ref().expect("a tilt report");
+    let start = Instant::now();
+    black_box(plan(&robot, &level, &settings).ok());
+    let single = start.elapsed().as_secs_f64();
+    println!(
+        "tilted plan: {:.0} ms for {} candidates, {:.2} ms each ({:.2}x the default level plan's {:.2} ms); {:.3} s against {:.3} s level",
+        whole * 1e3,
+        report.evaluations,
+        whole * 1e3 / report.evaluations as f64,
+        whole / report.evaluations as f64 / single,
+        single * 1e3,
+        tilted.duration(),
+        report.level_duration.unwrap_or(f64::NAN)
+    );
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
     targets = bench_plan
 }
-criterion_main!(benches);
+criterion_group! {
+    name = tilt;
+    config = Criterion::default().sample_size(10).measurement_time(Duration::from_secs(10)).warm_up_time(Duration::from_secs(1));
+    targets = bench_tilt
+}
+criterion_main!(benches, tilt);
