@@ -564,3 +564,72 @@ fn rapier_the_objects_stay_up_on_the_tilting_tray_and_fall_over_on_a_level_one()
         );
     }
 }
+
+/// Random moves in every horizontal direction, rising or falling a few
+/// centimetres (a fixed seed; the snap and crackle capped so that each
+/// search is short): each verifies, ends at rest on its point with the tray
+/// level, keeps the joints within the search's target and the tilt within
+/// its cap, and leans the tray into the acceleration at every tick.
+#[test]
+fn tilted_moves_in_every_direction_verify_and_lean_into_the_acceleration() {
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED);
+    let chain = robot().working_chain();
+    for case in 0..6 {
+        let heading = rng.uniform(-std::f64::consts::PI, std::f64::consts::PI);
+        let length = rng.uniform(0.1, 0.25);
+        let rise = rng.uniform(-0.05, 0.05);
+        let point = [length * heading.cos(), length * heading.sin(), rise];
+        let request = PlanRequest {
+            points: vec![point],
+            velocity: rng.uniform(0.5, 1.0),
+            jerk: rng.uniform(9.0, 30.0),
+            tilt: Some(Tilt {
+                compensation: Some(1.0),
+                snap: Some(100.0),
+                crackle: Some(1e5),
+                ..Tilt::default()
+            }),
+            ..request("plywood-block", 9.0)
+        };
+        let plan = plan(robot(), &request, &PlanSettings::default())
+            .unwrap_or_else(|e| panic!("case {case} {point:?}: {e}"));
+        let report = plan.tilt.as_ref().unwrap();
+        assert!(report.max_rad <= 0.35 + 1e-3, "case {case}");
+        assert!(
+            report.joint_binding.usage <= JOINT_USAGE_TARGET,
+            "case {case}"
+        );
+        // the end: at rest on the point, level
+        let last = chain.tip_frame(plan.position(plan.ticks() - 1)).unwrap();
+        let end = plan.path.points()[0] + Vector3::from(point);
+        assert!((last.translation - end).norm() < 5e-4, "case {case}");
+        let n = last.rotation.column(2);
+        assert!(n.x.hypot(n.y).atan2(n.z) < 1e-3, "case {case}");
+        // the lean, tick by tick
+        let mut leaned = 0;
+        for k in 0..plan.ticks() {
+            let a = plan.path.state_at(path_time(&plan, k)).acceleration;
+            if a.xy().norm() < 0.3 {
+                continue;
+            }
+            let normal = chain
+                .tip_frame(plan.position(k))
+                .unwrap()
+                .rotation
+                .column(2)
+                .into_owned();
+            let cos = normal.xy().dot(&a.xy()) / (normal.xy().norm() * a.xy().norm());
+            assert!(cos > 0.999, "case {case} tick {k}: {cos}");
+            leaned += 1;
+        }
+        assert!(leaned > 100, "case {case}: {leaned}");
+        eprintln!(
+            "case {case}: {point:.3?}, {:.3} s against {:.3} s level, tilt {:.3} rad, {} ({:.3})",
+            plan.duration(),
+            report.level_duration.unwrap_or(f64::NAN),
+            report.max_rad,
+            report.binding.constraint,
+            report.binding.usage
+        );
+    }
+}

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use waiter::error::Result;
 use waiter::plan::Plan;
 
-use crate::figures::{plot_error, range, write_svg, PALETTE};
+use crate::figures::{draw_legend, plot_error, range, write_svg, PALETTE};
 
 /// `waiter plot` of a path: the top view (the polyline through the points,
 /// the planned path, each via point's blend circle), the side view (height
@@ -97,11 +97,7 @@ pub fn path_svg(plan: &Plan, payload: &waiter_stability::Payload, velocity: f64)
         }
         top.draw_series(corners.iter().map(|&p| Circle::new(p, 4, BLACK.filled())))
             .map_err(plot_error)?;
-        top.configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_error)?;
+        draw_legend(&mut top, SeriesLabelPosition::MiddleRight)?;
         // side view: height against the horizontal distance travelled
         let mut travelled = 0.0;
         let mut side = Vec::with_capacity(states.len());

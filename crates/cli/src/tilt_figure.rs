@@ -12,7 +12,7 @@ use waiter::plan::Plan;
 use waiter::robot::Robot;
 use waiter_stability::TrayMotion;
 
-use crate::figures::{plot_error, range, write_svg, PALETTE};
+use crate::figures::{draw_legend, plot_error, range, write_svg, PALETTE};
 
 /// The figure of a tilting plan, sampled at every tick:
 ///
@@ -151,13 +151,7 @@ pub fn tilt_svg(robot: &Robot, plan: &Plan) -> Result<String> {
             .map_err(plot_error)?
             .label("tray normal from vertical (replayed)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[0]));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_error)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         // the centre of mass's acceleration
         let (a0, a1) = range(along.iter().chain(&across).chain(&vertical).map(|p| p.1));
         let mut chart = ChartBuilder::on(&bottom)
@@ -184,12 +178,7 @@ pub fn tilt_svg(robot: &Robot, plan: &Plan) -> Result<String> {
                 .label(name)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_error)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         // the zero-moment point inside the support region: each axis spans
         // the region and the traces (the level trace clipped at twice the
         // region)
@@ -245,13 +234,7 @@ pub fn tilt_svg(robot: &Robot, plan: &Plan) -> Result<String> {
             .map_err(plot_error)?
             .label("tilting tray (replayed, rotation terms)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[0]));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(plot_error)?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         root.present().map_err(plot_error)?;
     }
     Ok(svg)

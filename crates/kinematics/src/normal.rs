@@ -23,6 +23,15 @@ impl DampedNormal {
         }
     }
 
+    /// `J W^-1 J^T` into the normal matrix, `inverse_weights` the diagonal
+    /// of `W^-1` (one per column).
+    pub(crate) fn set_weighted_gram(&mut self, jacobian: &Matrix6xX<f64>, inverse_weights: &[f64]) {
+        self.normal.fill(0.0);
+        for (column, &w) in jacobian.column_iter().zip(inverse_weights) {
+            self.normal.ger(w, &column, &column, 1.0);
+        }
+    }
+
     /// `sqrt(det(J J^T))`: the product of the Cholesky factor's diagonal (0
     /// when the matrix is not positive definite).
     pub(crate) fn manipulability(&self) -> f64 {

@@ -77,6 +77,9 @@ pub struct ResolvedRate {
     normal: DampedNormal,
     /// The damping `lambda^2` of the last linearisation.
     damping: f64,
+    /// The diagonal of `W^-1` of a weighted resolution (`None`: the
+    /// minimum-norm one, `W = I`).
+    inverse_weights: Option<Vec<f64>>,
 }
 
 impl ResolvedRate {
@@ -91,7 +94,63 @@ impl ResolvedRate {
             jacobian: Matrix6xX::zeros(chain.dof()),
             normal: DampedNormal::new(),
             damping: 0.0,
+            inverse_weights: None,
         })
+    }
+
+    /// A controller whose joint velocities minimise `sum (dq_i / s_i)^2`
+    /// instead of `|dq|^2`: `dq = z + W^-1 J^T (J W^-1 J^T + lambda^2
+    /// I)^-1 (twist - J z)` with `W^-1 = diag(s_i^2)`. A joint with a larger
+    /// `s_i` takes more of the motion; `s_i` proportional to a joint's
+    /// limit spreads the limit usage evenly. The damping follows the
+    /// weighted matrix's manipulability.
+    ///
+    /// ```
+    /// use waiter_kinematics::{ResolvedRate, ResolvedRateSettings};
+    /// let chain = waiter_kinematics::panda::tray_chain()?;
+    /// let q = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    /// let twist = nalgebra::Vector6::new(0.0, 0.1, 0.0, 0.3, 0.0, 0.0);
+    /// let settings = ResolvedRateSettings { posture_gain: 0.0, ..Default::default() };
+    /// let mut plain = ResolvedRate::new(&chain, settings)?;
+    /// let mut weighted = ResolvedRate::with_scales(&chain, settings, &[1.0, 1.0, 1.0, 1.0, 1.0, 3.0, 3.0])?;
+    /// let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+    /// plain.step(&chain, &q, &twist, &q, &mut a)?;
+    /// weighted.step(&chain, &q, &twist, &q, &mut b)?;
+    /// // both give the twist; the weighted one moves the wrist more
+    /// let j = plain.jacobian();
+    /// let (ta, tb) = (j * nalgebra::DVector::from_row_slice(&a), j * nalgebra::DVector::from_row_slice(&b));
+    /// assert!((ta - tb).norm() < 1e-12);
+    /// assert!(b[5].abs() + b[6].abs() > a[5].abs() + a[6].abs());
+    /// # Ok::<(), waiter_kinematics::KinematicsError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`KinematicsError::InvalidSetting`]; [`KinematicsError::Dimension`]
+    /// for a scale per joint missing; [`KinematicsError::InvalidInput`] for
+    /// a scale not finite and positive.
+    pub fn with_scales(
+        chain: &Chain,
+        settings: ResolvedRateSettings,
+        scales: &[f64],
+    ) -> Result<Self> {
+        let mut rate = Self::new(chain, settings)?;
+        if scales.len() != chain.dof() {
+            return Err(KinematicsError::Dimension {
+                what: "joint scales",
+                expected: chain.dof(),
+                found: scales.len(),
+            });
+        }
+        check_slice("joint scales", scales, chain.dof())?;
+        if let Some(bad) = scales.iter().find(|s| **s <= 0.0) {
+            return Err(KinematicsError::InvalidSetting {
+                field: "joint scales",
+                value: *bad,
+                requirement: "finite and > 0",
+            });
+        }
+        rate.inverse_weights = Some(scales.iter().map(|s| s * s).collect());
+        Ok(rate)
     }
 
     /// The settings.
@@ -144,7 +203,10 @@ impl ResolvedRate {
         }
         check_slice("q", q, n)?;
         let tip = chain.jacobian_unchecked(q, &mut self.jacobian);
-        self.normal.set_gram(&self.jacobian);
+        match &self.inverse_weights {
+            None => self.normal.set_gram(&self.jacobian),
+            Some(w) => self.normal.set_weighted_gram(&self.jacobian, w),
+        }
         let manipulability = self.normal.manipulability();
         let w0 = self.settings.manipulability_threshold;
         self.damping = if manipulability < w0 {
@@ -197,7 +259,8 @@ impl ResolvedRate {
         }
         let y = self.normal.solve(self.damping, &rhs);
         for (i, column) in j.column_iter().enumerate() {
-            dq[i] += column.dot(&y);
+            let w = self.inverse_weights.as_ref().map_or(1.0, |w| w[i]);
+            dq[i] += w * column.dot(&y);
         }
         Ok(())
     }

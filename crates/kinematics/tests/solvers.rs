@@ -159,3 +159,64 @@ fn resolved_rate_damps_at_a_singularity() {
         Err(KinematicsError::Dimension { what: "q", .. })
     ));
 }
+
+/// The joint-scaled resolution against an independent one: `S (J S)^+
+/// twist` by nalgebra's SVD pseudo-inverse, `S = diag(s)`, over 500 random
+/// configurations and twists (undamped ones): the same joint velocities,
+/// the twist reproduced, and a weighted norm no larger than the
+/// minimum-norm solution's.
+#[test]
+fn the_joint_scaled_resolution_is_the_weighted_minimum_norm() {
+    let tray = panda::tray_chain().unwrap();
+    let settings = ResolvedRateSettings {
+        posture_gain: 0.0,
+        ..Default::default()
+    };
+    let scales = [1.0, 0.6, 0.8, 1.0, 1.2, 1.6, 1.6];
+    let mut weighted = ResolvedRate::with_scales(&tray, settings, &scales).unwrap();
+    let mut plain = ResolvedRate::new(&tray, settings).unwrap();
+    let mut rng = Rng(33);
+    let mut j = Matrix6xX::zeros(7);
+    let (mut dq, mut dq_plain) = ([0.0; 7], [0.0; 7]);
+    let mut checked = 0;
+    for _ in 0..500 {
+        let q = rng.configuration(&tray, 0.05);
+        let twist = Vector6::from_fn(|_, _| rng.uniform(-0.5, 0.5));
+        let report = weighted.step(&tray, &q, &twist, &q, &mut dq).unwrap();
+        let report_plain = plain.step(&tray, &q, &twist, &q, &mut dq_plain).unwrap();
+        if report.damping > 0.0 || report_plain.damping > 0.0 {
+            continue;
+        }
+        checked += 1;
+        tray.jacobian_into(&q, &mut j).unwrap();
+        let s = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&scales));
+        let js = nalgebra::DMatrix::from_column_slice(6, 7, j.as_slice()) * &s;
+        let pinv = js.clone().pseudo_inverse(1e-12).unwrap();
+        let expected = &s * (pinv * nalgebra::DVector::from_column_slice(twist.as_slice()));
+        let scale = 1.0 + expected.amax();
+        for i in 0..7 {
+            assert!(
+                (dq[i] - expected[i]).abs() <= 1e-8 * scale,
+                "{dq:?} against {expected}"
+            );
+        }
+        let achieved = &j * nalgebra::DVector::from_column_slice(&dq);
+        assert!((achieved - twist).amax() <= 1e-9 * scale);
+        let norm = |v: &[f64; 7]| {
+            v.iter()
+                .zip(&scales)
+                .map(|(d, s)| (d / s).powi(2))
+                .sum::<f64>()
+        };
+        assert!(norm(&dq) <= norm(&dq_plain) * (1.0 + 1e-9));
+    }
+    assert!(checked >= 450, "{checked}");
+    // bad scales are typed errors
+    for bad in [
+        [1.0; 6].as_slice(),
+        &[1.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0],
+        &[f64::NAN; 7],
+    ] {
+        assert!(ResolvedRate::with_scales(&tray, settings, bad).is_err());
+    }
+}

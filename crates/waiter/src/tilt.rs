@@ -34,7 +34,9 @@
 //! - Full compensation only: the tray never tilts less than `g - a` asks
 //!   (up to the cap), even where the payload would tolerate part of the
 //!   load on a level tray.
-//! - The redundancy resolution is the plan's minimum-norm resolved rate.
+//! - The redundancy resolution weights the joints by their acceleration
+//!   limits ([`Redundancy::LimitWeighted`]); it is not optimised for the
+//!   tilt (joint 5 binds in the default move).
 //! - The search is over three caps on a grid with bisection; it finds the
 //!   shortest verified plan of that family, not a proven optimum.
 
@@ -321,7 +323,7 @@ const HALVINGS: usize = 12;
 /// that no longer binds stops growing.
 const DURATION_GAIN: f64 = 1e-4;
 
-use crate::plan::{plan_with, Plan, PlanRequest, PlanSettings, TiltCaps};
+use crate::plan::{plan_with, Plan, PlanRequest, PlanSettings, Redundancy, TiltCaps};
 use crate::robot::Robot;
 
 /// The largest joint usage of a verified plan (velocity, acceleration,
@@ -669,6 +671,12 @@ pub fn plan_tilted(
     let jerk_cap = request.jerk * scale;
     let gravity = waiter_stability::LimitSettings::default().gravity;
     let residual = residual_angle(request)?;
+    // the joints' limits share the rotation (unless the caller chose)
+    let weighted = PlanSettings {
+        redundancy: Some(settings.redundancy.unwrap_or(Redundancy::LimitWeighted)),
+        ..*settings
+    };
+    let settings = &weighted;
     let mut search = Search {
         robot,
         request,
