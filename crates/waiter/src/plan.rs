@@ -828,14 +828,17 @@ fn generate(
     };
     let mut q = start.to_vec();
     let mut dq = vec![0.0; n];
+    // the pose ahead of each tick is the next tick's own: computed once
+    let mut ahead = reference.pose(1);
     for k in 0..ticks {
         positions[k * n..(k + 1) * n].copy_from_slice(&q);
         if k == 0 || k > reference.steps {
             dq.fill(0.0);
         } else {
             let tip: Frame = chain.tip_frame(&q)?;
-            let (now, turned) = reference.pose(k);
-            let (next, turned_next) = reference.pose(k + 1);
+            let (now, turned) = ahead;
+            ahead = reference.pose(k + 1);
+            let (next, turned_next) = ahead;
             let feed_forward = (next - now) / reference.period;
             let linear = feed_forward + (now - tip.translation) * settings.position_gain;
             let mut angular = waiter_kinematics::orientation_error(&turned, &tip.rotation)
