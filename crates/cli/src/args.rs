@@ -67,7 +67,8 @@ pub fn parse_layer(spec: &str) -> Result<(usize, LayerCaps)> {
     Ok((k, LayerCaps { speed_up, braking }))
 }
 
-/// `--urdf FILE --base LINK --tip LINK` (all three or none: the Panda).
+/// `--urdf FILE --base LINK --tip LINK [--limits FILE]` (the first three
+/// together or none: the Panda).
 #[derive(Args, Clone, Debug, Default)]
 pub struct RobotArgs {
     /// A URDF file instead of the compiled-in Panda.
@@ -79,16 +80,23 @@ pub struct RobotArgs {
     /// The chain's tip link (with --urdf).
     #[arg(long, requires = "urdf")]
     pub tip: Option<String>,
+    /// The joints' acceleration and jerk limits, which a URDF cannot hold
+    /// (JSON, the format of robots/panda/limits.json; with --urdf, needed
+    /// to plan).
+    #[arg(long, requires = "urdf")]
+    pub limits: Option<PathBuf>,
 }
 
 impl RobotArgs {
     /// The robot these arguments name.
     ///
     /// # Errors
-    /// [`WaiterError::Kinematics`] for a bad URDF.
+    /// [`WaiterError::Kinematics`] for a bad URDF or limits file.
     pub fn robot(&self) -> Result<Robot> {
         match (&self.urdf, &self.base, &self.tip) {
-            (Some(urdf), Some(base), Some(tip)) => Robot::custom(urdf, base, tip),
+            (Some(urdf), Some(base), Some(tip)) => {
+                Robot::custom(urdf, base, tip, self.limits.as_deref())
+            }
             _ => Robot::panda(),
         }
     }
@@ -138,6 +146,10 @@ pub struct PlanArgs {
     /// Braking deceleration, overriding the payload's limit (m/s^2).
     #[arg(long, allow_negative_numbers = true)]
     pub decel: Option<f64>,
+    /// Friction coefficient between the payload and the tray, overriding
+    /// the payload's (without one, sliding is not judged).
+    #[arg(long, allow_negative_numbers = true)]
+    pub friction: Option<f64>,
     /// Safety margin on the payload's static limits, (0, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub margin: Option<f64>,
@@ -174,8 +186,9 @@ pub struct PlanArgs {
     /// Slow the move (scale the caps) until every check passes.
     #[arg(long)]
     pub fit: bool,
-    /// Write the stream to this file.
-    #[arg(long)]
+    /// Write the stream to this file (`-`: standard output, the summary
+    /// then on standard error); a symbolic link's target is replaced.
+    #[arg(long, allow_hyphen_values = true)]
     pub out: Option<PathBuf>,
     /// csv, jsonl or ros-json.
     #[arg(long, default_value = "csv")]
@@ -206,6 +219,16 @@ impl PlanArgs {
             }
             (None, Some(inline)) => waiter_stability::Payload::from_json(&inline.to_string())?,
             (None, None) => waiter::stability::load_payload(None)?,
+        };
+        let payload = match self.friction.or(task.friction) {
+            Some(mu) => payload
+                .with_friction(mu)
+                .map_err(|_| WaiterError::InvalidArgument {
+                    name: "friction",
+                    value: waiter::error::short(mu),
+                    reason: "must be in [0, 10]".into(),
+                })?,
+            None => payload,
         };
         let mut points: Vec<[f64; 3]> = Vec::new();
         if self.via.is_empty() && self.displacement.is_none() {
@@ -322,6 +345,7 @@ pub fn planned(args: &PlanArgs) -> Result<(waiter::robot::Robot, waiter::plan::P
 /// # Errors
 /// Every [`WaiterError`]; nothing is written unless all checks pass.
 pub fn run_plan(args: &PlanArgs) -> Result<()> {
+    crate::summary_to_stderr_if_stdout(args.out.as_deref());
     let result = (|| {
         let format: Format = args.format.parse()?;
         let (_, plan) = planned(args)?;
@@ -366,6 +390,7 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                         )),
                     v.balance.bound
                 );
+                outln!("judged      {}", waiter::summary::judged_text(&plan));
                 outln!(
                     "payload     {:?}, max tilt {:.2e} rad",
                     v.payload,
@@ -423,6 +448,9 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                     );
                 }
                 match &args.out {
+                    Some(path) if waiter::output::is_stdout(path) => {
+                        outln!("stream      standard output")
+                    }
                     Some(path) => outln!("stream      {}", path.display()),
                     None => outln!("stream      not written (give --out FILE)"),
                 }
@@ -466,6 +494,7 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
             reason: "waiter plot needs --out FILE.svg".into(),
         });
     };
+    crate::summary_to_stderr_if_stdout(Some(path));
     let robot = args.robot.robot()?;
     let request = args.request()?;
     let settings = PlanSettings::default();

@@ -11,6 +11,7 @@ pub fn flag(field: &str) -> String {
         // Errors raised by the command line itself already name a flag.
         flag if flag.starts_with("--") => flag.into(),
         "points" => "--move/--via".into(),
+        "task_points" => "the task file's points".into(),
         "profile_duration" => "--distance/--velocity".into(),
         "samples" => "--rate".into(),
         other => format!("--{}", other.replace('_', "-")),
@@ -26,6 +27,15 @@ pub fn message(error: &WaiterError) -> String {
             value,
             reason,
         } => format!("{} is {value}: {reason}", flag(name)),
+        // the safety margin is checked by the stability crate
+        WaiterError::Stability(waiter_stability::StabilityError::InvalidValue {
+            field, ..
+        }) if field == "margin" => format!("--{error}"),
+        // the optimizer's weight is one option of the command line
+        WaiterError::Mintime(waiter_mintime::MintimeError::InvalidField {
+            field: waiter_mintime::Field::EffortWeight,
+            ..
+        }) => format!("--effort-weight: {error}"),
         other => other.to_string(),
     }
 }

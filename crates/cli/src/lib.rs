@@ -13,22 +13,47 @@
 //!   accepted (`--q -0.3,...`), an empty item is not.
 //! - Progress bars are drawn only when standard error is a terminal.
 
+/// Set when an output file is standard output (`--out -`): the summary
+/// lines then go to standard error, so that the stream stays clean.
+static SUMMARY_TO_STDERR: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Send the summary ([`outln!`], [`out!`]) to standard error from now on
+/// when `path` is standard output (`-`).
+pub fn summary_to_stderr_if_stdout(path: Option<&std::path::Path>) {
+    if path.is_some_and(waiter::output::is_stdout) {
+        SUMMARY_TO_STDERR.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+/// Whether the summary goes to standard error.
+pub fn summary_to_stderr() -> bool {
+    SUMMARY_TO_STDERR.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// `println!` that ignores a closed stdout (`waiter plan --json | head`)
-/// instead of panicking.
+/// instead of panicking; on standard error after `--out -`.
 #[macro_export]
 macro_rules! outln {
     ($($t:tt)*) => {{
         use std::io::Write as _;
-        let _ = writeln!(std::io::stdout(), $($t)*);
+        if $crate::summary_to_stderr() {
+            let _ = writeln!(std::io::stderr(), $($t)*);
+        } else {
+            let _ = writeln!(std::io::stdout(), $($t)*);
+        }
     }};
 }
 
-/// `print!` that ignores a closed stdout.
+/// `print!` that ignores a closed stdout; on standard error after `--out -`.
 #[macro_export]
 macro_rules! out {
     ($($t:tt)*) => {{
         use std::io::Write as _;
-        let _ = write!(std::io::stdout(), $($t)*);
+        if $crate::summary_to_stderr() {
+            let _ = write!(std::io::stderr(), $($t)*);
+        } else {
+            let _ = write!(std::io::stdout(), $($t)*);
+        }
     }};
 }
 

@@ -119,8 +119,9 @@ struct ProfileArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
-    /// Write samples as CSV to this file.
-    #[arg(long)]
+    /// Write samples as CSV to this file (`-`: standard output, the
+    /// summary then on standard error).
+    #[arg(long, allow_hyphen_values = true)]
     samples: Option<PathBuf>,
     /// Sampling rate (Hz).
     #[arg(long, default_value_t = DEFAULT_RATE, allow_negative_numbers = true)]
@@ -175,6 +176,14 @@ struct IkArgs {
 
 fn request(args: &ProfileArgs) -> Result<Request> {
     let order = args.order;
+    // the order first: every other option is read against it
+    if !(1..=waiter_scurve::MAX_ORDER).contains(&order) {
+        return Err(invalid(
+            "--order",
+            &order.to_string(),
+            &format!("must be in 1..={}", waiter_scurve::MAX_ORDER),
+        ));
+    }
     let mut layers: Vec<Option<LayerCaps>> = vec![None; order.saturating_sub(2)];
     if order == 3 {
         if let (Some(a), Some(d)) = (args.accel, args.decel) {
@@ -267,6 +276,7 @@ fn run_profile(args: &ProfileArgs) -> Result<()> {
     waiter::profile::check_rate(args.rate)?;
     let solution = plan_profile(&request, method, args.effort_weight)?;
     waiter::profile::check_duration(&solution)?;
+    waiter_cli::summary_to_stderr_if_stdout(args.samples.as_deref());
     if let Some(path) = &args.samples {
         write_samples_csv(&solution.profile, args.rate, path)?;
     }

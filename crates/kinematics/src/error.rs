@@ -53,7 +53,7 @@ pub enum KinematicsError {
         kind: String,
     },
     /// A number in the model is NaN or infinite.
-    #[error("{field} of joint `{joint}` is {value}: it must be finite")]
+    #[error("{field} of joint `{joint}` is {}: it must be finite", short(.value))]
     NonFinite {
         /// The joint.
         joint: String,
@@ -69,7 +69,7 @@ pub enum KinematicsError {
         joint: String,
     },
     /// A joint's limits are inverted or non-positive where they must be positive.
-    #[error("joint `{joint}`: {what} is {value}: it must be {requirement}")]
+    #[error("joint `{joint}`: {what} is {}: it must be {requirement}", short(.value))]
     InvalidLimit {
         /// The joint.
         joint: String,
@@ -97,7 +97,7 @@ pub enum KinematicsError {
         found: usize,
     },
     /// An input number is NaN or infinite.
-    #[error("{what}[{index}] is {value}: it must be finite")]
+    #[error("{what}[{index}] is {}: it must be finite", short(.value))]
     InvalidInput {
         /// Which argument.
         what: &'static str,
@@ -107,7 +107,7 @@ pub enum KinematicsError {
         value: f64,
     },
     /// A setting is out of range.
-    #[error("setting {field} is {value}: it must be {requirement}")]
+    #[error("setting {field} is {}: it must be {requirement}", short(.value))]
     InvalidSetting {
         /// Which setting.
         field: &'static str,
@@ -154,4 +154,15 @@ pub(crate) fn check_slice(what: &'static str, values: &[f64], expected: usize) -
         return Err(KinematicsError::InvalidInput { what, index, value });
     }
     Ok(())
+}
+
+/// A number as messages show it: the shorter of its round-trip and its
+/// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
+pub(crate) fn short(value: &f64) -> String {
+    let (plain, scientific) = (value.to_string(), format!("{value:e}"));
+    if scientific.len() < plain.len() {
+        scientific
+    } else {
+        plain
+    }
 }

@@ -45,7 +45,7 @@ impl fmt::Display for Field {
 #[non_exhaustive]
 pub enum MintimeError {
     /// A value that must be finite and positive (or non-negative, for `R`) is not.
-    #[error("{field} is {value}: it must be finite and {requirement}")]
+    #[error("{field} is {}: it must be finite and {requirement}", short(.value))]
     InvalidField {
         /// Which field.
         field: Field,
@@ -84,7 +84,7 @@ pub enum MintimeError {
         reason: String,
     },
     /// A setting of [`crate::OptimizeSettings`] is out of range.
-    #[error("setting {field} is {value}: it must be {requirement}")]
+    #[error("setting {field} is {}: it must be {requirement}", short(.value))]
     InvalidSetting {
         /// The setting.
         field: &'static str,
@@ -115,7 +115,7 @@ pub enum MintimeError {
     },
     /// A start state, target or limit of a state-to-state motion
     /// ([`crate::stop`], [`crate::to_rest`]) is out of range.
-    #[error("{quantity} is {value}: it must be {requirement}")]
+    #[error("{quantity} is {}: it must be {requirement}", short(.value))]
     InvalidState {
         /// The quantity (`"velocity"`, `"max_acceleration"`, ...).
         quantity: &'static str,
@@ -174,4 +174,15 @@ pub enum QpStatus {
     InsufficientProgress,
     /// A status this version does not know.
     Other,
+}
+
+/// A number as messages show it: the shorter of its round-trip and its
+/// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
+pub(crate) fn short(value: &f64) -> String {
+    let (plain, scientific) = (value.to_string(), format!("{value:e}"));
+    if scientific.len() < plain.len() {
+        scientific
+    } else {
+        plain
+    }
 }

@@ -69,7 +69,9 @@ pub use divide::divide_and_concur;
 pub use error::{Field, MintimeError, QpStatus};
 pub use exact::minimum_time;
 pub use jerk::{JerkLimited, JerkLimits};
-pub use optimize::{optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE};
+pub use optimize::{
+    optimize, Objective, OptimizeSettings, CONSTRAINT_TOLERANCE, MAX_EFFORT_WEIGHT,
+};
 pub use request::{LayerCaps, Method, Reached, Request, Solution, COVERAGE_TOLERANCE};
 pub use section::NEGATIVE_SEGMENT_TOLERANCE;
 pub use state::{

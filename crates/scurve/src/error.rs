@@ -16,7 +16,7 @@ pub enum ScurveError {
         max: usize,
     },
     /// A segment duration is negative, NaN or infinite.
-    #[error("duration {index} is {value} s: durations must be finite and >= 0")]
+    #[error("duration {index} is {} s: durations must be finite and >= 0", short(.value))]
     InvalidDuration {
         /// The position of the duration in the list it was given in.
         index: usize,
@@ -32,13 +32,13 @@ pub enum ScurveError {
         got: usize,
     },
     /// The top-layer magnitude is not a finite positive number.
-    #[error("top-layer magnitude is {value}: it must be finite and > 0")]
+    #[error("top-layer magnitude is {}: it must be finite and > 0", short(.value))]
     InvalidTop {
         /// The rejected magnitude.
         value: f64,
     },
     /// A knot is non-finite or smaller than the one before it.
-    #[error("knot {index} is {value}: knots must be finite and non-decreasing")]
+    #[error("knot {index} is {}: knots must be finite and non-decreasing", short(.value))]
     InvalidKnot {
         /// The knot's position.
         index: usize,
@@ -54,7 +54,7 @@ pub enum ScurveError {
         pieces: usize,
     },
     /// A sample rate that is not a finite positive number.
-    #[error("sample rate {value} Hz must be finite and > 0")]
+    #[error("sample rate {} Hz must be finite and > 0", short(.value))]
     InvalidRate {
         /// The rejected rate in hertz.
         value: f64,
@@ -83,4 +83,15 @@ pub enum ScurveError {
         /// Its end.
         end: f64,
     },
+}
+
+/// A number as messages show it: the shorter of its round-trip and its
+/// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
+pub(crate) fn short(value: &f64) -> String {
+    let (plain, scientific) = (value.to_string(), format!("{value:e}"));
+    if scientific.len() < plain.len() {
+        scientific
+    } else {
+        plain
+    }
 }

@@ -333,6 +333,13 @@ impl State {
     pub fn jerk(&self) -> f64 {
         self.layer(3)
     }
+
+    /// The same position held at time `time`: every derivative 0.
+    fn at_rest(mut self, time: f64) -> Self {
+        self.time = time;
+        self.values[1..].fill(0.0);
+        self
+    }
 }
 
 /// Local-time coefficients of every layer in one segment: `table[j][i]` is
@@ -464,16 +471,20 @@ impl SCurve {
         ))
     }
 
-    /// Every layer at time `t` (seconds). `t` is clamped into
-    /// `[0, duration]`; a NaN `t` gives NaN values.
+    /// Every layer at time `t` (seconds). Before the start and from the
+    /// end on the profile is at rest: the position is the start's (0) or
+    /// the end's ([`SCurve::final_state`]) and every derivative is 0, the
+    /// top one included (as Ruckig reports a finished trajectory); inside,
+    /// each layer is continuous from the right. A NaN `t` gives NaN values.
     #[inline]
     pub fn state_at(&self, t: f64) -> State {
         let duration = self.duration();
         if t >= duration {
-            return self.final_state();
+            return self.final_state().at_rest(t);
         }
-        // (not `t.max(0.0)`: a NaN time must give a NaN state)
-        let t = if t < 0.0 { 0.0 } else { t };
+        if t < 0.0 {
+            return self.state_in_segment(0, 0.0, 0.0).at_rest(t);
+        }
         let interior = &self.knots[1..self.durations.len()];
         let k = interior.partition_point(|&knot| knot <= t);
         self.state_in_segment(k, t - self.knots[k], t)
@@ -586,7 +597,8 @@ impl SCurve {
             6 => self.sample_fixed::<6>(rate_hz, body),
             _ => self.sample_fixed::<MAX_ORDER>(rate_hz, body),
         }
-        out[needed - 1] = self.final_state();
+        // the last sample is at the end, at rest (the top layer too)
+        out[needed - 1] = self.state_at(self.duration());
         Ok(needed)
     }
 }

@@ -181,6 +181,27 @@ impl SupportRegion {
         })
     }
 
+    /// Does a line face every horizontal direction, so that the region is
+    /// bounded (a payload with parts), or is it open (tipping trials along
+    /// one axis only: nothing is known sideways)? The outward normals'
+    /// angles leave no gap of pi or more.
+    pub fn is_bounded(&self) -> bool {
+        let mut angles: Vec<f64> = self
+            .lines
+            .iter()
+            .map(|l| l.normal[1].atan2(l.normal[0]))
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        let Some((&first, &last)) = angles.first().zip(angles.last()) else {
+            return false;
+        };
+        let widest = angles
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(first + std::f64::consts::TAU - last, f64::max);
+        widest < std::f64::consts::PI
+    }
+
     /// The lines.
     pub fn lines(&self) -> &[SupportLine] {
         &self.lines
@@ -275,6 +296,20 @@ impl SupportRegion {
     /// [`StabilityError::InvalidValue`] for a bad direction,
     /// [`StabilityError::DirectionNotCovered`] when no line bounds a side.
     pub fn tipping_limits(&self, u: [f64; 2]) -> Result<(TippingLimit, TippingLimit)> {
+        if !self.is_bounded() {
+            // An open region (tipping trials along one axis, no parts)
+            // says nothing sideways: only a direction along a line's
+            // normal is known, not one that a line bounds at a grazing
+            // angle (9e15 m/s^2 at 1.5708 rad from the trials' axis).
+            let v = crate::geometry::unit(u)?;
+            let along = self.lines.iter().any(|line| {
+                let cross = line.normal[0] * v[1] - line.normal[1] * v[0];
+                cross.abs() <= KNOWN_AXIS_TOLERANCE
+            });
+            if !along {
+                return Err(StabilityError::DirectionNotCovered { x: u[0], y: u[1] });
+            }
+        }
         let limit = |v: [f64; 2]| -> Result<TippingLimit> {
             let reach = self.reach(v)?;
             match reach.source {
@@ -289,6 +324,11 @@ impl SupportRegion {
         Ok((limit(u)?, limit([-u[0], -u[1]])?))
     }
 }
+
+/// How far (the sine of the angle) a direction may be from the axis of an
+/// open support region ([`SupportRegion::is_bounded`]) and still be planned
+/// along it: 1e-6, a sideways acceleration of a millionth of the move's.
+pub const KNOWN_AXIS_TOLERANCE: f64 = 1e-6;
 
 /// The mass distribution the rotation terms need: the centre of mass and
 /// the inertia about it per unit mass, in the payload frame.

@@ -8,7 +8,7 @@
 #[non_exhaustive]
 pub enum StabilityError {
     /// A number that must be finite and within a range is not.
-    #[error("{field} is {value}: it must be finite and {requirement}")]
+    #[error("{field} is {}: it must be finite and {requirement}", short(.value))]
     InvalidValue {
         /// Which value (schema path or argument name).
         field: String,
@@ -76,7 +76,9 @@ pub enum StabilityError {
     },
     /// Tipping limits are asked for a direction that neither the trials
     /// (measured along the payload's x axis) nor any geometry cover.
-    #[error("direction ({x}, {y}) is not along the trials' x axis and the payload has no parts")]
+    #[error(
+        "direction ({x:.6}, {y:.6}) is not along the trials' x axis and the payload has no parts"
+    )]
     DirectionNotCovered {
         /// Direction x component.
         x: f64,
@@ -127,4 +129,15 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64> {
 
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64> {
     check(field, value, true, "a number")
+}
+
+/// A number as messages show it: the shorter of its round-trip and its
+/// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
+pub(crate) fn short(value: &f64) -> String {
+    let (plain, scientific) = (value.to_string(), format!("{value:e}"));
+    if scientific.len() < plain.len() {
+        scientific
+    } else {
+        plain
+    }
 }

@@ -1,6 +1,6 @@
 //! Rigid payloads made of boxes and vertical cylinders (issue 4, item 4).
 
-use crate::error::{finite, positive, Result, StabilityError};
+use crate::error::{check, finite, positive, Result, StabilityError};
 use crate::polygon::{ConvexPolygon, BOUNDARY_TOLERANCE};
 
 /// A part whose bottom face is within this distance of `z = 0` touches the
@@ -15,6 +15,22 @@ pub const OVERLAP_TOLERANCE: f64 = 1e-9;
 /// Inscribing is conservative: support distances shrink by at most
 /// `1 - cos(pi / 4096)` = 2.9e-7 of the radius.
 pub const CIRCLE_VERTICES: usize = 4096;
+
+/// The smallest length of a part (box edge, radius, height) accepted (m):
+/// a micrometre. Below it the support geometry is rounding.
+pub const MIN_LENGTH: f64 = 1e-6;
+
+/// The largest length of a part, and the largest distance of a part's
+/// centre from the payload origin, accepted (m): 100 m is far beyond any
+/// tray, and bounds every computation (an area of `1e200 x 1e200` would
+/// overflow).
+pub const MAX_LENGTH: f64 = 100.0;
+
+/// The lightest part accepted (kg): a microgram.
+pub const MIN_MASS: f64 = 1e-9;
+
+/// The heaviest part accepted (kg): ten tonnes, far beyond any arm.
+pub const MAX_MASS: f64 = 1e4;
 
 /// The shape of a part, axis-aligned in the payload frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,20 +96,38 @@ impl Part {
 
     fn validate(&self, index: usize) -> Result<()> {
         let field = |name: &str| format!("parts[{index}].{name}");
+        let length = |name: String, value: f64| {
+            check(
+                &name,
+                value,
+                (MIN_LENGTH..=MAX_LENGTH).contains(&value),
+                "in [1e-6, 100] m",
+            )
+        };
         match self.shape {
             Shape::Box { size } => {
                 for (axis, &s) in size.iter().enumerate() {
-                    positive(&format!("parts[{index}].box.size[{axis}]"), s)?;
+                    length(format!("parts[{index}].box.size[{axis}]"), s)?;
                 }
             }
             Shape::Cylinder { radius, height } => {
-                positive(&format!("parts[{index}].cylinder.radius"), radius)?;
-                positive(&format!("parts[{index}].cylinder.height"), height)?;
+                length(format!("parts[{index}].cylinder.radius"), radius)?;
+                length(format!("parts[{index}].cylinder.height"), height)?;
             }
         }
-        positive(&field("mass"), self.mass)?;
+        check(
+            &field("mass"),
+            self.mass,
+            (MIN_MASS..=MAX_MASS).contains(&self.mass),
+            "in [1e-9, 1e4] kg",
+        )?;
         for (axis, &p) in self.position.iter().enumerate() {
-            finite(&format!("parts[{index}].position[{axis}]"), p)?;
+            check(
+                &format!("parts[{index}].position[{axis}]"),
+                p,
+                p.abs() <= MAX_LENGTH,
+                "within 100 m of the payload origin",
+            )?;
         }
         let (bottom, _) = self.z_range();
         if bottom < -CONTACT_TOLERANCE {
@@ -462,7 +496,8 @@ fn adaptive_simpson(f: &dyn Fn(f64) -> f64, a: f64, b: f64, tolerance: f64, dept
         let left = (m - a) / 6.0 * (fa + 4.0 * flm + fm);
         let right = (b - m) / 6.0 * (fm + 4.0 * frm + fb);
         let delta = left + right - whole;
-        if depth == 0 || delta.abs() <= 15.0 * tolerance {
+        // (a non-finite estimate cannot improve by halving: stop)
+        if depth == 0 || delta.abs() <= 15.0 * tolerance || !delta.is_finite() {
             left + right + delta / 15.0
         } else {
             recurse(f, a, m, fa, flm, fm, left, 0.5 * tolerance, depth - 1)

@@ -79,18 +79,19 @@ mod trials;
 
 pub use balance::{
     BalanceCondition, BalanceState, Imbalance, MassDistribution, Reach, SupportLine, SupportRegion,
-    TrayMotion, LEVEL_STEP_INSET,
+    TrayMotion, KNOWN_AXIS_TOLERANCE, LEVEL_STEP_INSET,
 };
 pub use error::{Result, StabilityError};
 pub use geometry::{
-    Geometry, Part, Shape, Support, CIRCLE_VERTICES, CONTACT_TOLERANCE, OVERLAP_TOLERANCE,
+    Geometry, Part, Shape, Support, CIRCLE_VERTICES, CONTACT_TOLERANCE, MAX_LENGTH, MAX_MASS,
+    MIN_LENGTH, MIN_MASS, OVERLAP_TOLERANCE,
 };
 pub use index::{stability_index, MAX_STABILITY_INDEX};
 pub use limits::{
     Drag, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
     AIR_DENSITY, DEFAULT_SAFETY_MARGIN,
 };
-pub use payload::Payload;
+pub use payload::{Payload, MAX_FRICTION};
 pub use polygon::ConvexPolygon;
 pub use rocking::{
     simulate, simulate_observed, Block, Edge, RockingOutcome, RockingSample, RockingSettings,

@@ -3,8 +3,8 @@
 use serde::Deserialize;
 
 use crate::balance::{BalanceCondition, MassDistribution, SupportLine, SupportRegion};
-use crate::error::{non_negative, positive, Result, StabilityError};
-use crate::geometry::{unit, Geometry, Part, Shape};
+use crate::error::{check, Result, StabilityError};
+use crate::geometry::{unit, Geometry, Part, Shape, MAX_LENGTH, MIN_LENGTH};
 use crate::limits::{combine, LimitReport, LimitSettings, LimitSource, TrayLimits, TrialStatistic};
 use crate::rocking::Block;
 use crate::trials::{TippingTrials, TrialSummary};
@@ -47,6 +47,10 @@ struct CylinderFile {
     height: f64,
 }
 
+/// The largest friction coefficient accepted: 10, far above rubber on
+/// rubber (about 1-2).
+pub const MAX_FRICTION: f64 = 10.0;
+
 /// An object to carry: what is known of its tipping (inclined-plane trials
 /// along its `x` axis), its geometry (parts), or both, and its friction.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,10 +83,20 @@ impl Payload {
             });
         }
         if let Some(mu) = friction {
-            non_negative("friction", mu)?;
+            check(
+                "friction",
+                mu,
+                (0.0..=MAX_FRICTION).contains(&mu),
+                "in [0, 10]",
+            )?;
         }
         if let Some(length) = footprint_length {
-            positive("footprint_length", length)?;
+            check(
+                "footprint_length",
+                length,
+                (MIN_LENGTH..=MAX_LENGTH).contains(&length),
+                "in [1e-6, 100] m",
+            )?;
         }
         if let Some(trials) = &trials {
             trials.summarize(crate::PAPER_GRAVITY)?;
@@ -162,6 +176,25 @@ impl Payload {
     /// Static friction coefficient, if known.
     pub fn friction(&self) -> Option<f64> {
         self.friction
+    }
+
+    /// The same payload with friction coefficient `mu` between it and the
+    /// tray (replacing the file's, if any): sliding is then judged.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] naming `friction` for a `mu`
+    /// outside `[0, MAX_FRICTION]` or not finite.
+    pub fn with_friction(&self, mu: f64) -> Result<Self> {
+        check(
+            "friction",
+            mu,
+            (0.0..=MAX_FRICTION).contains(&mu),
+            "in [0, 10]",
+        )?;
+        Ok(Self {
+            friction: Some(mu),
+            ..self.clone()
+        })
     }
 
     /// The inclined-plane trials, if any.

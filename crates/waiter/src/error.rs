@@ -174,6 +174,17 @@ impl WaiterError {
 /// The crate's result type.
 pub type Result<T> = std::result::Result<T, WaiterError>;
 
+/// A number as messages show it: the shorter of its round-trip and its
+/// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
+pub fn short(value: f64) -> String {
+    let (plain, scientific) = (value.to_string(), format!("{value:e}"));
+    if scientific.len() < plain.len() {
+        scientific
+    } else {
+        plain
+    }
+}
+
 /// `value` if finite and positive, else [`WaiterError::InvalidArgument`]
 /// naming `field`.
 pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
@@ -182,7 +193,7 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
     } else {
         Err(WaiterError::InvalidArgument {
             name: field,
-            value: value.to_string(),
+            value: short(value),
             reason: "must be finite and > 0".into(),
         })
     }

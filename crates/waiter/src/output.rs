@@ -33,20 +33,87 @@ fn io_writing(target: &Path, source: std::io::Error) -> WaiterError {
     io(target, source)
 }
 
-/// Write `path` with `fill`, atomically (temporary file + rename). On any
-/// error the temporary file is removed and `path` is untouched.
+/// The path that stands for standard output: `-`.
+pub const STDOUT: &str = "-";
+
+/// Is `path` standard output (`-`)?
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == STDOUT
+}
+
+/// Where a write to `path` lands: a symbolic link is followed to its
+/// target (the target is replaced, the link kept; a dangling link's
+/// target is created), through every link of a chain.
+fn resolve_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
+    let mut current = path.to_path_buf();
+    // a chain longer than the kernel's own limit (40) is a loop
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&current) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                let target = std::fs::read_link(&current)?;
+                current = match current.parent() {
+                    Some(dir) if target.is_relative() => dir.join(target),
+                    _ => target,
+                };
+            }
+            _ => return Ok(current),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// Write `path` with `fill`, so that no error leaves a partial file:
+/// - a regular file (or a new one) is written to a temporary file beside
+///   it, renamed over it only when complete; on any error the temporary
+///   file is removed and `path` is untouched;
+/// - a symbolic link is followed: its target is replaced that way (the
+///   link stays a link);
+/// - anything else that exists (a FIFO, a device such as `/dev/null` or
+///   `/dev/full`) is written directly, never replaced, after `fill` has
+///   completed in memory (so a failing `fill` writes nothing);
+/// - `-` ([`STDOUT`]) is standard output, likewise whole.
 ///
 /// # Errors
-/// [`WaiterError::Io`], or whatever `fill` returns.
+/// [`WaiterError::Io`] naming `path`, or whatever `fill` returns.
 pub fn write_atomically(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> Result<()>,
 ) -> Result<()> {
-    let dir = path
+    if is_stdout(path) {
+        let mut buffer = Vec::new();
+        fill(&mut buffer)?;
+        let mut stdout = std::io::stdout().lock();
+        return stdout
+            .write_all(&buffer)
+            .and_then(|()| stdout.flush())
+            .map_err(|e| io(path, e));
+    }
+    let target = resolve_links(path).map_err(|e| io(path, e))?;
+    if let Ok(meta) = std::fs::metadata(&target) {
+        if !meta.is_file() {
+            if meta.is_dir() {
+                return Err(io(
+                    path,
+                    std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory"),
+                ));
+            }
+            let mut buffer = Vec::new();
+            fill(&mut buffer)?;
+            let mut file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(|e| io(path, e))?;
+            return file
+                .write_all(&buffer)
+                .and_then(|()| file.flush())
+                .map_err(|e| io(path, e));
+        }
+    }
+    let dir = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path
+    let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
@@ -61,7 +128,7 @@ pub fn write_atomically(
             .map_err(|e| io_writing(path, e.into_error()))?
             .sync_all()
             .map_err(|e| io_writing(path, e))?;
-        std::fs::rename(&temporary, path).map_err(|e| io(path, e))
+        std::fs::rename(&temporary, &target).map_err(|e| io(path, e))
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&temporary);

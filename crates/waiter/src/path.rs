@@ -44,7 +44,7 @@
 
 use nalgebra::Vector3;
 use waiter_mintime::{LayerCaps, Method, Request, Solution};
-use waiter_stability::{BalanceCondition, Payload, TrayLimits, TrayMotion};
+use waiter_stability::{BalanceCondition, Payload, StabilityError, TrayLimits, TrayMotion};
 
 use crate::error::{Result, WaiterError};
 use crate::profile::plan_profile;
@@ -322,7 +322,7 @@ impl PathLimits<'_> {
             if value.is_nan() || value <= 0.0 || value.is_infinite() {
                 return Err(WaiterError::InvalidArgument {
                     name: "payload",
-                    value: value.to_string(),
+                    value: crate::error::short(value),
                     reason: format!("the payload's {name} is not positive: it cannot be moved"),
                 });
             }
@@ -511,8 +511,29 @@ pub fn plan_path(
     let mut caps = Vec::with_capacity(legs.len());
     let mut segments: Vec<Segment> = Vec::with_capacity(legs.len());
     let mut first = true;
-    for (u, length) in &legs {
-        let c = limits.along(u, first && u.x.hypot(u.y) > 0.0)?;
+    for (index, (u, length)) in legs.iter().enumerate() {
+        let c = limits
+            .along(u, first && u.x.hypot(u.y) > 0.0)
+            .map_err(|e| match e {
+                WaiterError::Stability(StabilityError::DirectionNotCovered { x, y }) => {
+                    WaiterError::InvalidArgument {
+                        name: "payload",
+                        value: format!(
+                            "`{}`, known along its x axis only (tipping trials, no parts)",
+                            limits.payload.name()
+                        ),
+                        reason: format!(
+                            "segment {} runs along ({:.4}, {:.4}) in the payload frame, where \
+                             nothing bounds its tipping: give the payload `parts`, or move along \
+                             its x axis (--payload-yaw 0 or pi)",
+                            index + 1,
+                            x,
+                            y
+                        ),
+                    }
+                }
+                other => other,
+            })?;
         first &= u.x.hypot(u.y) == 0.0;
         let c = TrayLimits {
             speed_up: c.speed_up * limits.scale,

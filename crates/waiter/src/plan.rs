@@ -39,6 +39,15 @@ pub const LEVEL_TOLERANCE: f64 = 1e-3;
 /// commands; a payload whose limits need longer is refused.
 pub const MAX_STREAM_DURATION: f64 = 600.0;
 
+/// The smallest velocity, acceleration or jerk cap accepted (SI units):
+/// 1e-6. Below it a move is not slow but absurd (at 5e-324 m/s the
+/// profile's durations overflow).
+pub const MIN_CAP: f64 = 1e-6;
+
+/// The largest velocity, acceleration or jerk cap accepted (SI units):
+/// 1e6, far beyond any arm (the joint limits bind long before).
+pub const MAX_CAP: f64 = 1e6;
+
 /// What to plan. Lengths in metres, angles in radians.
 #[derive(Clone, Debug)]
 pub struct PlanRequest {
@@ -117,7 +126,7 @@ impl PlanRequest {
         } else {
             Err(WaiterError::InvalidArgument {
                 name,
-                value: value.to_string(),
+                value: crate::error::short(value),
                 reason: reason.into(),
             })
         }
@@ -131,8 +140,8 @@ impl PlanRequest {
         Self::argument(
             "payload_yaw",
             self.payload_yaw,
-            true,
-            "must be finite (rad)",
+            self.payload_yaw.abs() <= std::f64::consts::TAU,
+            "must be in [-2 pi, 2 pi] rad",
         )?;
         Self::argument(
             "max_start_tilt",
@@ -164,26 +173,25 @@ impl PlanRequest {
             "blend",
             self.blend,
             self.blend >= 0.0 && self.blend <= 1e3,
-            "must be finite and >= 0 (m)",
+            "must be in [0, 1e3] m",
         )?;
-        Self::argument(
-            "velocity",
-            self.velocity,
-            self.velocity > 0.0,
-            "must be finite and > 0 (m/s)",
-        )?;
-        Self::argument(
-            "jerk",
-            self.jerk,
-            self.jerk > 0.0,
-            "must be finite and > 0 (m/s^3)",
-        )?;
+        let cap = |name, value: f64, unit: &str| {
+            Self::argument(
+                name,
+                value,
+                (MIN_CAP..=MAX_CAP).contains(&value),
+                &format!("must be in [1e-6, 1e6] {unit}"),
+            )
+        };
+        cap("velocity", self.velocity, "m/s")?;
+        cap("jerk", self.jerk, "m/s^3")?;
         if let Some(a) = self.accel {
-            Self::argument("accel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
+            cap("accel", a, "m/s^2")?;
         }
         if let Some(a) = self.decel {
-            Self::argument("decel", a, a > 0.0, "must be finite and > 0 (m/s^2)")?;
+            cap("decel", a, "m/s^2")?;
         }
+
         if !(2..=waiter_scurve::MAX_ORDER).contains(&self.order) {
             return Err(WaiterError::InvalidArgument {
                 name: "order",
@@ -431,6 +439,17 @@ pub fn plan_scaled(
 ) -> Result<Plan> {
     request.validate()?;
     settings.validate()?;
+    if let Some((joint, what)) = robot.unknown_limit() {
+        // a check that cannot be done is refused, never skipped
+        return Err(WaiterError::InvalidArgument {
+            name: "limits",
+            value: format!("missing (joint `{joint}` has no {what} limit)"),
+            reason: "a stream is checked against every joint's velocity, acceleration and jerk \
+                     limits, and a URDF holds no acceleration or jerk limits: give them in a \
+                     limits file (the format of robots/panda/limits.json)"
+                .into(),
+        });
+    }
     if request.tilt.is_some() {
         return crate::tilt::plan_tilted(robot, request, settings, scale);
     }
@@ -460,41 +479,7 @@ pub(crate) fn plan_with(
     tilt_caps: Option<&TiltCaps>,
 ) -> Result<Plan> {
     let chain = robot.working_chain();
-    let start = match &request.start {
-        Some(s) => s.clone(),
-        None => robot.default_configuration(),
-    };
-    // Typed errors for a bad start (length, NaN) before anything else, and
-    // a start on or beyond a position limit is refused as the robot would.
-    let start_frame = chain.tip_frame(&start)?;
-    for (i, (q, joint)) in start.iter().zip(chain.joints()).enumerate() {
-        let l = joint.limits;
-        if !(*q > l.lower && *q < l.upper) {
-            return Err(WaiterError::Verification(CheckFailure {
-                check: "joint position",
-                joint: Some(i + 1),
-                tick: 0,
-                value: *q,
-                limit: if *q <= l.lower { l.lower } else { l.upper },
-                segment: None,
-            }));
-        }
-    }
-    // The tray must start level (its normal along world +z) unless a tilt
-    // was asked for: "level" is not "as at the start pose".
-    let normal = start_frame.rotation.column(2);
-    let tilt = normal.x.hypot(normal.y).atan2(normal.z);
-    if tilt.is_nan() || tilt > request.max_start_tilt {
-        return Err(WaiterError::InvalidArgument {
-            name: "start",
-            value: format!("a tray {:.3} degrees off level", tilt.to_degrees()),
-            reason: format!(
-                "the tray must start level within {:.3} degrees (max_start_tilt {} rad)",
-                request.max_start_tilt.to_degrees(),
-                request.max_start_tilt
-            ),
-        });
-    }
+    let (start, start_frame) = start_of(robot, request)?;
     let mut limit_settings = LimitSettings::default();
     if let Some(m) = request.margin {
         limit_settings.margin = m;
@@ -522,7 +507,6 @@ pub(crate) fn plan_with(
         found
     };
     let payload_direction = request.payload_direction();
-    let limit_report = request.payload.limits(payload_direction, &limit_settings)?;
     let balance = request.payload.balance(&limit_settings)?;
     let heading = first_horizontal.y.atan2(first_horizontal.x) + request.payload_yaw;
     let (sin, cos) = heading.sin_cos();
@@ -547,6 +531,7 @@ pub(crate) fn plan_with(
         higher: tilt_caps.map_or(&[], |t| &t.higher),
     };
     let path = plan_path(origin, &relative, request.blend, &path_limits)?;
+    let limit_report = request.payload.limits(payload_direction, &limit_settings)?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -716,6 +701,78 @@ pub(crate) fn plan_with(
         start_rotation: start_frame.rotation,
         in_tray,
     })
+}
+
+/// The start configuration (the request's, else the robot's default: the
+/// ready pose for the Panda, the middle of the joint ranges for a custom
+/// chain) and the tray frame there, checked: the right length, finite,
+/// strictly inside the joint limits and the tray level within
+/// [`PlanRequest::max_start_tilt`]. Each refusal is invalid input naming
+/// `start`, and says when the start was the default one.
+///
+/// # Errors
+/// [`WaiterError::InvalidArgument`] naming `start`; kinematics errors for
+/// a start of the wrong length.
+pub fn start_of(robot: &Robot, request: &PlanRequest) -> Result<(Vec<f64>, Frame)> {
+    let chain = robot.working_chain();
+    let (start, given) = match &request.start {
+        Some(s) => (s.clone(), true),
+        None => (robot.default_configuration(), false),
+    };
+    let which = if given {
+        String::new()
+    } else if robot.is_panda() {
+        "the default start (the ready pose): ".to_string()
+    } else {
+        "the default start (the middle of every joint's range): ".to_string()
+    };
+    let hint = if given { "" } else { "; give --start" };
+    // Typed errors for a bad start (length, NaN) before anything else, and
+    // a start on or beyond a position limit is refused as the robot would.
+    let start_frame = chain.tip_frame(&start)?;
+    for (i, (q, joint)) in start.iter().zip(chain.joints()).enumerate() {
+        let l = joint.limits;
+        if !(*q > l.lower && *q < l.upper) {
+            return Err(WaiterError::InvalidArgument {
+                name: "start",
+                value: format!("{which}q{} = {}", i + 1, crate::error::short(*q)),
+                reason: format!(
+                    "must be strictly inside joint {} `{}`'s limits [{}, {}] rad{hint}",
+                    i + 1,
+                    joint.name,
+                    crate::error::short(l.lower),
+                    crate::error::short(l.upper)
+                ),
+            });
+        }
+    }
+    // The tray must start level (its normal along world +z) unless a tilt
+    // was asked for: "level" is not "as at the start pose".
+    let normal = start_frame.rotation.column(2);
+    let tilt = normal.x.hypot(normal.y).atan2(normal.z);
+    if tilt.is_nan() || tilt > request.max_start_tilt {
+        return Err(WaiterError::InvalidArgument {
+            name: "start",
+            value: format!("{which}a tray {} degrees off level", degrees(tilt)),
+            reason: format!(
+                "the tray must start level within {} degrees (max_start_tilt {} rad){hint}",
+                degrees(request.max_start_tilt),
+                crate::error::short(request.max_start_tilt)
+            ),
+        });
+    }
+    Ok((start, start_frame))
+}
+
+/// An angle (rad) in degrees for a message: three decimals, or three
+/// significant digits below a thousandth of a degree.
+fn degrees(angle: f64) -> String {
+    let d = angle.to_degrees();
+    if d.abs() >= 1e-3 || d == 0.0 {
+        format!("{d:.3}")
+    } else {
+        format!("{d:.3e}")
+    }
 }
 
 /// Plan at the requested caps.

@@ -127,7 +127,7 @@ pub fn check_rate(rate: f64) -> Result<f64> {
     } else {
         Err(WaiterError::InvalidArgument {
             name: "rate",
-            value: rate.to_string(),
+            value: crate::error::short(rate),
             reason: "must be finite and > 0 (Hz)".into(),
         })
     }
@@ -147,7 +147,7 @@ pub fn write_samples_csv(profile: &SCurve, rate: f64, path: &Path) -> Result<()>
     if !(wanted.is_finite() && wanted < MAX_SAMPLES as f64) {
         return Err(WaiterError::InvalidArgument {
             name: "rate",
-            value: rate.to_string(),
+            value: crate::error::short(rate),
             reason: format!(
                 "{wanted:.3e} samples of a {:.3e} s profile: at most {MAX_SAMPLES} are written",
                 profile.duration()

@@ -32,12 +32,50 @@ impl Robot {
         })
     }
 
-    /// A custom chain, with an optional limits side file.
+    /// A custom chain from a URDF file, with an optional side file of the
+    /// joints' acceleration and jerk limits (the format of
+    /// `robots/panda/limits.json`), which URDF cannot hold. Without it the
+    /// chain's acceleration and jerk limits are unknown (infinite): fine for
+    /// FK and IK, refused by [`crate::plan::plan`] ([`Robot::unknown_limit`]).
     ///
     /// # Errors
-    /// [`WaiterError::Kinematics`].
-    pub fn custom(urdf: &std::path::Path, base: &str, tip: &str) -> Result<Self> {
-        Ok(Robot::Custom(Chain::from_urdf_file(urdf, base, tip)?))
+    /// [`WaiterError::Kinematics`]; [`WaiterError::Io`] for an unreadable
+    /// limits file.
+    pub fn custom(
+        urdf: &std::path::Path,
+        base: &str,
+        tip: &str,
+        limits: Option<&std::path::Path>,
+    ) -> Result<Self> {
+        let chain = Chain::from_urdf_file(urdf, base, tip)?;
+        Ok(Robot::Custom(match limits {
+            Some(path) => chain.with_limits_json(&crate::output::read_text(path)?)?,
+            None => chain,
+        }))
+    }
+
+    /// The first joint limit a stream is checked against that the robot
+    /// does not know (not finite): `(joint name, "velocity" |
+    /// "acceleration" | "jerk")`. `None` for the Panda and for a URDF with
+    /// a limits file and a velocity limit on every joint.
+    pub fn unknown_limit(&self) -> Option<(&str, &'static str)> {
+        self.working_chain().joints().iter().find_map(|j| {
+            let l = j.limits;
+            [
+                ("velocity", l.velocity),
+                ("acceleration", l.acceleration),
+                ("jerk", l.jerk),
+            ]
+            .into_iter()
+            .find(|(_, v)| !v.is_finite())
+            .map(|(what, _)| (j.name.as_str(), what))
+        })
+    }
+
+    /// Is this the compiled-in Panda (its default start is the ready pose;
+    /// a custom chain's is the middle of its joint ranges)?
+    pub fn is_panda(&self) -> bool {
+        matches!(self, Robot::Panda { .. })
     }
 
     /// The chain IK and planning work on: the tray for the Panda, the tip
@@ -117,7 +155,7 @@ pub fn solve_ik(
         if !v.is_finite() {
             return Err(WaiterError::InvalidArgument {
                 name: if i < 3 { "position" } else { "rpy" },
-                value: v.to_string(),
+                value: crate::error::short(*v),
                 reason: "must be finite".into(),
             });
         }

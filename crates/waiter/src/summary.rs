@@ -36,6 +36,36 @@ pub fn path_json(plan: &Plan) -> Value {
     })
 }
 
+/// What verification judged and what it could not, plainly: every joint
+/// limit a plan is made with is known ([`crate::plan::plan`] refuses a
+/// robot without one), so those four are always judged; tipping, lift-off
+/// and the rocking block too; sliding only with a friction coefficient.
+pub fn judged_json(plan: &Plan) -> Value {
+    let sliding = plan.verification.balance.max_sliding_usage.is_some();
+    json!({
+        "joint_limits": ["position", "velocity", "acceleration", "jerk"],
+        "tipping": true,
+        "lift_off": true,
+        "rocking": true,
+        "sliding": sliding,
+        "not_judged": if sliding { vec![] } else {
+            vec!["sliding: the payload gives no friction coefficient (--friction MU)"]
+        },
+    })
+}
+
+/// [`judged_json`] as the text summary's line.
+pub fn judged_text(plan: &Plan) -> String {
+    let sliding = if plan.verification.balance.max_sliding_usage.is_some() {
+        "sliding"
+    } else {
+        "NOT sliding (the payload gives no friction coefficient: --friction MU)"
+    };
+    format!(
+        "joint position, velocity, acceleration and jerk limits; tipping, lift-off and rocking; {sliding}"
+    )
+}
+
 /// The `waiter plan --json` summary.
 pub fn plan_json(plan: &Plan) -> Value {
     let v = &plan.verification;
@@ -54,6 +84,7 @@ pub fn plan_json(plan: &Plan) -> Value {
             "payload": v.payload,
             "max_tilt_rad": v.max_tilt_rad,
             "max_tray_tilt_rad": v.max_tray_tilt_rad,
+            "judged": judged_json(plan),
         },
         "fit_scale": plan.fit_scale,
         "path": path_json(plan),

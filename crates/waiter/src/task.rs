@@ -42,6 +42,9 @@ pub struct Task {
     /// The payload: a payload file's path (relative to the task file) or
     /// the payload JSON itself.
     pub payload: Option<Value>,
+    /// Friction coefficient between the payload and the tray, overriding
+    /// the payload's.
+    pub friction: Option<f64>,
     /// Yaw of the payload's `+x` from the first segment (rad).
     pub payload_yaw: Option<f64>,
     /// Start configuration (rad).
@@ -64,8 +67,18 @@ impl Task {
     ///
     /// # Errors
     /// [`WaiterError::InvalidArgument`] naming a point that does not have 2
-    /// or 3 numbers.
+    /// or 3 numbers, or an empty list (a task with `"points": []` has no
+    /// move; leave the field out for the default one).
     pub fn points(&self) -> Result<Option<Vec<[f64; 3]>>> {
+        if self.points.as_ref().is_some_and(Vec::is_empty) {
+            return Err(WaiterError::InvalidArgument {
+                name: "task_points",
+                value: "[]".into(),
+                reason: "a task's points hold at least the end; leave `points` out for the \
+                         default move"
+                    .into(),
+            });
+        }
         self.points
             .as_ref()
             .map(|points| points.iter().map(|p| point(p, "points")).collect())
@@ -84,8 +97,11 @@ pub fn point(values: &[f64], name: &'static str) -> Result<[f64; 3]> {
         [x, y, z] => Ok([*x, *y, *z]),
         _ => Err(WaiterError::InvalidArgument {
             name,
-            value: format!("{values:?}"),
-            reason: "a point is DX,DY or DX,DY,DZ (m)".into(),
+            value: match values.len() {
+                1 => "1 number".into(),
+                n => format!("{n} numbers"),
+            },
+            reason: "a point is 2 or 3 numbers: DX,DY or DX,DY,DZ (m)".into(),
         }),
     }
 }

@@ -94,7 +94,7 @@ impl Tilt {
         if !(self.max_tilt > 0.0 && self.max_tilt <= MAX_TILT_CAP) {
             return Err(WaiterError::InvalidArgument {
                 name: "max_tilt",
-                value: self.max_tilt.to_string(),
+                value: crate::error::short(self.max_tilt),
                 reason: format!("must be in (0, {MAX_TILT_CAP:.4}] rad (45 degrees)"),
             });
         }
@@ -102,7 +102,7 @@ impl Tilt {
             if !(k > 0.0 && k <= 1.0) {
                 return Err(WaiterError::InvalidArgument {
                     name: "compensation",
-                    value: k.to_string(),
+                    value: crate::error::short(k),
                     reason: "must be in (0, 1]: the share of the load's angle the tray tilts by"
                         .into(),
                 });
@@ -113,7 +113,7 @@ impl Tilt {
                 if !(v.is_finite() && v > 0.0 && v <= 1e9) {
                     return Err(WaiterError::InvalidArgument {
                         name,
-                        value: v.to_string(),
+                        value: crate::error::short(v),
                         reason: "must be finite, > 0 and at most 1e9 (SI units)".into(),
                     });
                 }

@@ -112,7 +112,7 @@ impl TrackerSettings {
         if self.payload_bound > 1.0 {
             return Err(WaiterError::InvalidArgument {
                 name: "payload_bound",
-                value: self.payload_bound.to_string(),
+                value: crate::error::short(self.payload_bound),
                 reason: "must be at most 1 (the static tipping limit)".into(),
             });
         }
@@ -623,7 +623,7 @@ fn check_time(t: f64) -> Result<()> {
     } else {
         Err(WaiterError::InvalidArgument {
             name: "t",
-            value: t.to_string(),
+            value: crate::error::short(t),
             reason: "must be finite (s)".into(),
         })
     }

@@ -22,6 +22,11 @@ use crate::section::reached;
 /// The largest scaled constraint violation a converged solution may have.
 pub const CONSTRAINT_TOLERANCE: f64 = 1e-10;
 
+/// The largest time/effort weight `R` of eq. 24 accepted: 1e3. The SQP
+/// converges up to it (on the paper's 0.4 m move, R = 1e3 takes 2.8x the
+/// minimum time) and not at 1e4; a heavier weight is refused as invalid.
+pub const MAX_EFFORT_WEIGHT: f64 = 1e3;
+
 /// The objective of [`optimize`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Objective {
@@ -82,11 +87,11 @@ impl OptimizeSettings {
         positive("step_tolerance", self.step_tolerance)?;
         positive("initial_duration", self.initial_duration)?;
         if let Objective::TimeEffort { weight } = self.objective {
-            if !(weight.is_finite() && weight >= 0.0) {
+            if !(weight.is_finite() && (0.0..=MAX_EFFORT_WEIGHT).contains(&weight)) {
                 return Err(MintimeError::InvalidField {
                     field: Field::EffortWeight,
                     value: weight,
-                    requirement: ">= 0",
+                    requirement: "in [0, 1e3]",
                 });
             }
         }
