@@ -414,6 +414,16 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                 if plan.fit_scale < 1.0 {
                     outln!("fit scale   {:.4}", plan.fit_scale);
                 }
+                if let Some(declined) = &plan.tilt_declined {
+                    outln!(
+                        "tilt        not used: the level tray is faster ({:.4} s of profile; tilting within the cap {} rad takes at least {:.4} s; {} plans tried, {} candidates ruled out by their lower bound)",
+                        declined.level_duration,
+                        waiter::error::short(declined.max_tilt_cap),
+                        declined.tilted_duration,
+                        declined.evaluations,
+                        declined.pruned
+                    );
+                }
                 if let Some(tilt) = &plan.tilt {
                     outln!(
                         "tilt        up to {:.4} rad (cap {} rad), {:.0}% compensation; level tray: {}",

@@ -226,9 +226,10 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
         (&["--decel", "1.2"], 3, "payload tips over"),
         (&["--move", "0.4,0"], 3, "joint acceleration"),
         (
+            // a start outside the joint limits is invalid input, named
             &["--start", "0,-0.785,0,-0.0698,0,1.57,0.785"],
-            3,
-            "joint position",
+            2,
+            "--start is q4 = -0.0698",
         ),
         // an end (or via point) the arm cannot reach is infeasible, named
         (
@@ -256,9 +257,10 @@ fn plan_default_writes_every_format_and_failures_write_nothing() {
 #[test]
 fn tiny_payload_limits_are_refused() {
     let tiny = temp("needle.json");
-    // A needle: 0.1 um square base, 1 m tall: limits 0.7 * 9.81 * 1e-7: the
-    // default 0.4 m move would take about 1,500 s.
-    std::fs::write(&tiny, r#"{"name": "needle", "parts": [{"box": {"size": [1e-7, 1e-7, 1.0]}, "mass": 0.01, "position": [0, 0, 0.5]}]}"#).unwrap();
+    // A needle: 1 um square base (the smallest part accepted), 10 m tall:
+    // limits 0.7 * 9.81 * 1e-7: the default 0.4 m move would take about
+    // 1,500 s.
+    std::fs::write(&tiny, r#"{"name": "needle", "parts": [{"box": {"size": [1e-6, 1e-6, 10.0]}, "mass": 0.01, "position": [0, 0, 5.0]}]}"#).unwrap();
     let out = waiter(&["plan", "--payload", tiny.to_str().unwrap()]);
     assert_eq!(
         out.status.code(),

@@ -735,7 +735,8 @@ mod tests {
     #[test]
     fn state_matches_layer_polynomials_and_clamps() {
         let p = SCurve::from_durations(3, 9.0, &[0.05, 0.7, 0.05, 0.5, 0.04, 0.6, 0.04]).unwrap();
-        for i in 0..=200 {
+        // inside [0, T); at T the profile is at rest (checked below)
+        for i in 0..200 {
             let t = p.duration() * f64::from(i) / 200.0;
             let s = p.state_at(t);
             for k in 0..=3 {
@@ -743,7 +744,14 @@ mod tests {
                 assert!((s.layer(k) - want).abs() <= 1e-15 * want.abs().max(1.0));
             }
         }
-        assert_eq!(p.state_at(-1.0).values(), &[0.0, 0.0, 0.0, 9.0]);
+        // at rest before the start and after the end: every derivative
+        // 0, the top one too (it steps to 9 at t = 0, from the right)
+        assert_eq!(p.state_at(-1.0).values(), &[0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(p.state_at(0.0).values(), &[0.0, 0.0, 0.0, 9.0]);
+        let end = p.state_at(p.duration() + 1.0);
+        assert_eq!(&end.values()[1..], &[0.0, 0.0, 0.0]);
+        assert_eq!(end.position(), p.final_state().position());
+        assert!(p.final_state().jerk() != 0.0);
         assert_eq!(
             p.state_at(1e9).position(),
             p.state_at(p.duration()).position()

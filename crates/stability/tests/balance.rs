@@ -4,8 +4,8 @@
 //! sliding, and the rotation terms against an independent point-mass sum.
 
 use waiter_stability::{
-    Imbalance, LimitSettings, LimitSource, Payload, SupportLine, SupportRegion, TippingTrials,
-    TrayMotion, PAPER_GRAVITY,
+    Imbalance, LimitSettings, LimitSource, Payload, StabilityError, SupportLine, SupportRegion,
+    TippingTrials, TrayMotion, PAPER_GRAVITY,
 };
 
 const G: f64 = PAPER_GRAVITY;
@@ -160,20 +160,36 @@ fn limits_never_exceed_what_the_trials_or_the_geometry_support() {
         let both = p.limits(u, &settings).unwrap().limits;
         let g = geometry_only.limits(u, &settings).unwrap().limits;
         assert!(both.speed_up <= g.speed_up && both.braking <= g.braking);
-        if u[0].abs() > 1e-12 {
-            let t = trials_only.limits(u, &settings).unwrap().limits;
-            assert!(both.speed_up <= t.speed_up && both.braking <= t.braking);
-            // Off the trial axis a trial edge limits the component across it:
-            // the limit along x divided by cos (balance.md).
-            let along = trials_only.limits([1.0, 0.0], &settings).unwrap().limits;
-            let expected = if u[0] > 0.0 {
-                along.speed_up / u[0]
-            } else {
-                along.braking / -u[0]
-            };
-            assert!((t.speed_up - expected).abs() < 1e-12 * expected);
+        // Trials alone know the x axis only: along it (to
+        // KNOWN_AXIS_TOLERANCE) the trial edge limits the component across
+        // it, the limit along x divided by cos (balance.md); any other
+        // direction is not covered (a grazing edge would give 9e15 m/s^2).
+        let along = trials_only.limits([1.0, 0.0], &settings).unwrap().limits;
+        match trials_only.limits(u, &settings) {
+            Ok(t) if u[1].abs() <= waiter_stability::KNOWN_AXIS_TOLERANCE => {
+                let t = t.limits;
+                assert!(both.speed_up <= t.speed_up && both.braking <= t.braking);
+                let expected = if u[0] > 0.0 {
+                    along.speed_up / u[0]
+                } else {
+                    along.braking / -u[0]
+                };
+                assert!((t.speed_up - expected).abs() < 1e-12 * expected);
+            }
+            Err(StabilityError::DirectionNotCovered { .. })
+                if u[1].abs() > waiter_stability::KNOWN_AXIS_TOLERANCE => {}
+            other => panic!("direction {u:?}: {other:?}"),
         }
     }
+    // Within the tolerance the limits are the axis's to 1e-12; beyond it,
+    // refused: the payload of the issue at 1.5708 rad from its axis.
+    let t = trials_only.limits([1.0, 0.9e-6], &settings).unwrap().limits;
+    let along = trials_only.limits([1.0, 0.0], &settings).unwrap().limits;
+    assert!((t.speed_up - along.speed_up).abs() < 1e-12 * along.speed_up);
+    assert!(trials_only.limits([1.0, 1.1e-6], &settings).is_err());
+    assert!(trials_only
+        .limits([1.5708f64.cos(), -1.5708f64.sin()], &settings)
+        .is_err());
     // A payload of trials alone does not cover a sideways move.
     assert!(trials_only.limits([0.0, 1.0], &settings).is_err());
 }

@@ -151,8 +151,7 @@ fn bad_payloads_are_typed_errors_naming_the_field() {
         matches!(e, StabilityError::CentreOfMassOutsideSupport { .. }),
         "{e}"
     );
-    // Trials only: no limits sideways (off the x axis the trial edges limit
-    // the component across them), no drag without a mass.
+    // Trials only: no limits off the x axis, no drag without a mass.
     let trials_only = Payload::from_json(
         r#"{"name": "t", "tipping_trials": {"backward": [0.1], "forward": [0.05]}}"#,
     )
@@ -161,18 +160,11 @@ fn bad_payloads_are_typed_errors_naming_the_field() {
         trials_only.limits([0.0, 1.0], &LimitSettings::default()),
         Err(StabilityError::DirectionNotCovered { .. })
     ));
-    let diagonal = trials_only
-        .limits([1.0, 1.0], &LimitSettings::default())
-        .unwrap();
-    let along = trials_only
-        .limits([1.0, 0.0], &LimitSettings::default())
-        .unwrap();
-    assert!(
-        (diagonal.speed_up.critical_acceleration
-            - along.speed_up.critical_acceleration * 2f64.sqrt())
-        .abs()
-            < 1e-12
-    );
+    // a diagonal move has a sideways part the trials know nothing of
+    assert!(matches!(
+        trials_only.limits([1.0, 1.0], &LimitSettings::default()),
+        Err(StabilityError::DirectionNotCovered { .. })
+    ));
     let drag = LimitSettings {
         drag: waiter_stability::Drag::Force(0.01),
         ..Default::default()

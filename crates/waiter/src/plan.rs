@@ -16,7 +16,7 @@ use waiter_stability::{
 use crate::error::{CheckFailure, Result, WaiterError};
 use crate::path::{plan_path, PathLimits, TrayPath, MAX_PATH_POINTS};
 use crate::robot::Robot;
-use crate::tilt::{Tilt, TiltReference, TiltReport, MIN_TILT_ORDER};
+use crate::tilt::{Tilt, TiltDeclined, TiltReference, TiltReport, MIN_TILT_ORDER};
 use crate::verify::{verify, PayloadCheck, Reference, Verification, VerifySettings};
 
 /// The paper's experiment: velocity cap 0.3 m/s.
@@ -342,6 +342,9 @@ pub struct Plan {
     pub jerk_cap: f64,
     /// What the tilting search found; `None` for a level tray.
     pub tilt: Option<TiltReport>,
+    /// `Some` when a tilting tray was asked for and the level tray was
+    /// faster: this plan is then the level one, and this says why.
+    pub tilt_declined: Option<TiltDeclined>,
     /// How the tray turns with the acceleration; `None` for a level tray.
     pub tilt_reference: Option<TiltReference>,
     /// The tray's orientation at the start (base frame).
@@ -469,16 +472,37 @@ pub(crate) struct TiltCaps {
     pub higher: [f64; 2],
 }
 
-/// One plan: a level tray (`tilt` `None`), or a tilting one with the
-/// profile's caps; the request is valid.
-pub(crate) fn plan_with(
+/// The first stage of a plan: the start (checked), the payload's balance
+/// condition and frame, and the tray path with every segment's profile;
+/// no stream yet. Cheap next to the stream and its verification (a
+/// profile per segment), so the tilting search bounds its candidates
+/// with it.
+pub(crate) struct PathStage {
+    /// The start configuration.
+    pub start: Vec<f64>,
+    /// The tray frame there.
+    pub start_frame: Frame,
+    /// The payload's limit settings (the request's margin).
+    pub limit_settings: LimitSettings,
+    /// The payload's balance condition.
+    pub balance: BalanceCondition,
+    /// The first segment's horizontal direction (base frame).
+    pub first_horizontal: Vector3<f64>,
+    /// The move direction in the payload frame.
+    pub payload_direction: [f64; 2],
+    /// Base frame -> payload frame (level tray).
+    pub base_to_payload: [[f64; 3]; 3],
+    /// The tray path.
+    pub path: TrayPath,
+}
+
+/// [`PathStage`] of a valid request.
+pub(crate) fn path_stage(
     robot: &Robot,
     request: &PlanRequest,
-    settings: &PlanSettings,
     scale: f64,
     tilt_caps: Option<&TiltCaps>,
-) -> Result<Plan> {
-    let chain = robot.working_chain();
+) -> Result<PathStage> {
     let (start, start_frame) = start_of(robot, request)?;
     let mut limit_settings = LimitSettings::default();
     if let Some(m) = request.margin {
@@ -531,6 +555,38 @@ pub(crate) fn plan_with(
         higher: tilt_caps.map_or(&[], |t| &t.higher),
     };
     let path = plan_path(origin, &relative, request.blend, &path_limits)?;
+    Ok(PathStage {
+        start,
+        start_frame,
+        limit_settings,
+        balance,
+        first_horizontal,
+        payload_direction,
+        base_to_payload,
+        path,
+    })
+}
+
+/// One plan: a level tray (`tilt` `None`), or a tilting one with the
+/// profile's caps; the request is valid.
+pub(crate) fn plan_with(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+    tilt_caps: Option<&TiltCaps>,
+) -> Result<Plan> {
+    let chain = robot.working_chain();
+    let PathStage {
+        start,
+        start_frame,
+        limit_settings,
+        balance,
+        first_horizontal,
+        payload_direction,
+        base_to_payload,
+        path,
+    } = path_stage(robot, request, scale, tilt_caps)?;
     let limit_report = request.payload.limits(payload_direction, &limit_settings)?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
@@ -697,6 +753,7 @@ pub(crate) fn plan_with(
         velocity_cap: request.velocity * scale,
         jerk_cap: tilt_caps.map_or(request.jerk * scale, |t| t.jerk),
         tilt: None,
+        tilt_declined: None,
         tilt_reference,
         start_rotation: start_frame.rotation,
         in_tray,

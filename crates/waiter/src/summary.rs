@@ -98,5 +98,13 @@ pub fn plan_json(plan: &Plan) -> Value {
             serde_json::to_value(tilt).unwrap_or(Value::Null),
         );
     }
+    // a tilting request the level tray answered faster: say so
+    if let (Some(declined), Some(map)) = (&plan.tilt_declined, summary.as_object_mut()) {
+        let mut value = serde_json::to_value(declined).unwrap_or(Value::Null);
+        if let Some(object) = value.as_object_mut() {
+            object.insert("declined".into(), json!("the level tray is faster"));
+        }
+        map.insert("tilt".into(), value);
+    }
     summary
 }

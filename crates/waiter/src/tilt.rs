@@ -268,6 +268,24 @@ pub struct TiltReport {
     pub evaluations: usize,
 }
 
+/// Why a tilting request got the level plan: no tilting candidate could be
+/// faster (in the plan's summary).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TiltDeclined {
+    /// The tilt cap (rad).
+    pub max_tilt_cap: f64,
+    /// The level plan's path duration (s, profile time).
+    pub level_duration: f64,
+    /// The shortest a tilting plan could be (s, profile time): the best
+    /// verified one's, or where none was verified, the lower bound that
+    /// ruled them out.
+    pub tilted_duration: f64,
+    /// Full plans tried by the search.
+    pub evaluations: usize,
+    /// Candidates ruled out by their lower bound without a plan.
+    pub pruned: usize,
+}
+
 /// The constraint closest to its limit.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Binding {
@@ -690,6 +708,35 @@ pub fn plan_tilted(
         Some(k) => k,
         None => &COMPENSATIONS,
     };
+    // The level tray first: a tilting candidate that cannot beat it is not
+    // planned. A candidate's lower bound is the order-3 minimum time of
+    // each segment at its caps (the velocity, the acceleration its load
+    // angle allows, its jerk): an order-5 profile within the same caps is
+    // a motion that problem admits, so it takes at least as long, and a
+    // blended path at least as long as its longest segment.
+    let level = level_plan(robot, request, settings, scale);
+    let level_time = level.as_ref().map_or(f64::INFINITY, |p| p.path.duration());
+    let bound_request = PlanRequest {
+        order: 3,
+        ..request.clone()
+    };
+    let lower_bound = |compensation: f64, angle: f64, jerk: f64| -> Result<f64> {
+        let caps = TiltCaps {
+            compensation,
+            load_angle: angle,
+            jerk,
+            higher: [0.0; 2],
+        };
+        let stage = crate::plan::path_stage(robot, &bound_request, scale, Some(&caps))?;
+        Ok(stage
+            .path
+            .segments()
+            .iter()
+            .map(|s| s.duration())
+            .fold(0.0, f64::max))
+    };
+    let mut pruned = 0;
+    let mut bounds_seen = f64::INFINITY;
     let mut best: Option<(TiltCaps, Plan)> = None;
     let better = |here: &(TiltCaps, Plan), best: &Option<(TiltCaps, Plan)>| {
         best.as_ref().is_none_or(|(_, b)| faster(&here.1, b))
@@ -700,6 +747,23 @@ pub fn plan_tilted(
         let acceleration = gravity * angle.tan();
         let mut best_here: Option<(TiltCaps, Plan)> = None;
         for share in JERK_SHARES {
+            // the time to beat: the level plan's, or the best tilted one's
+            let to_beat = best
+                .as_ref()
+                .map_or(level_time, |(_, b)| b.path.duration().min(level_time));
+            let bound = match lower_bound(compensation, angle, jerk_cap * share) {
+                Ok(bound) => bound,
+                // caps no profile meets (a payload the angle cannot move)
+                Err(e) if e.exit_code() == crate::error::EXIT_INVALID => return Err(e),
+                Err(_) => f64::INFINITY,
+            };
+            bounds_seen = bounds_seen.min(bound);
+            if bound >= to_beat * (1.0 - DURATION_GAIN) {
+                // a lower jerk only lengthens the bound
+                pruned +=
+                    JERK_SHARES.len() - JERK_SHARES.iter().position(|&s| s == share).unwrap_or(0);
+                break;
+            }
             let template = TiltCaps {
                 compensation,
                 load_angle: angle,
@@ -728,17 +792,34 @@ pub fn plan_tilted(
             }
         }
     }
+    let tilted_wins = best
+        .as_ref()
+        .is_some_and(|(_, b)| b.path.duration() < level_time * (1.0 - DURATION_GAIN));
+    if !tilted_wins {
+        if let Ok(mut plan) = level {
+            plan.tilt_declined = Some(TiltDeclined {
+                max_tilt_cap: tilt.max_tilt,
+                level_duration: plan.path.duration(),
+                tilted_duration: best
+                    .as_ref()
+                    .map_or(bounds_seen, |(_, b)| b.path.duration()),
+                evaluations: search.evaluations,
+                pruned,
+            });
+            return Ok(plan);
+        }
+    }
     let Some((caps, mut plan)) = best else {
         return Err(search.last_failure.unwrap_or(WaiterError::InvalidArgument {
             name: "tilt",
-            value: format!("{}", tilt.max_tilt),
+            value: crate::error::short(tilt.max_tilt),
             reason: "no tilting plan was tried".into(),
         }));
     };
     plan.tilt = Some(TiltReport {
         max_tilt_cap: tilt.max_tilt,
         max_rad: plan.verification.max_tray_tilt_rad,
-        level_duration: plan_level_duration(robot, request, settings),
+        level_duration: level.ok().map(|p| p.duration()),
         compensation: caps.compensation,
         acceleration: (gravity * caps.load_angle.tan()).min(request.accel.unwrap_or(f64::INFINITY)),
         jerk: caps.jerk,
@@ -751,6 +832,22 @@ pub fn plan_tilted(
     Ok(plan)
 }
 
+/// The same request planned with a level tray (order 3 as the paper plans
+/// it), at the tilting search's settings.
+fn level_plan(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+) -> Result<Plan> {
+    let level = PlanRequest {
+        tilt: None,
+        order: 3,
+        ..request.clone()
+    };
+    crate::plan::plan_scaled(robot, &level, settings, scale)
+}
+
 /// The duration (s) of the same request planned with a level tray, for
 /// comparison (order 3 as the paper plans it; `None` when a level tray
 /// cannot do it).
@@ -759,12 +856,7 @@ pub fn plan_level_duration(
     request: &PlanRequest,
     settings: &PlanSettings,
 ) -> Option<f64> {
-    let level = PlanRequest {
-        tilt: None,
-        order: 3,
-        ..request.clone()
-    };
-    crate::plan::plan(robot, &level, settings)
+    level_plan(robot, request, settings, 1.0)
         .ok()
         .map(|p| p.duration())
 }
