@@ -10,7 +10,8 @@ use waiter::error::{Result, WaiterError};
 use waiter::simulate::{simulate, Event, Push, SimulationSettings};
 use waiter::track::{Tracker, TrackerSettings};
 
-use crate::args::{fixed, parse_list, planned, Numbers, PlanArgs};
+use crate::args::{parse_list, planned, Numbers, PlanArgs};
+use waiter::task::point;
 
 /// `waiter simulate` options.
 #[derive(Args, Clone, Debug)]
@@ -47,14 +48,6 @@ pub struct SimulateArgs {
     /// How long to go on after the plan's stream ends (s) [default: 1.5].
     #[arg(long, allow_negative_numbers = true)]
     pub settle: Option<f64>,
-}
-
-/// A relative point `DX,DY[,DZ]` (m).
-fn point(name: &'static str, values: &[f64]) -> Result<[f64; 3]> {
-    match values.len() {
-        2 => Ok([values[0], values[1], 0.0]),
-        _ => fixed::<3>(name, values),
-    }
 }
 
 impl SimulateArgs {
@@ -98,7 +91,7 @@ impl SimulateArgs {
             (Some(at), None, None) => Some(Event::Stop { at }),
             (None, Some(at), Some(to)) => Some(Event::Retarget {
                 at,
-                to: point("--to", &to.0)?,
+                to: point(&to.0, "--to")?,
             }),
             (None, Some(_), None) => return missing("--to", "--retarget-at"),
             (None, None, Some(_)) => return missing("--retarget-at", "--to"),
@@ -290,7 +283,7 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
                 .iter()
                 .map(|x| number(x, "target[i]"))
                 .collect::<std::result::Result<Vec<f64>, String>>()?;
-            Some(point("target", &values).map_err(|e| e.to_string())?)
+            Some(point(&values, "target").map_err(|e| e.to_string())?)
         }
     };
     if stop && target.is_some() {

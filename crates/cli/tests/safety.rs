@@ -285,7 +285,14 @@ fn every_numeric_option_survives_extreme_values() {
                 ("--decel", 1),
                 ("--margin", 1),
                 ("--start", 7),
+                ("--friction", 1),
+                ("--blend", 1),
             ],
+        ),
+        ("plan --method optimize", vec![("--effort-weight", 1)]),
+        (
+            "plan --via 0.1,0.1 --move 0.1,0.25",
+            vec![("--blend", 1), ("--friction", 1)],
         ),
         (
             "simulate --push-at 1 --push 0.02",
