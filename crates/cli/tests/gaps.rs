@@ -10,7 +10,10 @@ use common::{json, success_json, temp, waiter};
 
 const READY: &str = "0,-0.785398,0,-2.356194,0,1.570796,0.785398";
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/panda.urdf");
-const LIMITS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/limits.json");
+const LIMITS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../robots/panda/limits.json"
+);
 
 fn stderr(out: &std::process::Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
@@ -22,7 +25,10 @@ fn refused(args: &[&str], code: i32, texts: &[&str]) -> String {
     let message = stderr(&out);
     assert_eq!(out.status.code(), Some(code), "{args:?}: {message}");
     for text in texts {
-        assert!(message.contains(text), "{args:?}: {message:?} lacks {text:?}");
+        assert!(
+            message.contains(text),
+            "{args:?}: {message:?} lacks {text:?}"
+        );
     }
     message
 }
@@ -64,7 +70,10 @@ fn a_urdf_without_acceleration_limits_is_refused_and_a_limits_file_checks_them()
     refused(
         &args,
         2,
-        &["the default start (the middle of every joint's range)", "give --start"],
+        &[
+            "the default start (the middle of every joint's range)",
+            "give --start",
+        ],
     );
     // a limits file without the URDF is refused by the parser
     let out = waiter(&["plan", "--limits", LIMITS]);
@@ -92,28 +101,65 @@ fn a_payload_known_along_one_axis_is_planned_along_it_only() {
     let p = payload.to_str().unwrap();
     for yaw in ["1.5708", "-1.5708", "0.7854", "1e-5"] {
         let args = [
-            "plan", "--payload", p, "--payload-yaw", yaw, "--move", "0,0.3", "--fit",
+            "plan",
+            "--payload",
+            p,
+            "--payload-yaw",
+            yaw,
+            "--move",
+            "0,0.3",
+            "--fit",
         ];
         refused(&args, 2, &["--payload", "one-axis", "segment 1", "x axis"]);
     }
     // a path whose second segment runs sideways names segment 2
     let args = [
-        "plan", "--payload", p, "--via", "0,0.15", "--move", "0.1,0.15", "--blend", "0.02",
+        "plan",
+        "--payload",
+        p,
+        "--via",
+        "0,0.15",
+        "--move",
+        "0.1,0.15",
+        "--blend",
+        "0.02",
     ];
     refused(&args, 2, &["one-axis", "segment 2"]);
     // along its axis (either way) it plans, at its trials' limits
-    for (yaw, moved) in [("0", "0,0.3"), ("3.141592653589793", "0,0.3"), ("0", "0,-0.3")] {
+    for (yaw, moved) in [
+        ("0", "0,0.3"),
+        ("3.141592653589793", "0,0.3"),
+        ("0", "0,-0.3"),
+    ] {
         let v = success_json(&[
-            "plan", "--payload", p, "--payload-yaw", yaw, "--move", moved, "--json",
+            "plan",
+            "--payload",
+            p,
+            "--payload-yaw",
+            yaw,
+            "--move",
+            moved,
+            "--json",
         ]);
         let speed_up = v["limits"]["speed_up"].as_f64().unwrap();
         assert!(speed_up > 0.3 && speed_up < 1.0, "{speed_up}");
     }
     // the stability command agrees: off the axis by more than
     // KNOWN_AXIS_TOLERANCE is refused, within it is the axis's limit
-    refused(&["stability", "--payload", p, "--direction", "1,1.1e-6"], 2, &["direction"]);
+    refused(
+        &["stability", "--payload", p, "--direction", "1,1.1e-6"],
+        2,
+        &["direction"],
+    );
     let along = success_json(&["stability", "--payload", p, "--json"]);
-    let near = success_json(&["stability", "--payload", p, "--direction", "1,0.9e-6", "--json"]);
+    let near = success_json(&[
+        "stability",
+        "--payload",
+        p,
+        "--direction",
+        "1,0.9e-6",
+        "--json",
+    ]);
     for side in ["speed_up", "braking"] {
         let (a, b) = (
             along["limits"][side].as_f64().unwrap(),
@@ -131,7 +177,10 @@ fn sliding_is_judged_with_a_friction_coefficient_and_said_when_not() {
     let v = success_json(&["plan", "--json"]);
     let judged = &v["verification"]["judged"];
     assert_eq!(judged["sliding"], false);
-    assert!(judged["not_judged"][0].as_str().unwrap().contains("--friction"));
+    assert!(judged["not_judged"][0]
+        .as_str()
+        .unwrap()
+        .contains("--friction"));
     let out = waiter(&["plan"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("NOT sliding"), "{text}");
@@ -148,7 +197,10 @@ fn sliding_is_judged_with_a_friction_coefficient_and_said_when_not() {
     assert!((v["limits"]["speed_up"].as_f64().unwrap() - limit).abs() < 1e-12);
     assert!((v["limits"]["braking"].as_f64().unwrap() - limit).abs() < 1e-12);
     // the override beats the payload's own (tall glass: 0.5)
-    let glass = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/payloads/tall-glass.json");
+    let glass = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/payloads/tall-glass.json"
+    );
     let v = success_json(&["plan", "--payload", glass, "--friction", "0.03", "--json"]);
     assert!((v["limits"]["speed_up"].as_f64().unwrap() - limit).abs() < 1e-12);
     for bad in ["-0.1", "NaN", "inf", "1e300"] {
@@ -189,14 +241,26 @@ fn huge_payloads_and_tiny_tilt_caps_answer_at_once() {
         for command in ["stability", "plan"] {
             let out = within(&[command, "--payload", p], 2);
             assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-            assert!(stderr(&out).contains("parts[0].box.size[0] is 1e"), "{}", stderr(&out));
+            assert!(
+                stderr(&out).contains("parts[0].box.size[0] is 1e"),
+                "{}",
+                stderr(&out)
+            );
         }
     }
     // a tilt cap that allows no useful acceleration: the level plan, said
     for cap in ["1e-6", "0.001"] {
         let out = within(
             &[
-                "plan", "--tilt", "--velocity", "1", "--jerk", "30", "--max-tilt", cap, "--json",
+                "plan",
+                "--tilt",
+                "--velocity",
+                "1",
+                "--jerk",
+                "30",
+                "--max-tilt",
+                cap,
+                "--json",
             ],
             2,
         );
@@ -223,15 +287,24 @@ fn output_goes_through_links_to_fifos_devices_and_standard_output() {
     std::os::unix::fs::symlink(&target, &link).unwrap();
     let out = waiter(&["plan", "--out", link.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
     let written = read(&target);
-    assert!(written.starts_with("t,q1,"), "{}", &written[..20.min(written.len())]);
+    assert!(
+        written.starts_with("t,q1,"),
+        "{}",
+        &written[..20.min(written.len())]
+    );
     // a relative link through a chain of two
     let second = temp("second.csv");
     let _ = std::fs::remove_file(&second);
     std::os::unix::fs::symlink("link.csv", &second).unwrap();
     std::fs::write(&target, "old").unwrap();
-    assert!(waiter(&["plan", "--out", second.to_str().unwrap()]).status.success());
+    assert!(waiter(&["plan", "--out", second.to_str().unwrap()])
+        .status
+        .success());
     assert_eq!(read(&target), written);
     // a FIFO: the reader gets the whole stream
     let fifo = temp("stream.fifo");
@@ -242,16 +315,27 @@ fn output_goes_through_links_to_fifos_devices_and_standard_output() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
     };
-    assert!(waiter(&["plan", "--out", fifo.to_str().unwrap()]).status.success());
+    assert!(waiter(&["plan", "--out", fifo.to_str().unwrap()])
+        .status
+        .success());
     assert_eq!(reader.join().unwrap(), written);
-    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
     // a device is written, never replaced: /dev/full fails with exit 1
     let out = waiter(&["plan", "--out", "/dev/full"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
     assert!(stderr(&out).contains("/dev/full"));
-    assert!(std::fs::metadata("/dev/full").unwrap().file_type().is_char_device());
+    assert!(std::fs::metadata("/dev/full")
+        .unwrap()
+        .file_type()
+        .is_char_device());
     assert!(waiter(&["plan", "--out", "/dev/null"]).status.success());
-    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
+    assert!(std::fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
     // `-`: the stream on standard output, the summary on standard error
     let out = waiter(&["plan", "--out", "-"]);
     assert!(out.status.success());
@@ -274,8 +358,20 @@ fn the_jerk_norm_is_the_streams_and_rest_has_no_jerk() {
     // 6. a right-angle zigzag reported 2 sqrt2 J: segments that had ended
     // (or not begun) added their last (first) jerk
     let v = success_json(&[
-        "plan", "--via", "0.05,0.05", "--via", "0,0.1", "--via", "0.05,0.15", "--move", "0,0.2",
-        "--velocity", "1", "--jerk", "30", "--json",
+        "plan",
+        "--via",
+        "0.05,0.05",
+        "--via",
+        "0,0.1",
+        "--via",
+        "0.05,0.15",
+        "--move",
+        "0,0.2",
+        "--velocity",
+        "1",
+        "--jerk",
+        "30",
+        "--json",
     ]);
     let norm = v["path"]["max_jerk_norm"].as_f64().unwrap();
     // two perpendicular segments overlap, each within J: at most sqrt2 J
@@ -287,8 +383,19 @@ fn the_jerk_norm_is_the_streams_and_rest_has_no_jerk() {
     // 9. the samples at rest show no top derivative
     let samples = temp("samples.csv");
     let out = waiter(&[
-        "profile", "--distance", "0.4", "--velocity", "0.3", "--accel", "0.6", "--decel", "0.4",
-        "--jerk", "9", "--samples", samples.to_str().unwrap(),
+        "profile",
+        "--distance",
+        "0.4",
+        "--velocity",
+        "0.3",
+        "--accel",
+        "0.6",
+        "--decel",
+        "0.4",
+        "--jerk",
+        "9",
+        "--samples",
+        samples.to_str().unwrap(),
     ]);
     assert!(out.status.success());
     let text = read(&samples);
@@ -301,7 +408,11 @@ fn the_jerk_norm_is_the_streams_and_rest_has_no_jerk() {
 #[test]
 fn invalid_input_is_exit_2_with_short_numbers_naming_the_option() {
     // 7. these were exit 3 (or planned the default move)
-    refused(&["plan", "--payload-yaw=1e300"], 2, &["--payload-yaw is 1e300"]);
+    refused(
+        &["plan", "--payload-yaw=1e300"],
+        2,
+        &["--payload-yaw is 1e300"],
+    );
     refused(
         &["plan", "--start", "0,-0.785,0,-0.0698,0,1.57,0.785"],
         2,
@@ -317,18 +428,52 @@ fn invalid_input_is_exit_2_with_short_numbers_naming_the_option() {
     refused(&["plan", "--task", task.to_str().unwrap()], 2, &["points"]);
     // 8. short numbers, each message naming its option
     for (args, text) in [
-        (&["plan", "--blend=1e300"][..], "--blend is 1e300: must be in [0, 1e3] m"),
+        (
+            &["plan", "--blend=1e300"][..],
+            "--blend is 1e300: must be in [0, 1e3] m",
+        ),
         (&["plan", "--margin=1e300"][..], "--margin is 1e300"),
-        (&["plan", "--velocity", "1e-300"][..], "--velocity is 1e-300"),
-        (&["plan", "--velocity", "5e-324"][..], "--velocity is 5e-324"),
+        (
+            &["plan", "--velocity", "1e-300"][..],
+            "--velocity is 1e-300",
+        ),
+        (
+            &["plan", "--velocity", "5e-324"][..],
+            "--velocity is 5e-324",
+        ),
         (&["plan", "--max-start-tilt=5e-324"][..], "5e-324 rad"),
         (&["plan", "--jerk", "1e300"][..], "--jerk is 1e300"),
         (
-            &["profile", "--order", "8", "--distance", "1", "--velocity", "1", "--accel", "1", "--decel", "1", "--jerk", "1"][..],
+            &[
+                "profile",
+                "--order",
+                "8",
+                "--distance",
+                "1",
+                "--velocity",
+                "1",
+                "--accel",
+                "1",
+                "--decel",
+                "1",
+                "--jerk",
+                "1",
+            ][..],
             "--order is 8",
         ),
         (
-            &["plan", "--tilt", "--urdf", URDF, "--base", "panda_link0", "--tip", "tray", "--start", READY][..],
+            &[
+                "plan",
+                "--tilt",
+                "--urdf",
+                URDF,
+                "--base",
+                "panda_link0",
+                "--tip",
+                "tray",
+                "--start",
+                READY,
+            ][..],
             "--limits",
         ),
     ] {
@@ -360,10 +505,12 @@ fn invalid_input_is_exit_2_with_short_numbers_naming_the_option() {
     }
     let out = child.wait_with_output().unwrap();
     let answer: serde_json::Value =
-        serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().next().unwrap())
-            .unwrap();
+        serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().next().unwrap()).unwrap();
     let error = answer["error"].as_str().unwrap();
-    assert!(error.contains("target") && error.contains("2 or 3 numbers"), "{error}");
+    assert!(
+        error.contains("target") && error.contains("2 or 3 numbers"),
+        "{error}"
+    );
 }
 
 #[test]
@@ -380,7 +527,9 @@ fn every_payload_field_survives_absurd_values() {
         r#"{"name": "t", "footprint_length": F0, "tipping_trials": {"backward": [F1], "forward": [F2]}}"#,
     ];
     let valid = [
-        ["0.4", "0.09", "0.06", "0.012", "0.051", "0.096", "0.043", "0", "0", "0.048"],
+        [
+            "0.4", "0.09", "0.06", "0.012", "0.051", "0.096", "0.043", "0", "0", "0.048",
+        ],
         ["0.03", "0.15", "0.25", "0", "0", "0.075", "", "", "", ""],
         ["0.012", "0.09", "0.06", "", "", "", "", "", "", ""],
     ];
@@ -401,7 +550,10 @@ fn every_payload_field_survives_absurd_values() {
                 for args in [
                     vec!["stability", "--payload", path.to_str().unwrap()],
                     vec![
-                        "plan", "--payload", path.to_str().unwrap(), "--out",
+                        "plan",
+                        "--payload",
+                        path.to_str().unwrap(),
+                        "--out",
                         out_file.to_str().unwrap(),
                     ],
                 ] {

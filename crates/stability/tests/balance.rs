@@ -187,8 +187,9 @@ fn limits_never_exceed_what_the_trials_or_the_geometry_support() {
     let along = trials_only.limits([1.0, 0.0], &settings).unwrap().limits;
     assert!((t.speed_up - along.speed_up).abs() < 1e-12 * along.speed_up);
     assert!(trials_only.limits([1.0, 1.1e-6], &settings).is_err());
+    let yaw = std::f64::consts::FRAC_PI_2 + 3.7e-6; // 1.5708 rad, as typed
     assert!(trials_only
-        .limits([1.5708f64.cos(), -1.5708f64.sin()], &settings)
+        .limits([yaw.cos(), -yaw.sin()], &settings)
         .is_err());
     // A payload of trials alone does not cover a sideways move.
     assert!(trials_only.limits([0.0, 1.0], &settings).is_err());
