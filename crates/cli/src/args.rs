@@ -423,6 +423,12 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                         declined.evaluations,
                         declined.pruned
                     );
+                    if declined.search_cut {
+                        outln!(
+                            "search      stopped at its budget of {} ticks streamed",
+                            waiter::tilt::TILT_SEARCH_TICKS
+                        );
+                    }
                 }
                 if let Some(tilt) = &plan.tilt {
                     outln!(
@@ -443,6 +449,12 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                         tilt.crackle,
                         tilt.evaluations
                     );
+                    if tilt.search_cut {
+                        outln!(
+                            "search      stopped at its budget of {} ticks streamed: the best plan found so far",
+                            waiter::tilt::TILT_SEARCH_TICKS
+                        );
+                    }
                     let name = |b: &waiter::tilt::Binding| {
                         format!(
                             "{}{} at {:.1}%",

@@ -30,17 +30,42 @@ pub fn summary_to_stderr() -> bool {
     SUMMARY_TO_STDERR.load(std::sync::atomic::Ordering::Relaxed)
 }
 
+/// The first failure to write the summary other than a closed pipe (a
+/// full disk, `> /dev/full`): the command then exits 1.
+static OUTPUT_ERROR: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// Note a failed summary write (a closed pipe is not a failure: `waiter
+/// plan --json | head` is fine).
+pub fn note_output(result: std::io::Result<()>) {
+    if let Err(e) = result {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            if let Ok(mut first) = OUTPUT_ERROR.lock() {
+                first.get_or_insert_with(|| e.to_string());
+            }
+        }
+    }
+}
+
+/// The summary's write failure, if any: standard output is flushed first.
+pub fn output_error() -> Option<String> {
+    use std::io::Write as _;
+    note_output(std::io::stdout().flush());
+    note_output(std::io::stderr().flush());
+    OUTPUT_ERROR.lock().ok().and_then(|e| e.clone())
+}
+
 /// `println!` that ignores a closed stdout (`waiter plan --json | head`)
-/// instead of panicking; on standard error after `--out -`.
+/// instead of panicking, and notes any other failure ([`output_error`]);
+/// on standard error after `--out -`.
 #[macro_export]
 macro_rules! outln {
     ($($t:tt)*) => {{
         use std::io::Write as _;
-        if $crate::summary_to_stderr() {
-            let _ = writeln!(std::io::stderr(), $($t)*);
+        $crate::note_output(if $crate::summary_to_stderr() {
+            writeln!(std::io::stderr(), $($t)*)
         } else {
-            let _ = writeln!(std::io::stdout(), $($t)*);
-        }
+            writeln!(std::io::stdout(), $($t)*)
+        });
     }};
 }
 
@@ -49,11 +74,11 @@ macro_rules! outln {
 macro_rules! out {
     ($($t:tt)*) => {{
         use std::io::Write as _;
-        if $crate::summary_to_stderr() {
-            let _ = write!(std::io::stderr(), $($t)*);
+        $crate::note_output(if $crate::summary_to_stderr() {
+            write!(std::io::stderr(), $($t)*)
         } else {
-            let _ = write!(std::io::stdout(), $($t)*);
-        }
+            write!(std::io::stdout(), $($t)*)
+        });
     }};
 }
 

@@ -218,6 +218,17 @@ fn request(args: &ProfileArgs) -> Result<Request> {
                 &format!("layer must be in 2..={}", order.saturating_sub(1)),
             ));
         }
+        if layers[k - 2].is_some() {
+            return Err(invalid(
+                "--layer",
+                spec,
+                if k == 2 && order == 3 {
+                    "layer 2 is given twice (--accel/--decel set it too)"
+                } else {
+                    "this layer is given twice"
+                },
+            ));
+        }
         layers[k - 2] = Some(caps);
     }
     let layers = layers
@@ -237,6 +248,13 @@ fn request(args: &ProfileArgs) -> Result<Request> {
             })
         })
         .collect::<Result<Vec<_>>>()?;
+    if let (Some(_), Some(jerk)) = (args.top, args.jerk) {
+        return Err(invalid(
+            "--jerk",
+            &jerk.to_string(),
+            "give the top-layer cap once: --jerk or --top, not both",
+        ));
+    }
     let top = match (args.top, args.jerk) {
         (Some(t), _) => t,
         (None, Some(j)) if order == 3 => j,
@@ -305,7 +323,21 @@ fn run_profile(args: &ProfileArgs) -> Result<()> {
 fn run_stability(args: &StabilityArgs) -> Result<()> {
     let payload = waiter::stability::load_payload(args.payload.as_deref())?;
     let direction = waiter_cli::args::fixed::<2>("--direction", &args.direction.0)?;
-    let report = waiter::stability::limits(&payload, direction, args.margin)?;
+    let report =
+        waiter::stability::limits(&payload, direction, args.margin).map_err(|e| match e {
+            WaiterError::Stability(waiter_stability::StabilityError::DirectionNotCovered {
+                ..
+            }) => invalid(
+                "--direction",
+                &format!("{},{}", direction[0], direction[1]),
+                &format!(
+                    "payload `{}` is known along its x axis only (tipping trials, no parts): \
+                     give it `parts`, or ask along 1,0 or -1,0",
+                    payload.name()
+                ),
+            ),
+            other => other,
+        })?;
     if args.json {
         outln!("{}", waiter::stability::stability_json(&report));
     } else {
@@ -393,6 +425,15 @@ fn main() -> ExitCode {
         Command::Simulate(args) => waiter_cli::live::run_simulate(args),
         Command::Track(args) => waiter_cli::live::run_track(args),
     };
+    // a summary that could not be written is a failure (exit 1)
+    let result = result.and_then(|()| match waiter_cli::output_error() {
+        Some(message) => Err(WaiterError::Io {
+            path: "standard output".into(),
+            action: "write",
+            source: std::io::Error::other(message),
+        }),
+        None => Ok(()),
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -574,3 +574,170 @@ fn every_payload_field_survives_absurd_values() {
     eprintln!("{runs} runs");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[test]
+fn the_findings_of_a_new_users_trial_are_fixed() {
+    // a summary that cannot be written is a failure, not exit 0
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_waiter"))
+        .args(["plan", "--json"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("standard output"));
+    // --start of the wrong length, named
+    refused(
+        &["plan", "--start", "0,0,0,0,0,0"],
+        2,
+        &["--start is 6 numbers", "7 joints"],
+    );
+    refused(
+        &["plan", "--start", "0,-0.785,0,-2.356,0,1.571,NaN"],
+        2,
+        &["--start is q7 = NaN"],
+    );
+    // absurdly small caps are refused, naming the option
+    refused(
+        &["plan", "--tilt", "--max-tilt=5e-324"],
+        2,
+        &["--max-tilt is 5e-324"],
+    );
+    refused(
+        &["plan", "--tilt", "--snap=5e-324"],
+        2,
+        &["--snap is 5e-324"],
+    );
+    refused(&["plan", "--margin=5e-324"], 2, &["--margin is 5e-324"]);
+    refused(&["plan", "--friction=0"], 2, &["--friction is 0"]);
+    refused(&["plan", "--friction=5e-324"], 2, &["--friction is 5e-324"]);
+    // stability names the direction and the payload
+    let payload = one_axis_payload();
+    let p = payload.to_str().unwrap();
+    refused(
+        &["stability", "--payload", p, "--direction", "0,1"],
+        2,
+        &["--direction", "one-axis"],
+    );
+    // a tilted plan off the one-axis payload's axis names it too
+    refused(
+        &["plan", "--tilt", "--payload", p, "--payload-yaw", "1.5708"],
+        2,
+        &["one-axis", "degrees off that axis"],
+    );
+    // ik: a seed outside the joint limits and a huge rpy are invalid
+    refused(
+        &[
+            "ik",
+            "--position",
+            "0.35,0.1,0.5",
+            "--seed",
+            "5,5,5,5,5,5,5",
+        ],
+        2,
+        &["--seed is q1 = 5"],
+    );
+    refused(
+        &["ik", "--position", "0.35,0.1,0.5", "--rpy", "1e300,0,0"],
+        2,
+        &["--rpy is 1e300"],
+    );
+    // profile: the top-layer cap once, each layer once
+    let profile = [
+        "profile",
+        "--distance",
+        "0.4",
+        "--velocity",
+        "0.3",
+        "--accel",
+        "1",
+        "--decel",
+        "1",
+        "--jerk",
+        "9",
+    ];
+    let mut args = profile.to_vec();
+    args.extend(["--top", "5"]);
+    refused(&args, 2, &["--jerk", "not both"]);
+    let mut args = profile.to_vec();
+    args.extend(["--layer", "2=1,1"]);
+    refused(&args, 2, &["--layer", "twice"]);
+    // a limits file: a joint twice, or a limit that turns the check off
+    let panda = std::fs::read_to_string(LIMITS).unwrap();
+    for (name, text, expected) in [
+        (
+            "dup.json",
+            panda.replacen(
+                r#"{"name": "panda_joint1", "acceleration": 15, "jerk": 7500},"#,
+                r#"{"name": "panda_joint1", "acceleration": 15, "jerk": 7500}, {"name": "panda_joint1", "acceleration": 1, "jerk": 1},"#,
+                1,
+            ),
+            "two entries",
+        ),
+        (
+            "huge.json",
+            panda.replacen(r#""acceleration": 15,"#, r#""acceleration": 1e300,"#, 1),
+            "1e300",
+        ),
+    ] {
+        assert_ne!(text, panda);
+        let path = temp(name);
+        std::fs::write(&path, text).unwrap();
+        refused(
+            &[
+                "plan", "--urdf", URDF, "--base", "panda_link0", "--tip", "tray", "--limits",
+                path.to_str().unwrap(), "--start", READY,
+            ],
+            2,
+            &[expected],
+        );
+    }
+    // a file replaced through a link keeps its permissions
+    use std::os::unix::fs::PermissionsExt;
+    let target = temp("mode.csv");
+    std::fs::write(&target, "old").unwrap();
+    std::fs::set_permissions(&target, std::fs::Permissions::from_mode(0o640)).unwrap();
+    assert!(waiter(&["plan", "--out", target.to_str().unwrap()])
+        .status
+        .success());
+    let mode = std::fs::metadata(&target).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode, 0o640);
+}
+
+#[test]
+fn the_tilting_search_answers_within_its_budget() {
+    // a snap cap of 1e-6 m/s^4 made every candidate minutes long (16 s);
+    // a round payload on a two-segment path ran past 30 s
+    let flute = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/payloads/flute.json"
+    );
+    for args in [
+        vec!["plan", "--tilt", "--snap", "1e-6", "--json"],
+        vec![
+            "plan",
+            "--tilt",
+            "--payload",
+            flute,
+            "--via",
+            "0,0.2",
+            "--move",
+            "0,0.4",
+            "--json",
+        ],
+    ] {
+        let out = within(&args, 30);
+        assert!(out.status.success(), "{args:?}: {}", stderr(&out));
+        let v = json(&out);
+        let tilt = &v["tilt"];
+        assert!(
+            tilt["search_ticks"].as_u64().unwrap() <= waiter::tilt::TILT_SEARCH_TICKS as u64,
+            "{tilt}"
+        );
+        // the level plan, faster than what the search found
+        assert_eq!(tilt["declined"], "the level tray is faster", "{tilt}");
+    }
+}

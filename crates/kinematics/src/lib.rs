@@ -51,6 +51,7 @@ mod normal;
 pub mod panda;
 mod rate;
 mod urdf;
+pub use urdf::{MAX_JOINT_ACCELERATION, MAX_JOINT_JERK, MIN_JOINT_LIMIT};
 
 pub use chain::{orientation_error, rotation_log, Chain, Frame, Joint, JointKind, JointLimits};
 pub use error::{KinematicsError, Result};

@@ -201,13 +201,25 @@ impl Chain {
                     message: format!("joint `{}` is not a moving joint of the chain", entry.name),
                 });
             };
-            for (what, value) in [("acceleration", entry.acceleration), ("jerk", entry.jerk)] {
-                if !(value.is_finite() && value > 0.0) {
+            if seen[index] {
+                return Err(KinematicsError::LimitsFile {
+                    message: format!("joint `{}` has two entries", entry.name),
+                });
+            }
+            for (what, value, largest) in [
+                ("acceleration", entry.acceleration, MAX_JOINT_ACCELERATION),
+                ("jerk", entry.jerk, MAX_JOINT_JERK),
+            ] {
+                if !(value.is_finite() && value >= MIN_JOINT_LIMIT && value <= largest) {
                     return Err(KinematicsError::InvalidLimit {
                         joint: entry.name.clone(),
                         what,
                         value,
-                        requirement: "finite and > 0",
+                        requirement: if what == "jerk" {
+                            "in [1e-6, 1e9]"
+                        } else {
+                            "in [1e-6, 1e6]"
+                        },
                     });
                 }
             }
@@ -223,6 +235,19 @@ impl Chain {
         Ok(chain)
     }
 }
+
+/// The smallest acceleration or jerk limit a limits file may give (SI
+/// units): 1e-6.
+pub const MIN_JOINT_LIMIT: f64 = 1e-6;
+
+/// The largest joint acceleration limit a limits file may give (rad/s^2 or
+/// m/s^2): 1e6, a thousand times any arm's (the Panda's are 7.5-20); a
+/// larger one would turn the check off in all but name.
+pub const MAX_JOINT_ACCELERATION: f64 = 1e6;
+
+/// The largest joint jerk limit a limits file may give (rad/s^3 or
+/// m/s^3): 1e9 (the Panda's are 3,750-10,000).
+pub const MAX_JOINT_JERK: f64 = 1e9;
 
 fn finite(joint: &str, field: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() {

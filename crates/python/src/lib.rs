@@ -3,29 +3,38 @@
 //!
 //! - `waiter.plan(...)` -> `Plan`: NumPy arrays `t` (ticks,), `q` and `dq`
 //!   (ticks, 7), the summary as a dict equal to `waiter plan --json`, and
-//!   `write(path, format)`.
+//!   `write(path, format)`; it pickles, copies and compares with `==`.
 //! - `waiter.profile(distance, velocity, accel, decel, jerk, order, method)`
 //!   -> `Profile` with a vectorised `state_at(t)`.
 //! - `waiter.stability(payload, direction)`, `waiter.fk(q)`,
 //!   `waiter.ik(position, rpy, seed)`: the dicts the command line prints.
 //!
-//! Errors become Python exceptions: `ValueError` for invalid input (exit 2
-//! on the command line, with the same message), `waiter.Infeasible` for an
-//! infeasible or unsafe request (exit 3), `OSError` for a file (exit 1).
+//! Arguments are what a NumPy user passes ([`convert`]): any number-like
+//! for a number, any sequence or array for a vector; a bool is not a
+//! number. Errors become Python exceptions: `TypeError` for the wrong kind
+//! of argument, `ValueError` for invalid input (exit 2 on the command
+//! line, the message naming the Python argument), `waiter.Infeasible` for
+//! an infeasible or unsafe request (exit 3; an `ik` target out of reach and
+//! a profile too long to sample too), `OSError` for a file (exit 1).
 //!
 //! # Limitations
-//! - The `Tracker` of the closed-loop issue is not bound yet (it has not
-//!   landed).
-//! - Arrays are copied out of the plan once (`q`, `dq`: 2 x 7 x ticks
-//!   doubles); the plan itself stays in Rust.
+//! - The `Tracker` of the closed-loop issue is not bound yet.
+//! - Arrays are copied out of the plan once per read (`q`, `dq`: 2 x 7 x
+//!   ticks doubles); the plan itself stays in Rust.
+//! - A plan pickles as its arguments and is planned again when unpickled
+//!   (the planner is deterministic: the copy is equal); a payload given as
+//!   a file path is read again then.
+
+mod convert;
 
 use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyOSError, PyValueError};
+use pyo3::exceptions::{PyException, PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyDict, PyString, PyTuple};
 
 use waiter::error::{WaiterError, EXIT_INFEASIBLE, EXIT_IO};
 use waiter::path::{profile_request, DEFAULT_BLEND};
@@ -46,10 +55,23 @@ create_exception!(
     "The request is valid but cannot be carried out safely: no profile, a point out of reach, or a failed verification (the command line's exit status 3)."
 );
 
-/// The Python exception for `error`: the command line's message, its class
-/// by the exit status.
+/// The Python exception for `error`: the command line's message with the
+/// Python argument's name, its class by the exit status.
 fn to_py(error: WaiterError) -> PyErr {
-    let message = error.to_string();
+    let message = match &error {
+        WaiterError::InvalidArgument {
+            name,
+            value,
+            reason,
+        } => {
+            let name = match *name {
+                "points" => "move/via",
+                other => other,
+            };
+            format!("{name} is {value}: {reason}")
+        }
+        other => other.to_string(),
+    };
     match error.exit_code() {
         EXIT_INFEASIBLE => Infeasible::new_err(message),
         EXIT_IO => PyOSError::new_err(message),
@@ -59,29 +81,31 @@ fn to_py(error: WaiterError) -> PyErr {
 
 /// A JSON value as the Python object `json.loads` makes of it.
 fn to_python<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
-    py.import("json")?
-        .call_method1("loads", (value.to_string(),))
+    from_json_text(py, &value.to_string())
 }
 
-/// The payload from `None` (the plywood block), a file path or a dict.
-fn payload_from(py: Python<'_>, payload: Option<&Bound<'_, PyAny>>) -> PyResult<Payload> {
-    match payload {
+fn from_json_text<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// The payload from `None` (the plywood block), a file path (`str` or
+/// `os.PathLike`) or a dict (NumPy values allowed, each bad value named).
+fn payload_from(payload: Option<&Bound<'_, PyAny>>) -> PyResult<Payload> {
+    match payload.filter(|p| !p.is_none()) {
         None => waiter::stability::load_payload(None).map_err(to_py),
-        Some(p) if p.is_instance_of::<PyString>() => {
+        Some(p) if p.is_instance_of::<PyDict>() => {
+            let value = convert::json("payload", p)?;
+            Payload::from_json(&value.to_string()).map_err(|e| to_py(e.into()))
+        }
+        Some(p) if p.is_instance_of::<PyString>() || p.hasattr("__fspath__")? => {
             let path: PathBuf = p.extract()?;
             waiter::stability::load_payload(Some(&path)).map_err(to_py)
         }
-        Some(p) if p.is_instance_of::<PyDict>() => {
-            let text: String = py.import("json")?.call_method1("dumps", (p,))?.extract()?;
-            Payload::from_json(&text).map_err(|e| to_py(e.into()))
-        }
-        Some(p) => {
-            // a pathlib.Path and the like
-            let path: PathBuf = p.extract().map_err(|_| {
-                PyValueError::new_err("payload must be None, a file path or a dict")
-            })?;
-            waiter::stability::load_payload(Some(&path)).map_err(to_py)
-        }
+        Some(p) => Err(PyTypeError::new_err(format!(
+            "payload must be None, a file path or a dict, got {} {}",
+            p.get_type().name()?,
+            p.repr()?
+        ))),
     }
 }
 
@@ -95,16 +119,63 @@ fn panda() -> PyResult<&'static Robot> {
     Ok(PANDA.get_or_init(|| robot))
 }
 
-/// `(dx, dy)` or `(dx, dy, dz)` as a 3D offset.
-fn point(values: Vec<f64>, name: &'static str) -> PyResult<[f64; 3]> {
-    waiter::task::point(&values, name).map_err(to_py)
+/// `(dx, dy)` or `(dx, dy, dz)` (m), finite, from any sequence or array.
+fn point(name: &str, value: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    let values = convert::vector(name, value, None)?;
+    convert::finite(name, &values)?;
+    match values[..] {
+        [x, y] => Ok([x, y, 0.0]),
+        [x, y, z] => Ok([x, y, z]),
+        _ => Err(PyValueError::new_err(format!(
+            "{name} has {} numbers: expected 2 or 3 (dx, dy[, dz] in m)",
+            values.len()
+        ))),
+    }
+}
+
+/// `work` on a thread of its own while this one waits without the GIL and
+/// looks for signals every 20 ms: Ctrl-C raises `KeyboardInterrupt` at
+/// once (the abandoned work finishes in the background, its result
+/// dropped).
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("waiter-plan".into())
+        .spawn(move || {
+            let _ = sender.send(work());
+        })
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start the planner thread: {e}")))?;
+    // (a Mutex makes the receiver shareable with the GIL-free closure)
+    let receiver = std::sync::Mutex::new(receiver);
+    loop {
+        let received = py.detach(|| match receiver.lock() {
+            Ok(r) => r.recv_timeout(std::time::Duration::from_millis(20)),
+            Err(_) => Err(std::sync::mpsc::RecvTimeoutError::Disconnected),
+        });
+        match received {
+            Ok(value) => return Ok(value),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => py.check_signals()?,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(PyRuntimeError::new_err("the planner thread failed"))
+            }
+        }
+    }
 }
 
 /// A planned, verified tray move (or path): the joint-velocity stream and
 /// what verification measured. Times in s, angles in rad, lengths in m.
+/// Immutable; pickles (as its arguments, planned again: equal), copies and
+/// compares with `==` (the same stream and summary).
 #[pyclass(module = "waiter", frozen)]
 struct Plan {
-    plan: waiter::plan::Plan,
+    plan: Arc<waiter::plan::Plan>,
+    /// The normalised arguments of `waiter.plan`, for pickling.
+    arguments: Py<PyDict>,
+    /// The summary's JSON text, made on the first read.
+    summary: OnceLock<String>,
 }
 
 #[pymethods]
@@ -152,10 +223,14 @@ impl Plan {
         rows(py, &self.plan.velocities, self.plan.dof())
     }
 
-    /// The summary, equal to `waiter plan --json`.
+    /// The summary, equal to `waiter plan --json` (computed once; each
+    /// read is a new dict).
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &waiter::summary::plan_json(&self.plan))
+        let text = self
+            .summary
+            .get_or_init(|| waiter::summary::plan_json(&self.plan).to_string());
+        from_json_text(py, text)
     }
 
     /// Write the stream to `path` atomically: `format` is `csv`, `jsonl` or
@@ -167,12 +242,54 @@ impl Plan {
     }
 
     fn __repr__(&self) -> String {
+        let plan = &self.plan;
+        let tilt = match (&plan.tilt, &plan.tilt_declined) {
+            (Some(t), _) => format!(", tilted up to {:.4} rad", t.max_rad),
+            (None, Some(_)) => ", level (faster than tilting)".into(),
+            _ => String::new(),
+        };
         format!(
-            "Plan({} segment(s), {:.3} s, {} ticks)",
-            self.plan.path.segments().len(),
-            self.plan.duration(),
-            self.plan.ticks()
+            "<waiter.Plan: {} segment(s), {:.4} m, {:.3} s, {} ticks at {} Hz, limits speed-up {:.4} / braking {:.4} m/s^2, tipping {:.3} of the static limit{tilt}>",
+            plan.path.segments().len(),
+            plan.path.length(),
+            plan.duration(),
+            plan.ticks(),
+            (1.0 / plan.period).round(),
+            plan.limits.speed_up,
+            plan.limits.braking,
+            plan.verification.balance.max_tipping_usage,
         )
+    }
+
+    /// The same stream (positions and commands), period and joints.
+    fn __eq__(&self, other: PyRef<'_, Plan>) -> bool {
+        let (a, b) = (&self.plan, &other.plan);
+        Arc::ptr_eq(a, b)
+            || a.period == b.period
+                && a.joint_names == b.joint_names
+                && a.positions == b.positions
+                && a.velocities == b.velocities
+                && waiter::summary::plan_json(a) == waiter::summary::plan_json(b)
+    }
+
+    /// Pickle as `waiter.plan(**arguments)`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let plan = py.import("waiter")?.getattr("plan")?;
+        let partial = py
+            .import("functools")?
+            .getattr("partial")?
+            .call((plan,), Some(self.arguments.bind(py)))?;
+        PyTuple::new(py, [partial.into_any(), PyTuple::empty(py).into_any()])
+    }
+
+    /// An immutable plan is its own copy.
+    fn __copy__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    /// An immutable plan is its own deep copy.
+    fn __deepcopy__<'py>(slf: PyRef<'py, Self>, _memo: &Bound<'py, PyAny>) -> PyRef<'py, Self> {
+        slf
     }
 }
 
@@ -182,104 +299,216 @@ fn rows<'py>(py: Python<'py>, values: &[f64], cols: usize) -> PyResult<Bound<'py
     PyArray1::from_slice(py, values).reshape([n, cols])
 }
 
+/// A method name, `default` for `None`.
+fn method_name(value: Option<&Bound<'_, PyAny>>, default: &str) -> PyResult<String> {
+    match value.filter(|v| !v.is_none()) {
+        None => Ok(default.into()),
+        Some(v) if v.is_instance_of::<PyString>() => v.extract(),
+        Some(v) => Err(PyTypeError::new_err(format!(
+            "method must be a str ('minimum-time', 'divide-and-concur' or 'optimize'), got {}",
+            v.repr()?
+        ))),
+    }
+}
+
 /// Plan, generate and verify a tray move at 1 kHz (as `waiter plan`).
 ///
 /// `move` is the end and `via` the via points, each `(dx, dy)` or
-/// `(dx, dy, dz)` from the start tray position in the base frame (m);
-/// `blend` the largest distance the tray may pass from a via point (m);
-/// `payload` `None` (the plywood block), a payload file's path or a payload
-/// dict; `start` the start configuration (rad; `None` = the ready pose);
-/// `tilt` tilts the tray to cancel the inertial load (as `waiter plan
-/// --tilt`), up to `max_tilt` (rad), with `order` 5 unless given.
+/// `(dx, dy, dz)` (any sequence or array) from the start tray position in
+/// the base frame (m); `blend` the largest distance the tray may pass from
+/// a via point (m); `payload` `None` (the plywood block), a payload file's
+/// path or a payload dict; `friction` overrides the payload's friction
+/// coefficient (without one, sliding is not judged); `start` the start
+/// configuration (7 joints, rad; `None` = the ready pose); `tilt` tilts the
+/// tray to cancel the inertial load (as `waiter plan --tilt`), up to
+/// `max_tilt` (rad), with `order` 5 unless given. Every argument is
+/// checked, used or not. Ctrl-C interrupts a long plan.
+///
+/// Raises TypeError (a wrong kind of argument), ValueError (invalid
+/// input), waiter.Infeasible (unsafe or impossible) or OSError (a file).
 #[pyfunction]
-#[pyo3(signature = (
-    r#move = None, via = None, blend = DEFAULT_BLEND, payload = None, velocity = DEFAULT_VELOCITY,
-    jerk = DEFAULT_JERK, accel = None, decel = None, margin = None, order = None,
-    method = "minimum-time", effort_weight = None, payload_yaw = 0.0, start = None,
-    max_start_tilt = LEVEL_TOLERANCE, fit = false, tilt = false,
-    max_tilt = waiter::tilt::DEFAULT_MAX_TILT
-))]
+#[pyo3(
+    signature = (
+        r#move = None, via = None, blend = None, payload = None, velocity = None, jerk = None,
+        accel = None, decel = None, margin = None, order = None, method = None,
+        effort_weight = None, payload_yaw = None, start = None, max_start_tilt = None,
+        fit = None, tilt = None, max_tilt = None, friction = None
+    ),
+    text_signature = "(move=None, via=None, blend=0.03, payload=None, velocity=0.3, jerk=9.0, accel=None, decel=None, margin=None, order=None, method='minimum-time', effort_weight=None, payload_yaw=0.0, start=None, max_start_tilt=0.001, fit=False, tilt=False, max_tilt=0.35, friction=None)"
+)]
 #[allow(clippy::too_many_arguments)]
-fn plan(
-    py: Python<'_>,
-    r#move: Option<Vec<f64>>,
-    via: Option<Vec<Vec<f64>>>,
-    blend: f64,
-    payload: Option<&Bound<'_, PyAny>>,
-    velocity: f64,
-    jerk: f64,
-    accel: Option<f64>,
-    decel: Option<f64>,
-    margin: Option<f64>,
-    order: Option<usize>,
-    method: &str,
-    effort_weight: Option<f64>,
-    payload_yaw: f64,
-    start: Option<Vec<f64>>,
-    max_start_tilt: f64,
-    fit: bool,
-    tilt: bool,
-    max_tilt: f64,
+fn plan<'py>(
+    py: Python<'py>,
+    r#move: Option<&Bound<'py, PyAny>>,
+    via: Option<&Bound<'py, PyAny>>,
+    blend: Option<&Bound<'py, PyAny>>,
+    payload: Option<&Bound<'py, PyAny>>,
+    velocity: Option<&Bound<'py, PyAny>>,
+    jerk: Option<&Bound<'py, PyAny>>,
+    accel: Option<&Bound<'py, PyAny>>,
+    decel: Option<&Bound<'py, PyAny>>,
+    margin: Option<&Bound<'py, PyAny>>,
+    order: Option<&Bound<'py, PyAny>>,
+    method: Option<&Bound<'py, PyAny>>,
+    effort_weight: Option<&Bound<'py, PyAny>>,
+    payload_yaw: Option<&Bound<'py, PyAny>>,
+    start: Option<&Bound<'py, PyAny>>,
+    max_start_tilt: Option<&Bound<'py, PyAny>>,
+    fit: Option<&Bound<'py, PyAny>>,
+    tilt: Option<&Bound<'py, PyAny>>,
+    max_tilt: Option<&Bound<'py, PyAny>>,
+    friction: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Plan> {
-    let mut points = Vec::new();
-    for v in via.unwrap_or_default() {
-        points.push(point(v, "via")?);
+    let mut via_points = Vec::new();
+    if let Some(list) = via.filter(|v| !v.is_none()) {
+        if list.is_instance_of::<PyString>() {
+            return Err(PyTypeError::new_err("via must be a sequence of points"));
+        }
+        for (i, item) in list.try_iter()?.enumerate() {
+            via_points.push(point(&format!("via[{i}]"), &item?)?);
+        }
     }
-    points.push(match r#move {
-        Some(m) => point(m, "move")?,
+    let end = match r#move.filter(|m| !m.is_none()) {
+        Some(m) => point("move", m)?,
         None => waiter::plan::DEFAULT_MOVE,
-    });
-    let request = PlanRequest {
-        payload: payload_from(py, payload)?,
-        payload_yaw,
-        start,
-        max_start_tilt,
-        points,
-        blend,
-        velocity,
-        jerk,
-        accel,
-        decel,
-        margin,
-        order: order.unwrap_or(if tilt {
-            waiter::tilt::MIN_TILT_ORDER
-        } else {
-            3
-        }),
-        method: parse_method(method).map_err(to_py)?,
-        effort_weight,
-        tilt: tilt.then_some(waiter::tilt::Tilt {
-            max_tilt,
-            ..waiter::tilt::Tilt::default()
-        }),
     };
-    let robot = panda()?;
-    let settings = PlanSettings::default();
-    // the plan runs without the GIL: other Python threads go on
-    let planned = py
-        .detach(|| {
-            if fit {
-                plan_fit(robot, &request, &settings, |_| {})
+    let start = match start.filter(|s| !s.is_none()) {
+        Some(s) => {
+            let q = convert::vector("start", s, Some(7))?;
+            convert::finite("start", &q)?;
+            Some(q)
+        }
+        None => None,
+    };
+    let tilt_on = convert::flag("tilt", tilt, false)?;
+    let fit = convert::flag("fit", fit, false)?;
+    let tilt_settings = waiter::tilt::Tilt {
+        max_tilt: convert::or("max_tilt", max_tilt, waiter::tilt::DEFAULT_MAX_TILT)?,
+        ..waiter::tilt::Tilt::default()
+    };
+    // checked whether it is used or not
+    tilt_settings.validate().map_err(to_py)?;
+    let method = method_name(method, "minimum-time")?;
+    let mut payload_value = payload_from(payload)?;
+    let friction = convert::optional("friction", friction)?;
+    if let Some(mu) = friction {
+        convert::within(
+            "friction",
+            mu,
+            waiter_stability::MIN_FRICTION,
+            waiter_stability::MAX_FRICTION,
+            true,
+            "must be in [1e-3, 10]",
+        )?;
+        payload_value = payload_value
+            .with_friction(mu)
+            .map_err(|e| to_py(e.into()))?;
+    }
+    let mut points = via_points.clone();
+    points.push(end);
+    let request = PlanRequest {
+        payload: payload_value,
+        payload_yaw: convert::or("payload_yaw", payload_yaw, 0.0)?,
+        start,
+        max_start_tilt: convert::or("max_start_tilt", max_start_tilt, LEVEL_TOLERANCE)?,
+        points,
+        blend: convert::or("blend", blend, DEFAULT_BLEND)?,
+        velocity: convert::or("velocity", velocity, DEFAULT_VELOCITY)?,
+        jerk: convert::or("jerk", jerk, DEFAULT_JERK)?,
+        accel: convert::optional("accel", accel)?,
+        decel: convert::optional("decel", decel)?,
+        margin: convert::optional("margin", margin)?,
+        order: convert::integer(
+            "order",
+            order,
+            Some(if tilt_on {
+                waiter::tilt::MIN_TILT_ORDER
             } else {
-                plan_move(robot, &request, &settings)
-            }
-        })
-        .map_err(to_py)?;
-    Ok(Plan { plan: planned })
+                3
+            }),
+            2..=waiter_scurve::MAX_ORDER,
+        )?
+        .unwrap_or(3),
+        method: parse_method(&method).map_err(to_py)?,
+        effort_weight: convert::optional("effort_weight", effort_weight)?,
+        tilt: tilt_on.then_some(tilt_settings),
+    };
+    request.validate().map_err(to_py)?;
+    // what pickling replays: the normalised arguments
+    let arguments = PyDict::new(py);
+    arguments.set_item("move", end.to_vec())?;
+    arguments.set_item(
+        "via",
+        via_points.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
+    )?;
+    arguments.set_item("blend", request.blend)?;
+    arguments.set_item("payload", payload.filter(|p| !p.is_none()))?;
+    arguments.set_item("velocity", request.velocity)?;
+    arguments.set_item("jerk", request.jerk)?;
+    arguments.set_item("accel", request.accel)?;
+    arguments.set_item("decel", request.decel)?;
+    arguments.set_item("margin", request.margin)?;
+    arguments.set_item("order", request.order)?;
+    arguments.set_item("method", &method)?;
+    arguments.set_item("effort_weight", request.effort_weight)?;
+    arguments.set_item("payload_yaw", request.payload_yaw)?;
+    arguments.set_item("start", request.start.clone())?;
+    arguments.set_item("max_start_tilt", request.max_start_tilt)?;
+    arguments.set_item("fit", fit)?;
+    arguments.set_item("tilt", tilt_on)?;
+    arguments.set_item("max_tilt", tilt_settings.max_tilt)?;
+    arguments.set_item("friction", friction)?;
+    let robot = panda()?;
+    let planned = interruptible(py, move || {
+        let settings = PlanSettings::default();
+        if fit {
+            plan_fit(robot, &request, &settings, |_| {})
+        } else {
+            plan_move(robot, &request, &settings)
+        }
+    })?
+    .map_err(to_py)?;
+    Ok(Plan {
+        plan: Arc::new(planned),
+        arguments: arguments.unbind(),
+        summary: OnceLock::new(),
+    })
+}
+
+/// The arguments of `waiter.profile`, kept for pickling and `==`.
+#[derive(Clone, Debug, PartialEq)]
+struct ProfileArguments {
+    distance: f64,
+    velocity: f64,
+    accel: f64,
+    decel: f64,
+    jerk: f64,
+    order: usize,
+    method: String,
+    effort_weight: Option<f64>,
 }
 
 /// A minimum-time rest-to-rest s-curve: query it with `state_at`.
+/// Immutable; pickles, copies and compares with `==`.
 #[pyclass(module = "waiter", frozen)]
 struct Profile {
     solution: Solution,
+    arguments: ProfileArguments,
+    summary: OnceLock<String>,
 }
+
+/// Arrays at least this long are evaluated without the GIL.
+const DETACHED_SAMPLES: usize = 4096;
 
 #[pymethods]
 impl Profile {
     /// The summary, equal to `waiter profile --json`.
     #[getter]
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_python(py, &profile_json(&self.solution))
+        let text = self
+            .summary
+            .get_or_init(|| profile_json(&self.solution).to_string());
+        from_json_text(py, text)
     }
 
     /// Total duration (s).
@@ -301,62 +530,140 @@ impl Profile {
     }
 
     /// Every layer at `t` (s), position first (m, m/s, m/s^2, ...): for a
-    /// float a tuple of `order + 1` floats, for an array of shape `(n,)` an
-    /// array of shape `(n, order + 1)` (evaluated in Rust, no Python loop).
-    /// Times are clamped to the profile.
+    /// number (int, float, NumPy scalar, 0-d array) a tuple of `order + 1`
+    /// floats, for a one-dimensional sequence or array of `n` times an
+    /// array of shape `(n, order + 1)` (evaluated in Rust, without the GIL
+    /// for long arrays). Before 0 and after the duration the profile is at
+    /// rest: every derivative is 0, the top one too. A NaN time is a
+    /// ValueError.
     fn state_at<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let profile = &self.solution.profile;
         let layers = profile.order() + 1;
-        if let Ok(time) = t.extract::<f64>() {
+        let scalar = !t.is_instance_of::<PyString>()
+            && py
+                .import("numpy")?
+                .call_method1("ndim", (t,))?
+                .extract::<usize>()?
+                == 0;
+        if scalar {
+            let time = convert::number("t", t)?;
+            if time.is_nan() {
+                return Err(PyValueError::new_err("t is nan: a time must be a number"));
+            }
             let state = profile.state_at(time);
-            return Ok(pyo3::types::PyTuple::new(py, state.values())?.into_any());
+            return Ok(PyTuple::new(py, state.values())?.into_any());
         }
-        let times: PyReadonlyArray1<'py, f64> = t.extract().map_err(|_| {
-            PyValueError::new_err("t must be a float or a one-dimensional float64 array")
-        })?;
-        let times = times.as_array();
-        let mut out = Vec::with_capacity(times.len() * layers);
-        for &time in times.iter() {
-            out.extend_from_slice(profile.state_at(time).values());
+        let times = convert::vector("t", t, None)?;
+        if let Some(i) = times.iter().position(|x| x.is_nan()) {
+            return Err(PyValueError::new_err(format!(
+                "t[{i}] is nan: a time must be a number"
+            )));
         }
+        let evaluate = || {
+            let mut out = Vec::with_capacity(times.len() * layers);
+            for &time in &times {
+                out.extend_from_slice(profile.state_at(time).values());
+            }
+            out
+        };
+        let out = if times.len() >= DETACHED_SAMPLES {
+            py.detach(evaluate)
+        } else {
+            evaluate()
+        };
         Ok(rows(py, &out, layers)?.into_any())
     }
 
     fn __repr__(&self) -> String {
+        let a = &self.arguments;
         format!(
-            "Profile(order {}, {:.6} s, {})",
+            "<waiter.Profile: order {}, {:.6} s over {} m ({}), V {} m/s, speed-up {} / braking {} m/s^2, jerk {} m/s^3>",
             self.solution.profile.order(),
             self.solution.duration(),
-            self.solution.method.name()
+            a.distance,
+            self.solution.method.name(),
+            a.velocity,
+            a.accel,
+            a.decel,
+            a.jerk
         )
+    }
+
+    /// The same request, and so the same profile.
+    fn __eq__(&self, other: PyRef<'_, Profile>) -> bool {
+        self.arguments == other.arguments
+            && self.solution.profile.durations() == other.solution.profile.durations()
+    }
+
+    /// Pickle as `waiter.profile(...)` with the same arguments.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let a = &self.arguments;
+        let function = py.import("waiter")?.getattr("profile")?;
+        let arguments = (
+            a.distance,
+            a.velocity,
+            a.accel,
+            a.decel,
+            a.jerk,
+            a.order,
+            a.method.clone(),
+            a.effort_weight,
+        )
+            .into_pyobject(py)?;
+        PyTuple::new(py, [function.into_any(), arguments.into_any()])
+    }
+
+    /// An immutable profile is its own copy.
+    fn __copy__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+
+    /// An immutable profile is its own deep copy.
+    fn __deepcopy__<'py>(slf: PyRef<'py, Self>, _memo: &Bound<'py, PyAny>) -> PyRef<'py, Self> {
+        slf
     }
 }
 
 /// The minimum-time rest-to-rest profile for distance (m), velocity cap
 /// (m/s), speed-up and braking accelerations (m/s^2) and jerk (m/s^3).
 /// Orders above 3 cap layer `k` at `J (J / A)^(k - 3)` as `waiter plan`
-/// does; order 2 takes the smaller acceleration as its top layer.
+/// does; order 2 takes the smaller acceleration as its top layer. A profile
+/// longer than the command line samples (3,600 s) is waiter.Infeasible, as
+/// a too-long `plan` is.
 #[pyfunction]
-#[pyo3(signature = (distance, velocity, accel, decel, jerk, order = 3, method = "minimum-time", effort_weight = None))]
+#[pyo3(
+    signature = (distance, velocity, accel, decel, jerk, order = None, method = None, effort_weight = None),
+    text_signature = "(distance, velocity, accel, decel, jerk, order=3, method='minimum-time', effort_weight=None)"
+)]
 #[allow(clippy::too_many_arguments)]
-fn profile(
-    py: Python<'_>,
-    distance: f64,
-    velocity: f64,
-    accel: f64,
-    decel: f64,
-    jerk: f64,
-    order: usize,
-    method: &str,
-    effort_weight: Option<f64>,
+fn profile<'py>(
+    py: Python<'py>,
+    distance: &Bound<'py, PyAny>,
+    velocity: &Bound<'py, PyAny>,
+    accel: &Bound<'py, PyAny>,
+    decel: &Bound<'py, PyAny>,
+    jerk: &Bound<'py, PyAny>,
+    order: Option<&Bound<'py, PyAny>>,
+    method: Option<&Bound<'py, PyAny>>,
+    effort_weight: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Profile> {
-    let method = parse_method(method).map_err(to_py)?;
-    if !(2..=waiter_scurve::MAX_ORDER).contains(&order) {
-        return Err(PyValueError::new_err(format!(
-            "order is {order}: must be in 2..={}",
-            waiter_scurve::MAX_ORDER
-        )));
+    let mut caps = [0.0; 5];
+    for (slot, (name, value)) in caps.iter_mut().zip([
+        ("distance", distance),
+        ("velocity", velocity),
+        ("accel", accel),
+        ("decel", decel),
+        ("jerk", jerk),
+    ]) {
+        let x = convert::number(name, value)?;
+        *slot = convert::within(name, x, 0.0, f64::MAX, false, "must be finite and > 0")?;
     }
+    let [distance, velocity, accel, decel, jerk] = caps;
+    let order =
+        convert::integer("order", order, Some(3), 2..=waiter_scurve::MAX_ORDER)?.unwrap_or(3);
+    let method_text = method_name(method, "minimum-time")?;
+    let method = parse_method(&method_text).map_err(to_py)?;
+    let effort_weight = convert::optional("effort_weight", effort_weight)?;
     let caps = TrayLimits {
         speed_up: accel,
         braking: decel,
@@ -368,51 +675,125 @@ fn profile(
             waiter::profile::check_duration(&s)?;
             Ok::<_, WaiterError>(s)
         })
-        .map_err(to_py)?;
-    Ok(Profile { solution })
+        .map_err(|e| match &e {
+            // too long is infeasible, from here as from `plan`
+            WaiterError::InvalidArgument {
+                name: "profile_duration",
+                ..
+            } => Infeasible::new_err(e.to_string()),
+            _ => to_py(e),
+        })?;
+    Ok(Profile {
+        solution,
+        arguments: ProfileArguments {
+            distance,
+            velocity,
+            accel,
+            decel,
+            jerk,
+            order,
+            method: method_text,
+            effort_weight,
+        },
+        summary: OnceLock::new(),
+    })
 }
 
-/// The payload's limits along `direction` (payload frame) with `margin`:
-/// the dict `waiter stability --json` prints.
+/// The payload's limits along `direction` (payload frame, any sequence of
+/// two numbers) with `margin`: the dict `waiter stability --json` prints.
 #[pyfunction]
-#[pyo3(signature = (payload = None, direction = (1.0, 0.0), margin = None))]
+#[pyo3(
+    signature = (payload = None, direction = None, margin = None),
+    text_signature = "(payload=None, direction=(1.0, 0.0), margin=None)"
+)]
 fn stability<'py>(
     py: Python<'py>,
     payload: Option<&Bound<'py, PyAny>>,
-    direction: (f64, f64),
-    margin: Option<f64>,
+    direction: Option<&Bound<'py, PyAny>>,
+    margin: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let payload = payload_from(py, payload)?;
-    let report =
-        waiter::stability::limits(&payload, [direction.0, direction.1], margin).map_err(to_py)?;
+    let payload = payload_from(payload)?;
+    let direction = match direction.filter(|d| !d.is_none()) {
+        Some(d) => {
+            let v = convert::vector("direction", d, Some(2))?;
+            convert::finite("direction", &v)?;
+            [v[0], v[1]]
+        }
+        None => [1.0, 0.0],
+    };
+    let margin = convert::optional("margin", margin)?;
+    let report = waiter::stability::limits(&payload, direction, margin).map_err(to_py)?;
     to_python(py, &waiter::stability::stability_json(&report))
 }
 
-/// Forward kinematics of the Panda at `q` (rad): the dict `waiter fk
-/// --json` prints (flange and tray poses).
+/// Seven joint positions (rad), finite and within the Panda's limits.
+fn joints(name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let q = convert::vector(name, value, Some(7))?;
+    convert::finite(name, &q)?;
+    for (i, (qi, joint)) in q.iter().zip(panda()?.working_chain().joints()).enumerate() {
+        let l = joint.limits;
+        if !(l.lower..=l.upper).contains(qi) {
+            return Err(PyValueError::new_err(format!(
+                "{name}[{i}] is {}: outside joint {} `{}`'s limits [{}, {}] rad",
+                waiter::error::short(*qi),
+                i + 1,
+                joint.name,
+                l.lower,
+                l.upper
+            )));
+        }
+    }
+    Ok(q)
+}
+
+/// Forward kinematics of the Panda at `q` (7 joints, rad, within the joint
+/// limits; any sequence or array): the dict `waiter fk --json` prints
+/// (flange and tray poses).
 #[pyfunction]
-fn fk<'py>(py: Python<'py>, q: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+fn fk<'py>(py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let q = joints("q", q)?;
     to_python(py, &waiter::robot::fk_json(panda()?, &q).map_err(to_py)?)
 }
 
-/// Inverse kinematics of the Panda's tray frame: `position` (m) and `rpy`
-/// (rad; `None` keeps the ready pose's orientation), from `seed` (rad;
-/// `None` = the ready pose). Returns the dict `waiter ik --json` prints.
+/// Inverse kinematics of the Panda's tray frame: `position` (3 numbers, m)
+/// and `rpy` (3 numbers, rad; `None` keeps the seed's orientation), from
+/// `seed` (7 joints, rad; `None` = the ready pose); any sequences or
+/// arrays. Returns the dict `waiter ik --json` prints; a target out of
+/// reach, or one the solver does not reach, is waiter.Infeasible.
 #[pyfunction]
 #[pyo3(signature = (position, rpy = None, seed = None))]
 fn ik<'py>(
     py: Python<'py>,
-    position: (f64, f64, f64),
-    rpy: Option<(f64, f64, f64)>,
-    seed: Option<Vec<f64>>,
+    position: &Bound<'py, PyAny>,
+    rpy: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let position = convert::vector("position", position, Some(3))?;
+    convert::finite("position", &position)?;
+    let rpy = match rpy.filter(|r| !r.is_none()) {
+        Some(r) => {
+            let v = convert::vector("rpy", r, Some(3))?;
+            convert::finite("rpy", &v)?;
+            Some([v[0], v[1], v[2]])
+        }
+        None => None,
+    };
+    let seed = match seed.filter(|s| !s.is_none()) {
+        Some(s) => Some(joints("seed", s)?),
+        None => None,
+    };
     let (q, report) = waiter::robot::solve_ik(
         panda()?,
-        [position.0, position.1, position.2],
-        rpy.map(|r| [r.0, r.1, r.2]),
+        [position[0], position[1], position[2]],
+        rpy,
         seed.as_deref(),
     )
-    .map_err(to_py)?;
+    .map_err(|e| match &e {
+        WaiterError::Kinematics(waiter_kinematics::KinematicsError::OutOfReach { .. }) => {
+            Infeasible::new_err(e.to_string())
+        }
+        _ => to_py(e),
+    })?;
     to_python(py, &waiter::robot::ik_json(&q, &report))
 }
 
@@ -464,7 +845,27 @@ fn _rust_plan_seconds(py: Python<'_>, rounds: usize) -> PyResult<f64> {
     .map_err(to_py)
 }
 
-/// The Python module `waiter`.
+/// waiter: carry an object on a robot's tray, without grasping it, as fast
+/// as it allows and without tipping it over.
+///
+/// Plans the minimum-time s-curve a payload tolerates (its tipping,
+/// sliding and lift-off limits), turns a tray move into a verified 1 kHz
+/// joint-velocity stream for the Franka Emika Panda, and answers the
+/// questions around it: a payload's limits, one s-curve, FK and IK. The
+/// same engine as the `waiter` command line; SI units and radians.
+///
+/// Example::
+///
+///     import numpy as np
+///     import waiter
+///
+///     plan = waiter.plan(move=(0, 0.4))          # the paper's default move
+///     plan.duration, plan.dq.shape               # 2.023, (2024, 7)
+///     p = waiter.profile(0.4, 0.3, 0.7, 0.4, 9.0)
+///     p.state_at(np.linspace(0, p.duration, 5))  # (5, 4): p, v, a, j
+///
+/// Exceptions: TypeError (a wrong kind of argument), ValueError (invalid
+/// input), waiter.Infeasible (unsafe or impossible), OSError (a file).
 #[pymodule]
 #[pyo3(name = "waiter")]
 fn waiter_module(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -89,9 +89,9 @@ pub use geometry::{
 pub use index::{stability_index, MAX_STABILITY_INDEX};
 pub use limits::{
     Drag, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
-    AIR_DENSITY, DEFAULT_SAFETY_MARGIN,
+    AIR_DENSITY, DEFAULT_SAFETY_MARGIN, MIN_SAFETY_MARGIN,
 };
-pub use payload::{Payload, MAX_FRICTION};
+pub use payload::{Payload, MAX_FRICTION, MIN_FRICTION};
 pub use polygon::ConvexPolygon;
 pub use rocking::{
     simulate, simulate_observed, Block, Edge, RockingOutcome, RockingSample, RockingSettings,

@@ -5,6 +5,11 @@ use serde::Serialize;
 
 use crate::error::{check, non_negative, positive, Result};
 
+/// The smallest safety margin accepted: 1e-3 (a thousandth of the static
+/// limits; below it the caps leave what a profile can plan in floating
+/// point).
+pub const MIN_SAFETY_MARGIN: f64 = 1e-3;
+
 /// The default safety margin: the paper's plywood block stayed still up to
 /// 0.4 m/s^2 against a static braking limit of 0.5603 m/s^2 (Table IV vs
 /// Table III), 0.714 of it; we keep 0.7.
@@ -107,8 +112,8 @@ impl LimitSettings {
         check(
             "margin",
             self.margin,
-            self.margin > 0.0 && self.margin <= 1.0,
-            "in (0, 1]",
+            self.margin >= MIN_SAFETY_MARGIN && self.margin <= 1.0,
+            "in [1e-3, 1]",
         )?;
         self.drag.force()?;
         Ok(())

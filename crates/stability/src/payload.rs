@@ -51,6 +51,11 @@ struct CylinderFile {
 /// rubber (about 1-2).
 pub const MAX_FRICTION: f64 = 10.0;
 
+/// The smallest friction coefficient accepted: 1e-3 (ice on ice is about
+/// 0.02). Its sliding limit, 0.0069 m/s^2 at the default margin, already
+/// stretches a 0.4 m move to 15 s; at 0 nothing can be moved at all.
+pub const MIN_FRICTION: f64 = 1e-3;
+
 /// An object to carry: what is known of its tipping (inclined-plane trials
 /// along its `x` axis), its geometry (parts), or both, and its friction.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,8 +91,8 @@ impl Payload {
             check(
                 "friction",
                 mu,
-                (0.0..=MAX_FRICTION).contains(&mu),
-                "in [0, 10]",
+                (MIN_FRICTION..=MAX_FRICTION).contains(&mu),
+                "in [1e-3, 10]",
             )?;
         }
         if let Some(length) = footprint_length {
@@ -183,13 +188,13 @@ impl Payload {
     ///
     /// # Errors
     /// [`StabilityError::InvalidValue`] naming `friction` for a `mu`
-    /// outside `[0, MAX_FRICTION]` or not finite.
+    /// outside `[MIN_FRICTION, MAX_FRICTION]` or not finite.
     pub fn with_friction(&self, mu: f64) -> Result<Self> {
         check(
             "friction",
             mu,
-            (0.0..=MAX_FRICTION).contains(&mu),
-            "in [0, 10]",
+            (MIN_FRICTION..=MAX_FRICTION).contains(&mu),
+            "in [1e-3, 10]",
         )?;
         Ok(Self {
             friction: Some(mu),

@@ -120,6 +120,11 @@ pub fn write_atomically(
     let temporary = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
         let file = std::fs::File::create(&temporary).map_err(|e| io_writing(path, e))?;
+        // a file replaced keeps its permissions
+        if let Ok(meta) = std::fs::metadata(&target) {
+            file.set_permissions(meta.permissions())
+                .map_err(|e| io_writing(path, e))?;
+        }
         let mut writer = BufWriter::new(file);
         fill(&mut writer)?;
         writer.flush().map_err(|e| io_writing(path, e))?;

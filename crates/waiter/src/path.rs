@@ -514,26 +514,7 @@ pub fn plan_path(
     for (index, (u, length)) in legs.iter().enumerate() {
         let c = limits
             .along(u, first && u.x.hypot(u.y) > 0.0)
-            .map_err(|e| match e {
-                WaiterError::Stability(StabilityError::DirectionNotCovered { x, y }) => {
-                    WaiterError::InvalidArgument {
-                        name: "payload",
-                        value: format!(
-                            "`{}`, known along its x axis only (tipping trials, no parts)",
-                            limits.payload.name()
-                        ),
-                        reason: format!(
-                            "segment {} runs along ({:.4}, {:.4}) in the payload frame, where \
-                             nothing bounds its tipping: give the payload `parts`, or move along \
-                             its x axis (--payload-yaw 0 or pi)",
-                            index + 1,
-                            x,
-                            y
-                        ),
-                    }
-                }
-                other => other,
-            })?;
+            .map_err(|e| name_uncovered(e, limits.payload, Some(index + 1)))?;
         first &= u.x.hypot(u.y) == 0.0;
         let c = TrayLimits {
             speed_up: c.speed_up * limits.scale,
@@ -567,6 +548,43 @@ pub fn plan_path(
         blend,
         stop_and_go_duration,
     })
+}
+
+/// `error`, when a payload known along one axis is asked for another
+/// direction, as invalid input naming the payload, the segment (when one
+/// is known) and how far off its axis the move runs; any other error as it
+/// is.
+pub(crate) fn name_uncovered(
+    error: WaiterError,
+    payload: &Payload,
+    segment: Option<usize>,
+) -> WaiterError {
+    match error {
+        WaiterError::Stability(StabilityError::DirectionNotCovered { x, y }) => {
+            let off = y.abs().atan2(x.abs()).to_degrees();
+            WaiterError::InvalidArgument {
+                name: "payload",
+                value: format!(
+                    "`{}`, known along its x axis only (tipping trials, no parts)",
+                    payload.name()
+                ),
+                reason: format!(
+                    "{} runs {} degrees off that axis (direction ({}, {}) in the payload \
+                     frame), where nothing bounds its tipping: give the payload `parts`, or move \
+                     along its x axis (--payload-yaw 0 or pi)",
+                    segment.map_or("the move".to_string(), |s| format!("segment {s}")),
+                    if off >= 0.01 {
+                        format!("{off:.2}")
+                    } else {
+                        format!("{off:.2e}")
+                    },
+                    format_args!("{x:.6}"),
+                    format_args!("{y:.6}")
+                ),
+            }
+        }
+        other => other,
+    }
 }
 
 /// The largest overlap at the via point where segment `corner` ends, over

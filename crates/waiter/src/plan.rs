@@ -35,6 +35,16 @@ pub const DEFAULT_MOVE: [f64; 3] = [0.0, 0.4, 0.0];
 /// whatever tilt remains.
 pub const LEVEL_TOLERANCE: f64 = 1e-3;
 
+/// The most rocking blocks a path's verification simulates: 16, spread
+/// evenly (by angle) over the support region's edge normals (up to sign).
+/// A rectangular footprint has 2, a cylinder's 4,096-gon 2,048, each block
+/// fed the acceleration's component along it: 16 of those, 11.25 degrees
+/// apart, come within 5.6 degrees of every direction (a component at least
+/// 0.995 of the acceleration), and the balance condition judges every
+/// direction exactly at every tick (it made a two-segment plan with the
+/// flute take 0.69 s instead of 10 ms).
+pub const MAX_ROCKING_BLOCKS: usize = 16;
+
 /// The longest stream planned (s): ten minutes at 1 kHz is 600,000
 /// commands; a payload whose limits need longer is refused.
 pub const MAX_STREAM_DURATION: f64 = 600.0;
@@ -442,6 +452,15 @@ pub fn plan_scaled(
 ) -> Result<Plan> {
     request.validate()?;
     settings.validate()?;
+    if let Some((joint, "velocity")) = robot.unknown_limit() {
+        return Err(WaiterError::InvalidArgument {
+            name: "urdf",
+            value: format!("joint `{joint}` without a velocity limit"),
+            reason: "a stream is checked against every joint's velocity limit: give the joint \
+                     `<limit velocity=\"...\"/>` (> 0) in the URDF"
+                .into(),
+        });
+    }
     if let Some((joint, what)) = robot.unknown_limit() {
         // a check that cannot be done is refused, never skipped
         return Err(WaiterError::InvalidArgument {
@@ -576,6 +595,20 @@ pub(crate) fn plan_with(
     scale: f64,
     tilt_caps: Option<&TiltCaps>,
 ) -> Result<Plan> {
+    let stage = path_stage(robot, request, scale, tilt_caps)?;
+    plan_from_stage(robot, request, settings, scale, tilt_caps, stage)
+}
+
+/// The rest of [`plan_with`] after its [`PathStage`]: reachability, the
+/// stream and its verification.
+pub(crate) fn plan_from_stage(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+    tilt_caps: Option<&TiltCaps>,
+    stage: PathStage,
+) -> Result<Plan> {
     let chain = robot.working_chain();
     let PathStage {
         start,
@@ -586,8 +619,11 @@ pub(crate) fn plan_with(
         payload_direction,
         base_to_payload,
         path,
-    } = path_stage(robot, request, scale, tilt_caps)?;
-    let limit_report = request.payload.limits(payload_direction, &limit_settings)?;
+    } = stage;
+    let limit_report = request
+        .payload
+        .limits(payload_direction, &limit_settings)
+        .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, Some(1)))?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -661,17 +697,28 @@ pub(crate) fn plan_with(
     let directions: Vec<[f64; 2]> = if path.segments().len() == 1 {
         vec![payload_direction]
     } else {
-        let mut unique: Vec<[f64; 2]> = Vec::new();
-        for line in balance.region().lines() {
-            let n = line.normal;
-            let seen = unique.iter().any(|u| {
-                (u[0] * n[1] - u[1] * n[0]).abs() < 1e-9 && (u[0] * n[0] + u[1] * n[1]).abs() > 0.5
-            });
-            if !seen {
-                unique.push(n);
-            }
-        }
-        unique
+        // the edge normals up to sign, by angle in [0, pi) (n log n: a
+        // round footprint has thousands)
+        let mut unique: Vec<(f64, [f64; 2])> = balance
+            .region()
+            .lines()
+            .iter()
+            .map(|line| {
+                let n = line.normal;
+                let n = if n[1] < 0.0 || n[1] == 0.0 && n[0] < 0.0 {
+                    [-n[0], -n[1]]
+                } else {
+                    n
+                };
+                (n[1].atan2(n[0]), n)
+            })
+            .collect();
+        unique.sort_by(|a, b| a.0.total_cmp(&b.0));
+        unique.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+        // a round footprint has thousands of edges: rock a spread of them
+        // (the balance condition has judged every direction at every tick)
+        let step = unique.len().div_ceil(MAX_ROCKING_BLOCKS).max(1);
+        unique.into_iter().step_by(step).map(|(_, n)| n).collect()
     };
     let blocks = directions
         .iter()
@@ -691,7 +738,10 @@ pub(crate) fn plan_with(
                 axis
             };
             Ok((
-                request.payload.rocking_block(d, limit_settings.gravity)?,
+                request
+                    .payload
+                    .rocking_block(d, limit_settings.gravity)
+                    .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, None))?,
                 axis,
             ))
         })
@@ -786,7 +836,16 @@ pub fn start_of(robot: &Robot, request: &PlanRequest) -> Result<(Vec<f64>, Frame
     let hint = if given { "" } else { "; give --start" };
     // Typed errors for a bad start (length, NaN) before anything else, and
     // a start on or beyond a position limit is refused as the robot would.
-    let start_frame = chain.tip_frame(&start)?;
+    if start.len() != chain.dof() {
+        return Err(WaiterError::InvalidArgument {
+            name: "start",
+            value: format!("{} numbers", start.len()),
+            reason: format!(
+                "the chain has {} joints: give one position each (rad)",
+                chain.dof()
+            ),
+        });
+    }
     for (i, (q, joint)) in start.iter().zip(chain.joints()).enumerate() {
         let l = joint.limits;
         if !(*q > l.lower && *q < l.upper) {
@@ -803,6 +862,7 @@ pub fn start_of(robot: &Robot, request: &PlanRequest) -> Result<(Vec<f64>, Frame
             });
         }
     }
+    let start_frame = chain.tip_frame(&start)?;
     // The tray must start level (its normal along world +z) unless a tilt
     // was asked for: "level" is not "as at the start pose".
     let normal = start_frame.rotation.column(2);

@@ -160,6 +160,38 @@ pub fn solve_ik(
             });
         }
     }
+    for (i, v) in rpy.iter().flatten().enumerate() {
+        if v.abs() > std::f64::consts::TAU {
+            return Err(WaiterError::InvalidArgument {
+                name: "rpy",
+                value: crate::error::short(*v),
+                reason: format!("rpy[{i}] must be in [-2 pi, 2 pi] rad"),
+            });
+        }
+    }
+    if seed.len() != chain.dof() {
+        return Err(WaiterError::InvalidArgument {
+            name: "seed",
+            value: format!("{} numbers", seed.len()),
+            reason: format!("the chain has {} joints", chain.dof()),
+        });
+    }
+    for (i, (q, joint)) in seed.iter().zip(chain.joints()).enumerate() {
+        let l = joint.limits;
+        if !(l.lower..=l.upper).contains(q) {
+            return Err(WaiterError::InvalidArgument {
+                name: "seed",
+                value: format!("q{} = {}", i + 1, crate::error::short(*q)),
+                reason: format!(
+                    "must be within joint {} `{}`'s limits [{}, {}] rad",
+                    i + 1,
+                    joint.name,
+                    crate::error::short(l.lower),
+                    crate::error::short(l.upper)
+                ),
+            });
+        }
+    }
     let target = match rpy {
         Some(rpy) => pose_from_rpy(position, rpy),
         None => {

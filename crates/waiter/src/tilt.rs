@@ -50,6 +50,11 @@ use crate::path::PathState;
 /// up to it allows a horizontal acceleration of `g tan(0.35) = 3.58 m/s^2`.
 pub const DEFAULT_MAX_TILT: f64 = 0.35;
 
+/// The smallest tilt cap accepted (rad): a microradian. A cap that small
+/// allows no useful acceleration (the level plan answers), and below it
+/// the profile's durations leave floating point.
+pub const MIN_TILT_CAP: f64 = 1e-6;
+
 /// The largest tilt cap accepted (rad): 45 degrees.
 pub const MAX_TILT_CAP: f64 = std::f64::consts::FRAC_PI_4;
 
@@ -91,11 +96,11 @@ impl Tilt {
     /// # Errors
     /// [`WaiterError::InvalidArgument`] naming it.
     pub fn validate(&self) -> Result<()> {
-        if !(self.max_tilt > 0.0 && self.max_tilt <= MAX_TILT_CAP) {
+        if !(self.max_tilt >= MIN_TILT_CAP && self.max_tilt <= MAX_TILT_CAP) {
             return Err(WaiterError::InvalidArgument {
                 name: "max_tilt",
                 value: crate::error::short(self.max_tilt),
-                reason: format!("must be in (0, {MAX_TILT_CAP:.4}] rad (45 degrees)"),
+                reason: format!("must be in [1e-6, {MAX_TILT_CAP:.4}] rad (45 degrees)"),
             });
         }
         if let Some(k) = self.compensation {
@@ -110,11 +115,11 @@ impl Tilt {
         }
         for (name, value) in [("snap", self.snap), ("crackle", self.crackle)] {
             if let Some(v) = value {
-                if !(v.is_finite() && v > 0.0 && v <= 1e9) {
+                if !(v.is_finite() && (crate::plan::MIN_CAP..=1e9).contains(&v)) {
                     return Err(WaiterError::InvalidArgument {
                         name,
                         value: crate::error::short(v),
-                        reason: "must be finite, > 0 and at most 1e9 (SI units)".into(),
+                        reason: "must be in [1e-6, 1e9] (SI units)".into(),
                     });
                 }
             }
@@ -266,6 +271,11 @@ pub struct TiltReport {
     pub joint_binding: Binding,
     /// Plans tried by the search.
     pub evaluations: usize,
+    /// Ticks streamed and verified by the search.
+    pub search_ticks: usize,
+    /// The search stopped at [`TILT_SEARCH_TICKS`] before it had tried
+    /// every candidate it would have.
+    pub search_cut: bool,
 }
 
 /// Why a tilting request got the level plan: no tilting candidate could be
@@ -284,6 +294,10 @@ pub struct TiltDeclined {
     pub evaluations: usize,
     /// Candidates ruled out by their lower bound without a plan.
     pub pruned: usize,
+    /// Ticks streamed and verified by the search.
+    pub search_ticks: usize,
+    /// The search stopped at [`TILT_SEARCH_TICKS`].
+    pub search_cut: bool,
 }
 
 /// The constraint closest to its limit.
@@ -341,7 +355,7 @@ const HALVINGS: usize = 12;
 /// that no longer binds stops growing.
 const DURATION_GAIN: f64 = 1e-4;
 
-use crate::plan::{plan_with, Plan, PlanRequest, PlanSettings, Redundancy, TiltCaps};
+use crate::plan::{Plan, PlanRequest, PlanSettings, Redundancy, TiltCaps};
 use crate::robot::Robot;
 
 /// The largest joint usage of a verified plan (velocity, acceleration,
@@ -429,19 +443,50 @@ struct Search<'a> {
     scale: f64,
     evaluations: usize,
     last_failure: Option<WaiterError>,
+    /// Ticks streamed and verified so far.
+    ticks: usize,
+    /// The search has used [`TILT_SEARCH_TICKS`]: every further candidate
+    /// is skipped.
+    exhausted: bool,
 }
+
+/// The most ticks the tilting search streams and verifies over all its
+/// candidates: 400,000 (the default move at J = 30 takes about 240,000;
+/// a few tenths of a second). A search that would need more keeps the
+/// best plan found so far, and says so; so that every request answers
+/// within a second or two, whatever its caps (a snap of 1e-7 m/s^4 makes
+/// every candidate minutes long).
+pub const TILT_SEARCH_TICKS: usize = 400_000;
 
 impl Search<'_> {
     /// The verified plan at `caps` with every joint within
-    /// [`JOINT_USAGE_TARGET`]; `None` when it fails verification.
+    /// [`JOINT_USAGE_TARGET`]; `None` when it fails verification, or when
+    /// the candidate does not fit in what is left of
+    /// [`TILT_SEARCH_TICKS`].
     fn try_caps(&mut self, caps: &TiltCaps) -> Result<Option<Plan>> {
+        if self.exhausted {
+            return Ok(None);
+        }
+        let stage = match crate::plan::path_stage(self.robot, self.request, self.scale, Some(caps))
+        {
+            Ok(stage) => stage,
+            Err(WaiterError::Mintime(_)) => return Ok(None),
+            Err(other) => return Err(other),
+        };
+        let ticks = (stage.path.duration() * self.settings.rate).ceil();
+        if !(ticks.is_finite() && self.ticks as f64 + ticks <= TILT_SEARCH_TICKS as f64) {
+            self.exhausted = true;
+            return Ok(None);
+        }
+        self.ticks += ticks as usize;
         self.evaluations += 1;
-        match plan_with(
+        match crate::plan::plan_from_stage(
             self.robot,
             self.request,
             self.settings,
             self.scale,
             Some(caps),
+            stage,
         ) {
             Ok(plan) => {
                 let joints = joint_binding(&plan);
@@ -694,6 +739,7 @@ pub fn plan_tilted(
         redundancy: Some(settings.redundancy.unwrap_or(Redundancy::LimitWeighted)),
         ..*settings
     };
+    let caller_settings = settings;
     let settings = &weighted;
     let mut search = Search {
         robot,
@@ -702,6 +748,8 @@ pub fn plan_tilted(
         scale,
         evaluations: 0,
         last_failure: None,
+        ticks: 0,
+        exhausted: false,
     };
     let fixed = tilt.compensation.map(|k| [k]);
     let compensations: &[f64] = match &fixed {
@@ -714,7 +762,8 @@ pub fn plan_tilted(
     // angle allows, its jerk): an order-5 profile within the same caps is
     // a motion that problem admits, so it takes at least as long, and a
     // blended path at least as long as its longest segment.
-    let level = level_plan(robot, request, settings, scale);
+    // (the level tray at the caller's settings: minimum-norm by default)
+    let level = level_plan(robot, request, caller_settings, scale);
     let level_time = level.as_ref().map_or(f64::INFINITY, |p| p.path.duration());
     let bound_request = PlanRequest {
         order: 3,
@@ -805,6 +854,8 @@ pub fn plan_tilted(
                     .map_or(bounds_seen, |(_, b)| b.path.duration()),
                 evaluations: search.evaluations,
                 pruned,
+                search_ticks: search.ticks,
+                search_cut: search.exhausted,
             });
             return Ok(plan);
         }
@@ -828,6 +879,8 @@ pub fn plan_tilted(
         binding: binding(&plan, request, jerk_cap),
         joint_binding: joint_binding(&plan),
         evaluations: search.evaluations,
+        search_ticks: search.ticks,
+        search_cut: search.exhausted,
     });
     Ok(plan)
 }
