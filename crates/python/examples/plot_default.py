@@ -1,5 +1,6 @@
 """Plan the paper's default move (the plywood block, 0.4 m along base +y,
-V = 0.3 m/s, J = 9 m/s^3) and plot the tray profile and the joint velocities.
+V = 0.3 m/s, J = 9 m/s^3) and plot the tray's profile, one quantity per
+axis with its cap, and the joint velocities with their limits.
 
     pip install ./crates/python matplotlib
     python crates/python/examples/plot_default.py plan.png
@@ -15,30 +16,64 @@ import numpy as np  # noqa: E402
 
 import waiter  # noqa: E402
 
-plan = waiter.plan()
-summary = plan.summary
-limits = summary["limits"]
-print(f"{plan.ticks} ticks, {plan.duration:.3f} s, tipping usage {summary['verification']['balance']['max_tipping_usage']:.3f}")
+VELOCITY, JERK = 0.3, 9.0
 
-# the tray's profile, evaluated in Rust on the whole time grid at once
-profile = waiter.profile(0.4, 0.3, limits["speed_up"], limits["braking"], 9.0)
-t = np.linspace(0.0, profile.duration, 2001)
-states = profile.state_at(t)
 
-fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-axes[0].plot(t, states[:, 1], label="tray velocity [m/s]")
-axes[0].plot(t, states[:, 2], label="tray acceleration [m/s^2]")
-axes[0].axhline(limits["speed_up"], color="k", lw=0.8, ls="--", label="speed-up limit")
-axes[0].axhline(-limits["braking"], color="k", lw=0.8, ls=":", label="braking limit")
-axes[0].legend(loc="upper right")
-axes[1].plot(t, states[:, 3], color="tab:red", label="tray jerk [m/s^3]")
-axes[1].legend(loc="upper right")
-for i, name in enumerate(plan.joint_names):
-    axes[2].plot(plan.t, plan.dq[:, i], label=name)
-axes[2].set_xlabel("t [s]")
-axes[2].set_ylabel("dq [rad/s]")
-axes[2].legend(loc="upper right", fontsize=7, ncol=2)
-fig.tight_layout()
-out = sys.argv[1] if len(sys.argv) > 1 else "plan.png"
-fig.savefig(out, dpi=100)
-print(f"wrote {out}")
+def figure(plan):
+    """The figure of `plan` (a matplotlib Figure with five panels)."""
+    summary = plan.summary
+    limits = summary["limits"]
+    # the tray's profile, evaluated in Rust on the whole time grid at once
+    profile = waiter.profile(0.4, VELOCITY, limits["speed_up"], limits["braking"], JERK)
+    t = np.linspace(0.0, profile.duration, 2001)
+    states = profile.state_at(t)
+    fig, axes = plt.subplots(5, 1, figsize=(8, 13), sharex=True)
+    fig.suptitle(
+        f"waiter: the paper's default move, {plan.duration:.3f} s "
+        f"(plywood block, tipping usage {summary['verification']['balance']['max_tipping_usage']:.3f})"
+    )
+    panels = [
+        (states[:, 0], "tray position [m]", [(0.4, "end 0.4 m", "--")]),
+        (states[:, 1], "tray velocity [m/s]", [(VELOCITY, f"velocity cap {VELOCITY} m/s", "--")]),
+        (
+            states[:, 2],
+            "tray acceleration [m/s$^2$]",
+            [
+                (limits["speed_up"], f"speed-up limit {limits['speed_up']:.4f} m/s$^2$", "--"),
+                (-limits["braking"], f"braking limit -{limits['braking']:.4f} m/s$^2$", ":"),
+            ],
+        ),
+        (
+            states[:, 3],
+            "tray jerk [m/s$^3$]",
+            [(JERK, f"jerk cap {JERK} m/s$^3$", "--"), (-JERK, f"jerk cap -{JERK} m/s$^3$", ":")],
+        ),
+    ]
+    for axis, (values, label, caps) in zip(axes, panels):
+        axis.plot(t, values, color="tab:blue", label=label.split(" [")[0])
+        for value, text, style in caps:
+            axis.axhline(value, color="k", lw=0.8, ls=style, label=text)
+        axis.set_ylabel(label)
+        axis.grid(alpha=0.3)
+        axis.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    joints = waiter.joint_limits()
+    colours = plt.cm.tab10(np.arange(len(joints)))
+    for i, (joint, colour) in enumerate(zip(joints, colours)):
+        axes[4].plot(plan.t, plan.dq[:, i], color=colour, label=joint["name"])
+    slowest = min(j["velocity"] for j in joints)
+    axes[4].axhline(slowest, color="k", lw=0.8, ls="--", label=f"smallest joint velocity limit {slowest:.3f} rad/s")
+    axes[4].axhline(-slowest, color="k", lw=0.8, ls=":", label=f"-{slowest:.3f} rad/s")
+    axes[4].set_ylabel("joint velocity command [rad/s]")
+    axes[4].set_xlabel("time t [s]")
+    axes[4].grid(alpha=0.3)
+    axes[4].legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+if __name__ == "__main__":
+    plan = waiter.plan()
+    fig = figure(plan)
+    out = sys.argv[1] if len(sys.argv) > 1 else "plan.png"
+    fig.savefig(out, dpi=100, bbox_inches="tight")
+    print(f"wrote {out}")

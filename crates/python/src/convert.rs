@@ -192,10 +192,9 @@ pub fn vector(name: &str, value: &Bound<'_, PyAny>, len: Option<usize>) -> PyRes
             )));
         }
     }
-    array
-        .call_method1("astype", ("float64",))?
-        .call_method0("tolist")?
-        .extract()
+    let floats: numpy::PyReadonlyArray1<'_, f64> =
+        array.call_method1("astype", ("float64",))?.extract()?;
+    Ok(floats.as_array().to_vec())
 }
 
 /// Every number finite, else `ValueError` naming `name[i]`.
@@ -206,7 +205,7 @@ pub fn finite(name: &str, values: &[f64]) -> PyResult<()> {
     match values.iter().position(|v| !v.is_finite()) {
         Some(i) => Err(PyValueError::new_err(format!(
             "{name}[{i}] is {}: must be finite",
-            values[i]
+            waiter::error::short(values[i])
         ))),
         None => Ok(()),
     }
@@ -265,7 +264,10 @@ pub fn json(path: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value>
         return serde_json::Number::from_f64(x)
             .map(Value::Number)
             .ok_or_else(|| {
-                PyValueError::new_err(format!("{path} is {x}: must be a finite number"))
+                PyValueError::new_err(format!(
+                    "{path} is {}: must be a finite number",
+                    waiter::error::short(x)
+                ))
             });
     }
     if let Ok(dict) = value.cast::<PyDict>() {
@@ -274,7 +276,7 @@ pub fn json(path: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value>
             let key: String = key.extract().map_err(|_| {
                 PyTypeError::new_err(format!("{path} has a key that is not a string: {}", key))
             })?;
-            let inner = json(&format!("{path}[{key:?}]"), &item)?;
+            let inner = json(&format!("{path}['{key}']"), &item)?;
             map.insert(key, inner);
         }
         return Ok(Value::Object(map));

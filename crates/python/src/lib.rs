@@ -539,8 +539,8 @@ impl Profile {
     fn state_at<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let profile = &self.solution.profile;
         let layers = profile.order() + 1;
-        let scalar = !t.is_instance_of::<PyString>()
-            && py
+        let scalar = t.is_instance_of::<PyString>()
+            || py
                 .import("numpy")?
                 .call_method1("ndim", (t,))?
                 .extract::<usize>()?
@@ -797,6 +797,24 @@ fn ik<'py>(
     to_python(py, &waiter::robot::ik_json(&q, &report))
 }
 
+/// The Panda's joint limits, in joint order: a list of dicts `{"name",
+/// "lower", "upper" (rad), "velocity" (rad/s), "acceleration" (rad/s^2),
+/// "jerk" (rad/s^3)}`, the limits every plan is verified against.
+#[pyfunction]
+fn joint_limits<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    let joints: Vec<serde_json::Value> = panda()?
+        .working_chain()
+        .joints()
+        .iter()
+        .map(|j| {
+            let l = j.limits;
+            serde_json::json!({"name": j.name, "lower": l.lower, "upper": l.upper,
+                "velocity": l.velocity, "acceleration": l.acceleration, "jerk": l.jerk})
+        })
+        .collect();
+    to_python(py, &serde_json::Value::Array(joints))
+}
+
 /// The Rust side of `examples/overhead.py`: `rounds` calls of
 /// [`profile`]'s Rust work for the arguments given, timed in Rust (s per
 /// call), so the script can print the Python overhead beside it.
@@ -877,6 +895,7 @@ fn waiter_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stability, m)?)?;
     m.add_function(wrap_pyfunction!(fk, m)?)?;
     m.add_function(wrap_pyfunction!(ik, m)?)?;
+    m.add_function(wrap_pyfunction!(joint_limits, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_profile_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(_rust_plan_seconds, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
