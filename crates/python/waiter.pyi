@@ -8,7 +8,9 @@ import numpy.typing as npt
 
 __version__: str
 
-Point = Union[Tuple[float, float], Tuple[float, float, float], Sequence[float]]
+ArrayLike = Union[Sequence[float], npt.ArrayLike]
+Number = Union[int, float, np.floating, np.integer, npt.NDArray[Any]]
+Point = Union[Tuple[float, float], Tuple[float, float, float], ArrayLike]
 PayloadSpec = Union[None, str, "PathLike[str]", Mapping[str, Any]]
 Method = Literal["minimum-time", "divide-and-concur", "optimize"]
 
@@ -43,6 +45,10 @@ class Plan:
         """Equal to `waiter plan --json`."""
     def write(self, path: Union[str, "PathLike[str]"], format: Literal["csv", "jsonl", "ros-json"] = "csv") -> None:
         """Write the stream atomically."""
+    def __eq__(self, other: object) -> bool:
+        """The same stream and summary."""
+    def __reduce__(self) -> Any:
+        """Pickles as its arguments (planned again when unpickled: equal)."""
 
 class Profile:
     """A minimum-time rest-to-rest s-curve."""
@@ -59,57 +65,65 @@ class Profile:
     def summary(self) -> Dict[str, Any]:
         """Equal to `waiter profile --json`."""
     @overload
-    def state_at(self, t: float) -> Tuple[float, ...]:
-        """Every layer at t (m, m/s, m/s^2, ...), position first."""
+    def state_at(self, t: Number) -> Tuple[float, ...]:
+        """Every layer at t (m, m/s, m/s^2, ...), position first; at rest
+        (every derivative 0) before 0 and from the duration on."""
     @overload
-    def state_at(self, t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-        """Shape (n, order + 1) for t of shape (n,)."""
+    def state_at(self, t: ArrayLike) -> npt.NDArray[np.float64]:
+        """Shape (n, order + 1) for n times."""
+    def __eq__(self, other: object) -> bool: ...
 
 def plan(
     move: Optional[Point] = None,
     via: Optional[Sequence[Point]] = None,
-    blend: float = 0.03,
+    blend: Number = 0.03,
     payload: PayloadSpec = None,
-    velocity: float = 0.3,
-    jerk: float = 9.0,
-    accel: Optional[float] = None,
-    decel: Optional[float] = None,
-    margin: Optional[float] = None,
+    velocity: Number = 0.3,
+    jerk: Number = 9.0,
+    accel: Optional[Number] = None,
+    decel: Optional[Number] = None,
+    margin: Optional[Number] = None,
     order: Optional[int] = None,
     method: Method = "minimum-time",
-    effort_weight: Optional[float] = None,
-    payload_yaw: float = 0.0,
-    start: Optional[Sequence[float]] = None,
-    max_start_tilt: float = 0.001,
+    effort_weight: Optional[Number] = None,
+    payload_yaw: Number = 0.0,
+    start: Optional[ArrayLike] = None,
+    max_start_tilt: Number = 0.001,
     fit: bool = False,
     tilt: bool = False,
-    max_tilt: float = 0.35,
+    max_tilt: Number = 0.35,
+    friction: Optional[Number] = None,
 ) -> Plan:
     """Plan, generate and verify a tray move (as `waiter plan`); `tilt`
     tilts the tray to cancel the inertial load (as `--tilt`, up to
-    `max_tilt` rad; `order` defaults to 5 then, else 3). Raises
-    ValueError, Infeasible or OSError."""
+    `max_tilt` rad; `order` defaults to 5 then, else 3); `friction`
+    overrides the payload's. Every argument is checked, used or not.
+    Raises TypeError, ValueError, Infeasible or OSError; Ctrl-C
+    interrupts it."""
 
 def profile(
-    distance: float,
-    velocity: float,
-    accel: float,
-    decel: float,
-    jerk: float,
+    distance: Number,
+    velocity: Number,
+    accel: Number,
+    decel: Number,
+    jerk: Number,
     order: int = 3,
     method: Method = "minimum-time",
     effort_weight: Optional[float] = None,
 ) -> Profile:
     """The minimum-time rest-to-rest profile (m, m/s, m/s^2, m/s^3)."""
 
-def stability(payload: PayloadSpec = None, direction: Tuple[float, float] = (1.0, 0.0), margin: Optional[float] = None) -> Dict[str, Any]:
+def stability(payload: PayloadSpec = None, direction: ArrayLike = (1.0, 0.0), margin: Optional[Number] = None) -> Dict[str, Any]:
     """Equal to `waiter stability --json`."""
 
-def fk(q: Sequence[float]) -> Dict[str, Any]:
-    """Equal to `waiter fk --json`."""
+def fk(q: ArrayLike) -> Dict[str, Any]:
+    """Equal to `waiter fk --json`; q within the joint limits (ValueError otherwise)."""
 
-def ik(position: Tuple[float, float, float], rpy: Optional[Tuple[float, float, float]] = None, seed: Optional[Sequence[float]] = None) -> Dict[str, Any]:
-    """Equal to `waiter ik --json`."""
+def ik(position: ArrayLike, rpy: Optional[ArrayLike] = None, seed: Optional[ArrayLike] = None) -> Dict[str, Any]:
+    """Equal to `waiter ik --json`; a target out of reach raises Infeasible."""
+
+def joint_limits() -> list[Dict[str, Any]]:
+    """The Panda's joint limits: name, lower, upper, velocity, acceleration, jerk."""
 
 def _rust_profile_seconds(rounds: int, distance: float, velocity: float, accel: float, decel: float, jerk: float) -> float: ...
 def _rust_plan_seconds(rounds: int) -> float: ...
