@@ -150,7 +150,7 @@ pub struct PlanArgs {
     /// the payload's (without one, sliding is not judged).
     #[arg(long, allow_negative_numbers = true)]
     pub friction: Option<f64>,
-    /// Safety margin on the payload's static limits, (0, 1].
+    /// Safety margin on the payload's static limits, [1e-3, 1].
     #[arg(long, allow_negative_numbers = true)]
     pub margin: Option<f64>,
     /// Profile order [default: 3; 5 with --tilt].

@@ -136,7 +136,7 @@ struct StabilityArgs {
     /// Horizontal move direction X,Y in the payload frame.
     #[arg(long, value_parser = waiter_cli::args::parse_list, default_value = "1,0", allow_hyphen_values = true)]
     direction: waiter_cli::args::Numbers,
-    /// Safety margin in (0, 1] (default 0.7).
+    /// Safety margin in [1e-3, 1] (default 0.7).
     #[arg(long, allow_negative_numbers = true)]
     margin: Option<f64>,
     /// Print one JSON object.

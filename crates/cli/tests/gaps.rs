@@ -72,7 +72,7 @@ fn a_urdf_without_acceleration_limits_is_refused_and_a_limits_file_checks_them()
         2,
         &[
             "the default start (the middle of every joint's range)",
-            "give --start",
+            "give a start configuration",
         ],
     );
     // a limits file without the URDF is refused by the parser

@@ -28,8 +28,12 @@ def figure(plan):
     t = np.linspace(0.0, profile.duration, 2001)
     states = profile.state_at(t)
     fig, axes = plt.subplots(5, 1, figsize=(8, 13), sharex=True)
+    # the plan's own profile: the same caps give the same s-curve (its
+    # duration, stretched to whole ticks, is the stream's)
+    assert abs(profile.duration - summary["profile"]["duration"]) < 1e-12
     fig.suptitle(
-        f"waiter: the paper's default move, {plan.duration:.3f} s "
+        f"waiter: the paper's default move, profile {profile.duration:.3f} s, "
+        f"stream {plan.duration:.3f} s at 1 kHz\n"
         f"(plywood block, tipping usage {summary['verification']['balance']['max_tipping_usage']:.3f})"
     )
     panels = [
@@ -60,9 +64,14 @@ def figure(plan):
     colours = plt.cm.tab10(np.arange(len(joints)))
     for i, (joint, colour) in enumerate(zip(joints, colours)):
         axes[4].plot(plan.t, plan.dq[:, i], color=colour, label=joint["name"])
-    slowest = min(j["velocity"] for j in joints)
-    axes[4].axhline(slowest, color="k", lw=0.8, ls="--", label=f"smallest joint velocity limit {slowest:.3f} rad/s")
-    axes[4].axhline(-slowest, color="k", lw=0.8, ls=":", label=f"-{slowest:.3f} rad/s")
+    # each joint's velocity limit (joints sharing a limit share its line)
+    for limit in sorted({j["velocity"] for j in joints}):
+        names = ", ".join(j["name"][-1] for j in joints if j["velocity"] == limit)
+        for sign, style in ((1, "--"), (-1, ":")):
+            axes[4].axhline(
+                sign * limit, color="k", lw=0.8, ls=style,
+                label=f"joint velocity limit {sign * limit:+.3f} rad/s (joints {names})",
+            )
     axes[4].set_ylabel("joint velocity command [rad/s]")
     axes[4].set_xlabel("time t [s]")
     axes[4].grid(alpha=0.3)

@@ -26,6 +26,20 @@ fn type_name(value: &Bound<'_, PyAny>) -> String {
         .map_or_else(|_| "?".into(), |n| n.to_string())
 }
 
+/// A masked array is refused: its hidden values would be used.
+fn refuse_masked(name: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    if value.hasattr("mask")? && value.hasattr("filled")? {
+        return Err(PyTypeError::new_err(format!(
+            "{name} is a masked array: pass plain numbers (numpy.ma.filled or compressed)"
+        )));
+    }
+    Ok(())
+}
+
+/// The deepest nesting of a payload dict accepted (a self-referencing dict
+/// would recurse without end).
+pub const MAX_JSON_DEPTH: usize = 32;
+
 /// A number: an int or float (not a bool), a NumPy scalar or a 0-d array.
 ///
 /// # Errors
@@ -37,9 +51,18 @@ pub fn number(name: &str, value: &Bound<'_, PyAny>) -> PyResult<f64> {
             value.repr()?
         )));
     }
-    if value.is_exact_instance_of::<PyFloat>() || value.is_exact_instance_of::<PyInt>() {
+    if value.is_exact_instance_of::<PyFloat>() {
         return value.extract();
     }
+    if value.is_exact_instance_of::<PyInt>() {
+        return value.extract().map_err(|_| {
+            let digits = value.repr().map_or(0, |r| r.to_string().len());
+            PyValueError::new_err(format!(
+                "{name} is an int of {digits} digits: too large for a float"
+            ))
+        });
+    }
+    refuse_masked(name, value)?;
     if value.is_instance_of::<PyString>() || value.is_instance_of::<PyBytes>() {
         return Err(PyTypeError::new_err(format!(
             "{name} must be a number, got {} {}",
@@ -131,7 +154,7 @@ pub fn integer(
     let index = value.call_method0("__index__")?;
     let out_of_range = || {
         PyValueError::new_err(format!(
-            "{name} is {}: must be in {}..={}",
+            "{name} is {}: must be an integer in [{}, {}]",
             index.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
             range.start(),
             range.end()
@@ -158,13 +181,21 @@ pub fn vector(name: &str, value: &Bound<'_, PyAny>, len: Option<usize>) -> PyRes
             value.repr()?
         )));
     }
+    refuse_masked(name, value)?;
     if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
-        for item in value.try_iter()? {
+        for (i, item) in value.try_iter()?.enumerate() {
             let item = item?;
             if item.is_instance_of::<PyBool>() {
                 return Err(PyTypeError::new_err(format!(
-                    "{name} must hold numbers, not bools ({})",
+                    "{name}[{i}] must be a number, not a bool ({})",
                     value.repr()?
+                )));
+            }
+            if item.is_none() || item.is_instance_of::<PyString>() {
+                return Err(PyTypeError::new_err(format!(
+                    "{name}[{i}] must be a number, got {} {}",
+                    type_name(&item),
+                    item.repr()?
                 )));
             }
         }
@@ -244,7 +275,16 @@ pub fn within(
 /// `ValueError` for a NaN or infinite number, `TypeError` for another
 /// object or a non-string key.
 pub fn json(path: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    json_at(path, value, 0)
+}
+
+fn json_at(path: &str, value: &Bound<'_, PyAny>, depth: usize) -> PyResult<serde_json::Value> {
     use serde_json::Value;
+    if depth > MAX_JSON_DEPTH {
+        return Err(PyValueError::new_err(format!(
+            "{path} nests deeper than {MAX_JSON_DEPTH} levels (a dict or list that holds itself?)"
+        )));
+    }
     if value.is_none() {
         return Ok(Value::Null);
     }
@@ -276,7 +316,7 @@ pub fn json(path: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value>
             let key: String = key.extract().map_err(|_| {
                 PyTypeError::new_err(format!("{path} has a key that is not a string: {}", key))
             })?;
-            let inner = json(&format!("{path}['{key}']"), &item)?;
+            let inner = json_at(&format!("{path}['{key}']"), &item, depth + 1)?;
             map.insert(key, inner);
         }
         return Ok(Value::Object(map));
@@ -284,13 +324,13 @@ pub fn json(path: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value>
     if value.is_instance_of::<PyList>() || value.is_instance_of::<PyTuple>() {
         let mut items = Vec::new();
         for (i, item) in value.try_iter()?.enumerate() {
-            items.push(json(&format!("{path}[{i}]"), &item?)?);
+            items.push(json_at(&format!("{path}[{i}]"), &item?, depth + 1)?);
         }
         return Ok(Value::Array(items));
     }
     if value.hasattr("tolist")? {
         // a NumPy array or scalar
-        return json(path, &value.call_method0("tolist")?);
+        return json_at(path, &value.call_method0("tolist")?, depth + 1);
     }
     Err(PyTypeError::new_err(format!(
         "{path} holds a {} ({}), not a JSON value",

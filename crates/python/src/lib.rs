@@ -58,7 +58,17 @@ create_exception!(
 /// The Python exception for `error`: the command line's message with the
 /// Python argument's name, its class by the exit status.
 fn to_py(error: WaiterError) -> PyErr {
-    let message = match &error {
+    let message = message(&error);
+    match error.exit_code() {
+        EXIT_INFEASIBLE => Infeasible::new_err(message),
+        EXIT_IO => PyOSError::new_err(message),
+        _ => PyValueError::new_err(message),
+    }
+}
+
+/// The library's message with the Python argument's name.
+fn message(error: &WaiterError) -> String {
+    match error {
         WaiterError::InvalidArgument {
             name,
             value,
@@ -66,16 +76,12 @@ fn to_py(error: WaiterError) -> PyErr {
         } => {
             let name = match *name {
                 "points" => "move/via",
+                "profile_duration" => "distance/velocity",
                 other => other,
             };
             format!("{name} is {value}: {reason}")
         }
         other => other.to_string(),
-    };
-    match error.exit_code() {
-        EXIT_INFEASIBLE => Infeasible::new_err(message),
-        EXIT_IO => PyOSError::new_err(message),
-        _ => PyValueError::new_err(message),
     }
 }
 
@@ -95,7 +101,7 @@ fn payload_from(payload: Option<&Bound<'_, PyAny>>) -> PyResult<Payload> {
         None => waiter::stability::load_payload(None).map_err(to_py),
         Some(p) if p.is_instance_of::<PyDict>() => {
             let value = convert::json("payload", p)?;
-            Payload::from_json(&value.to_string()).map_err(|e| to_py(e.into()))
+            Payload::from_json(&value.to_string()).map_err(payload_error)
         }
         Some(p) if p.is_instance_of::<PyString>() || p.hasattr("__fspath__")? => {
             let path: PathBuf = p.extract()?;
@@ -106,6 +112,24 @@ fn payload_from(payload: Option<&Bound<'_, PyAny>>) -> PyResult<Payload> {
             p.get_type().name()?,
             p.repr()?
         ))),
+    }
+}
+
+/// A payload dict's error, said of the dict: serde's line and column are
+/// of a text the user never saw (dropped), a value of the wrong type is a
+/// `TypeError`, and every message starts with `payload`.
+fn payload_error(error: waiter_stability::StabilityError) -> PyErr {
+    match error {
+        waiter_stability::StabilityError::Json { source } => {
+            let text = source.to_string();
+            let text = text.split(" at line ").next().unwrap_or(&text).to_string();
+            if text.starts_with("invalid type") {
+                PyTypeError::new_err(format!("payload: {text}"))
+            } else {
+                PyValueError::new_err(format!("payload: {text}"))
+            }
+        }
+        other => PyValueError::new_err(format!("payload: {other}")),
     }
 }
 
@@ -123,6 +147,16 @@ fn panda() -> PyResult<&'static Robot> {
 fn point(name: &str, value: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
     let values = convert::vector(name, value, None)?;
     convert::finite(name, &values)?;
+    for (i, d) in values.iter().enumerate() {
+        convert::within(
+            &format!("{name}[{i}]"),
+            *d,
+            -1e3,
+            1e3,
+            true,
+            "must be within 1 km (m)",
+        )?;
+    }
     match values[..] {
         [x, y] => Ok([x, y, 0.0]),
         [x, y, z] => Ok([x, y, z]),
@@ -299,6 +333,23 @@ fn rows<'py>(py: Python<'py>, values: &[f64], cols: usize) -> PyResult<Bound<'py
     PyArray1::from_slice(py, values).reshape([n, cols])
 }
 
+/// Eq. 24's weight `R`, checked here so that the message names
+/// `effort_weight`.
+fn effort(value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    convert::optional("effort_weight", value)?
+        .map(|r| {
+            convert::within(
+                "effort_weight",
+                r,
+                0.0,
+                waiter_mintime::MAX_EFFORT_WEIGHT,
+                true,
+                "must be in [0, 1e3]",
+            )
+        })
+        .transpose()
+}
+
 /// A method name, `default` for `None`.
 fn method_name(value: Option<&Bound<'_, PyAny>>, default: &str) -> PyResult<String> {
     match value.filter(|v| !v.is_none()) {
@@ -430,7 +481,7 @@ fn plan<'py>(
         )?
         .unwrap_or(3),
         method: parse_method(&method).map_err(to_py)?,
-        effort_weight: convert::optional("effort_weight", effort_weight)?,
+        effort_weight: effort(effort_weight)?,
         tilt: tilt_on.then_some(tilt_settings),
     };
     request.validate().map_err(to_py)?;
@@ -442,7 +493,17 @@ fn plan<'py>(
         via_points.iter().map(|p| p.to_vec()).collect::<Vec<_>>(),
     )?;
     arguments.set_item("blend", request.blend)?;
-    arguments.set_item("payload", payload.filter(|p| !p.is_none()))?;
+    // a copy: the caller's dict may change after this call
+    let payload_copy = match payload.filter(|p| !p.is_none()) {
+        Some(p) if p.is_instance_of::<PyDict>() => {
+            Some(to_python(py, &convert::json("payload", p)?)?)
+        }
+        Some(p) if !p.is_instance_of::<PyString>() => {
+            Some(p.py().import("os")?.call_method1("fspath", (p,))?)
+        }
+        other => other.cloned(),
+    };
+    arguments.set_item("payload", payload_copy)?;
     arguments.set_item("velocity", request.velocity)?;
     arguments.set_item("jerk", request.jerk)?;
     arguments.set_item("accel", request.accel)?;
@@ -548,7 +609,7 @@ impl Profile {
         if scalar {
             let time = convert::number("t", t)?;
             if time.is_nan() {
-                return Err(PyValueError::new_err("t is nan: a time must be a number"));
+                return Err(PyValueError::new_err("t is NaN: a time must be a number"));
             }
             let state = profile.state_at(time);
             return Ok(PyTuple::new(py, state.values())?.into_any());
@@ -556,7 +617,7 @@ impl Profile {
         let times = convert::vector("t", t, None)?;
         if let Some(i) = times.iter().position(|x| x.is_nan()) {
             return Err(PyValueError::new_err(format!(
-                "t[{i}] is nan: a time must be a number"
+                "t[{i}] is NaN: a time must be a number"
             )));
         }
         let evaluate = || {
@@ -663,7 +724,7 @@ fn profile<'py>(
         convert::integer("order", order, Some(3), 2..=waiter_scurve::MAX_ORDER)?.unwrap_or(3);
     let method_text = method_name(method, "minimum-time")?;
     let method = parse_method(&method_text).map_err(to_py)?;
-    let effort_weight = convert::optional("effort_weight", effort_weight)?;
+    let effort_weight = effort(effort_weight)?;
     let caps = TrayLimits {
         speed_up: accel,
         braking: decel,
@@ -680,7 +741,7 @@ fn profile<'py>(
             WaiterError::InvalidArgument {
                 name: "profile_duration",
                 ..
-            } => Infeasible::new_err(e.to_string()),
+            } => Infeasible::new_err(message(&e)),
             _ => to_py(e),
         })?;
     Ok(Profile {

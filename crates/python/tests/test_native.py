@@ -96,7 +96,7 @@ def test_booleans_and_floats_are_not_what_they_stand_for(call):
         (lambda: waiter.profile(0.4, 0.3, 0.7, 0.4, 9.0).state_at("now"), TypeError, "t must be a number"),
         (lambda: waiter.plan(velocity="fast"), TypeError, "velocity must be a number"),
         (lambda: waiter.plan(method=3), TypeError, "method must be a str"),
-        (lambda: waiter.plan(order=-1), ValueError, "order is -1: must be in 2..=7"),
+        (lambda: waiter.plan(order=-1), ValueError, "order is -1: must be an integer in [2, 7]"),
         (lambda: waiter.plan(order=2**70), ValueError, "order is 1180591620717411303424"),
         (lambda: waiter.profile(0.4, 0.3, 0.7, 0.4, 9.0, order=-1), ValueError, "order is -1"),
         (lambda: waiter.ik((5.0, 0.0, 0.5)), waiter.Infeasible, "out of reach"),
@@ -147,9 +147,9 @@ def test_a_payload_dict_may_hold_numpy_values():
 # 5. nothing accepted in silence
 def test_state_at_refuses_nan_and_rests_outside_the_profile():
     p = waiter.profile(0.4, 0.3, 0.7, 0.4, 9.0)
-    with pytest.raises(ValueError, match="t is nan"):
+    with pytest.raises(ValueError, match="t is NaN"):
         p.state_at(math.nan)
-    with pytest.raises(ValueError, match=r"t\[1\] is nan"):
+    with pytest.raises(ValueError, match=r"t\[1\] is NaN"):
         p.state_at([0.1, math.nan])
     # at rest outside [0, T]: every derivative 0, the jerk too (as Ruckig)
     for t in (-1.0, p.duration, p.duration + 1.0):
@@ -292,7 +292,11 @@ def test_the_example_figure_labels_every_panel_and_draws_the_caps(tmp_path):
     texts = [t.get_text() for axis in axes for t in axis.get_legend().get_texts()]
     assert any("velocity cap 0.3" in t for t in texts)
     assert any("jerk cap 9.0" in t for t in texts)
-    assert any("joint velocity limit" in t for t in texts)
+    # every joint's velocity limit drawn (two values on the Panda)
+    limits = {j["velocity"] for j in waiter.joint_limits()}
+    for limit in limits:
+        assert any(f"{limit:+.3f} rad/s" in t for t in texts), (limit, texts)
+    assert "profile 2.020 s" in fig._suptitle.get_text() and "stream 2.023 s" in fig._suptitle.get_text()
     # one quantity per axis: the tray panels have one curve each
     for axis in axes[:4]:
         curves = [line for line in axis.get_lines() if len(line.get_xdata()) > 2]
@@ -306,3 +310,51 @@ def test_joint_limits_are_the_panda_s():
     joints = waiter.joint_limits()
     assert [j["name"] for j in joints] == [f"panda_joint{i}" for i in range(1, 8)]
     assert joints[3]["upper"] == pytest.approx(-0.0698) and joints[0]["acceleration"] == 15
+
+
+def test_a_new_users_findings():
+    # a payload that holds itself, or nests without end, is an error, not a crash
+    loop = {}
+    loop["self"] = loop
+    with pytest.raises(ValueError, match="nests deeper"):
+        waiter.stability(payload=loop)
+    deep = inner = []
+    for _ in range(30000):
+        inner.append([])
+        inner = inner[0]
+    with pytest.raises(ValueError, match="nests deeper"):
+        waiter.plan(payload={"name": "x", "parts": deep})
+    # a plan keeps a copy of its payload dict: changing the dict later
+    # changes neither the plan nor its pickle
+    box = {"name": "box", "parts": [{"box": {"size": [0.1, 0.1, 0.1]}, "mass": 1.0, "position": [0, 0, 0.05]}]}
+    plan = waiter.plan(payload=box)
+    box["parts"][0]["mass"] = math.nan
+    assert pickle.loads(pickle.dumps(plan)) == plan
+    # the weight is named as the argument, numbers short
+    for call in (lambda: waiter.plan(method="optimize", effort_weight=math.nan), lambda: waiter.profile(0.4, 0.3, 0.7, 0.4, 9, method="optimize", effort_weight=1e300)):
+        with pytest.raises(ValueError) as info:
+            call()
+        assert str(info.value).startswith("effort_weight is"), str(info.value)
+        assert len(str(info.value)) < 100
+    with pytest.raises(waiter.Infeasible) as info:
+        waiter.profile(1e9, 0.3, 0.7, 0.4, 9)
+    assert "distance/velocity" in str(info.value) and "profile_duration" not in str(info.value)
+    with pytest.raises(ValueError, match=r"move\[0\] is 1e300"):
+        waiter.plan(move=(1e300, 0))
+    with pytest.raises(ValueError) as info:
+        waiter.plan(max_start_tilt=0)
+    assert "--" not in str(info.value)
+    # a payload dict's errors speak of the dict: no line and column
+    with pytest.raises(TypeError) as info:
+        waiter.plan(payload={"name": "x", "parts": [{"box": {"size": [0.1, 0.1, 0.1]}, "mass": True, "position": [0, 0, 0.05]}]})
+    assert str(info.value).startswith("payload: invalid type") and "line 1" not in str(info.value)
+    with pytest.raises(ValueError, match="^payload: friction is -1"):
+        waiter.plan(payload={"name": "x", "friction": -1, "parts": box["parts"][:0] or [{"box": {"size": [0.1, 0.1, 0.1]}, "mass": 1.0, "position": [0, 0, 0.05]}]})
+    # the bad element is named
+    with pytest.raises(TypeError, match=r"move\[0\] must be a number"):
+        waiter.plan(move=(None, 0.4))
+    with pytest.raises(ValueError, match="velocity is an int of 401 digits"):
+        waiter.plan(velocity=10**400)
+    # a masked array would hand over its hidden values
+    with pytest.raises(TypeError, match="masked"):
+        waiter.plan(move=np.ma.masked_array([0, 0.4], mask=[0, 1]))

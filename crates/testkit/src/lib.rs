@@ -15,7 +15,6 @@
 //!   estimates.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rsruckig::prelude::{DataArrayOrVec, InputParameter};
 
@@ -68,17 +67,25 @@ impl Rng {
     }
 }
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+std::thread_local! {
+    /// This thread's allocations: the test harness's own threads (printing
+    /// a finished test's result while the next one counts) do not land in
+    /// a test's count.
+    static ALLOCATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
 
-/// A global allocator that counts allocations; declare it in a test binary
-/// with `#[global_allocator] static GLOBAL: Counting = Counting;` and read
-/// [`allocations`] around the code that must not allocate.
+/// A global allocator that counts allocations per thread; declare it in a
+/// test binary with `#[global_allocator] static GLOBAL: Counting =
+/// Counting;` and read [`allocations`] around the code that must not
+/// allocate (on the thread that runs it).
 pub struct Counting;
 
-// SAFETY: every call is forwarded unchanged to the system allocator.
+// SAFETY: every call is forwarded unchanged to the system allocator; the
+// counter is a const-initialised thread-local without a destructor, which
+// never allocates (`try_with` skips a thread being torn down).
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -86,9 +93,9 @@ unsafe impl GlobalAlloc for Counting {
     }
 }
 
-/// Allocations counted by [`Counting`] so far in this process.
+/// Allocations counted by [`Counting`] so far on this thread.
 pub fn allocations() -> usize {
-    ALLOCATIONS.load(Ordering::SeqCst)
+    ALLOCATIONS.with(std::cell::Cell::get)
 }
 
 /// Ruckig's input for the rest-to-rest problem `[S, V, A1, A2, J]` of one

@@ -833,7 +833,11 @@ pub fn start_of(robot: &Robot, request: &PlanRequest) -> Result<(Vec<f64>, Frame
     } else {
         "the default start (the middle of every joint's range): ".to_string()
     };
-    let hint = if given { "" } else { "; give --start" };
+    let hint = if given {
+        ""
+    } else {
+        "; give a start configuration"
+    };
     // Typed errors for a bad start (length, NaN) before anything else, and
     // a start on or beyond a position limit is refused as the robot would.
     if start.len() != chain.dof() {

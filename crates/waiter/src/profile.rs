@@ -58,7 +58,7 @@ pub fn plan_profile(
     if effort_weight.is_some() && method != Method::Optimize {
         return Err(WaiterError::InvalidArgument {
             name: "effort_weight",
-            value: effort_weight.map(|w| w.to_string()).unwrap_or_default(),
+            value: effort_weight.map(crate::error::short).unwrap_or_default(),
             reason: "only the optimize method has a time/effort weight".into(),
         });
     }
