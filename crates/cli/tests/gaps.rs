@@ -3,10 +3,10 @@
 
 mod common;
 
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
-use common::{json, success_json, temp, waiter};
+use common::{json, run_with_deadline, success_json, temp, track, waiter};
 
 const READY: &str = "0,-0.785398,0,-2.356194,0,1.570796,0.785398";
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/panda.urdf");
@@ -210,21 +210,9 @@ fn sliding_is_judged_with_a_friction_coefficient_and_said_when_not() {
 
 /// Run with a deadline; the output, or a panic naming the command.
 fn within(args: &[&str], seconds: u64) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(seconds) {
-            let _ = child.kill();
-            panic!("{args:?} still running after {seconds} s");
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.wait_with_output().unwrap()
+    let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+    run_with_deadline(&args, Duration::from_secs(seconds))
+        .unwrap_or_else(|| panic!("{args:?} still running after {seconds} s"))
 }
 
 #[test]
@@ -491,21 +479,10 @@ fn invalid_input_is_exit_2_with_short_numbers_naming_the_option() {
         assert!(longest < 20, "{args:?}: {message}");
     }
     // track: the JSON field is named, with the count it takes
-    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .arg("track")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    {
-        use std::io::Write;
-        let mut stdin = child.stdin.take().unwrap();
-        writeln!(stdin, r#"{{"t": 0, "q": [{READY}], "target": [0]}}"#).unwrap();
-    }
-    let out = child.wait_with_output().unwrap();
-    let answer: serde_json::Value =
-        serde_json::from_str(String::from_utf8_lossy(&out.stdout).lines().next().unwrap()).unwrap();
+    let (answers, _) = track(&format!(
+        "{{\"t\": 0, \"q\": [{READY}], \"target\": [0]}}\n"
+    ));
+    let answer = &answers[0];
     let error = answer["error"].as_str().unwrap();
     assert!(
         error.contains("target") && error.contains("2 or 3 numbers"),

@@ -3,10 +3,7 @@
 
 mod common;
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
-use common::{success_json, temp, waiter};
+use common::{success_json, temp, track, waiter};
 use serde_json::Value;
 
 #[test]
@@ -103,27 +100,6 @@ fn planned_rows() -> Vec<(f64, Vec<f64>, Vec<f64>)> {
             (x[0], x[1..8].to_vec(), x[8..15].to_vec())
         })
         .collect()
-}
-
-fn track(input: &str) -> (Vec<Value>, i32) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .arg("track")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    // written from another thread: the answers fill the pipe meanwhile
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.to_owned();
-    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()).unwrap());
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap();
-    let lines = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    (lines, out.status.code().unwrap())
 }
 
 #[test]

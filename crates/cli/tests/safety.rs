@@ -3,11 +3,10 @@
 //! hung or aborted, and exit statuses that said "invalid input" for an I/O
 //! failure. Each case here failed before the fix.
 
-use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{json, run, success_json, temp, waiter};
+use common::{json, run, run_with_deadline, success_json, temp, waiter};
 
 #[test]
 fn a_micro_radian_payload_yaw_keeps_the_measured_limits() {
@@ -214,28 +213,6 @@ fn profile_magnitudes_are_capped_with_exit_2() {
         stderr.contains("--accel is 0.7") && stderr.contains("the order is 4"),
         "{stderr}"
     );
-}
-
-/// Run with a deadline: `None` if it had to be killed.
-fn run_with_deadline(args: &[String], deadline: Duration) -> Option<Output> {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return Some(child.wait_with_output().unwrap());
-        }
-        if start.elapsed() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
 }
 
 #[test]

@@ -180,9 +180,5 @@ pub enum QpStatus {
 /// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
 pub(crate) fn short(value: &f64) -> String {
     let (plain, scientific) = (value.to_string(), format!("{value:e}"));
-    if scientific.len() < plain.len() {
-        scientific
-    } else {
-        plain
-    }
+    std::cmp::min_by_key(plain, scientific, String::len)
 }

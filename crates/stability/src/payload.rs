@@ -56,6 +56,12 @@ pub const MAX_FRICTION: f64 = 10.0;
 /// stretches a 0.4 m move to 15 s; at 0 nothing can be moved at all.
 pub const MIN_FRICTION: f64 = 1e-3;
 
+/// `mu` within `[MIN_FRICTION, MAX_FRICTION]`.
+fn check_friction(mu: f64) -> Result<f64> {
+    let ok = (MIN_FRICTION..=MAX_FRICTION).contains(&mu);
+    check("friction", mu, ok, "in [1e-3, 10]")
+}
+
 /// An object to carry: what is known of its tipping (inclined-plane trials
 /// along its `x` axis), its geometry (parts), or both, and its friction.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,12 +94,7 @@ impl Payload {
             });
         }
         if let Some(mu) = friction {
-            check(
-                "friction",
-                mu,
-                (MIN_FRICTION..=MAX_FRICTION).contains(&mu),
-                "in [1e-3, 10]",
-            )?;
+            check_friction(mu)?;
         }
         if let Some(length) = footprint_length {
             check(
@@ -190,12 +191,7 @@ impl Payload {
     /// [`StabilityError::InvalidValue`] naming `friction` for a `mu`
     /// outside `[MIN_FRICTION, MAX_FRICTION]` or not finite.
     pub fn with_friction(&self, mu: f64) -> Result<Self> {
-        check(
-            "friction",
-            mu,
-            (MIN_FRICTION..=MAX_FRICTION).contains(&mu),
-            "in [1e-3, 10]",
-        )?;
+        check_friction(mu)?;
         Ok(Self {
             friction: Some(mu),
             ..self.clone()

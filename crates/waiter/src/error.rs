@@ -178,11 +178,7 @@ pub type Result<T> = std::result::Result<T, WaiterError>;
 /// scientific form (`0.3`, `1e300`, `5e-324`, never hundreds of digits).
 pub fn short(value: f64) -> String {
     let (plain, scientific) = (value.to_string(), format!("{value:e}"));
-    if scientific.len() < plain.len() {
-        scientific
-    } else {
-        plain
-    }
+    std::cmp::min_by_key(plain, scientific, String::len)
 }
 
 /// `value` if finite and positive, else [`WaiterError::InvalidArgument`]
