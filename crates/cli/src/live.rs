@@ -143,7 +143,7 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     });
     if args.plan.json {
         outln!("{value}");
-        return Ok(());
+        return judge(&open, &closed);
     }
     let mm = |x: f64| format!("{:.3} mm", x * 1e3);
     let opt_mm = |x: Option<f64>| x.map_or("-".to_string(), mm);
@@ -208,6 +208,49 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             m.distance,
             mm(m.end_error_m)
         );
+    }
+    for report in [&open, &closed] {
+        if let Some(at) = report.payload.lifts_off_at_s {
+            outln!(
+                "{} loop: the payload lifts off at {at:.3} s (tipping usage {:.3} while it pressed)",
+                report.mode,
+                report.payload.max_tipping_usage
+            );
+        }
+    }
+    judge(&open, &closed)
+}
+
+/// Exit 3 when a loop loses the payload, or the closed loop ends off its
+/// target (the open loop has no feedback: its final error is reported,
+/// not judged).
+fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopReport) -> Result<()> {
+    for report in [open, closed] {
+        if !report.payload.stable {
+            let how = match report.payload.lifts_off_at_s {
+                Some(at) => format!("lifts off at {at:.3} s"),
+                None => format!(
+                    "tips or slides (tipping usage {:.3}{})",
+                    report.payload.max_tipping_usage,
+                    report
+                        .payload
+                        .max_sliding_usage
+                        .map_or(String::new(), |s| format!(", sliding usage {s:.3}"))
+                ),
+            };
+            return Err(WaiterError::Unsafe(format!(
+                "{} loop: the payload {how}",
+                report.mode
+            )));
+        }
+    }
+    let off = closed.final_reference_error_m;
+    if !closed.done || off > waiter::track::DONE_TOLERANCE {
+        return Err(WaiterError::Unsafe(format!(
+            "closed loop: ends {:.3} mm off its target (tolerance {} mm)",
+            off * 1e3,
+            waiter::track::DONE_TOLERANCE * 1e3
+        )));
     }
     Ok(())
 }
@@ -327,14 +370,24 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
             continue;
         }
         let answer = match parse_request(&line, plan.dof()) {
-            Err(reason) => json!({"error": reason, "line": number + 1}),
+            Err(reason) => braking(&mut tracker, reason, number + 1, &mut dq),
             Ok(request) => answer(&mut tracker, &request, start, &mut dq)
-                .unwrap_or_else(|e| json!({"error": e.to_string(), "line": number + 1})),
+                .unwrap_or_else(|e| braking(&mut tracker, e.to_string(), number + 1, &mut dq)),
         };
         writeln!(out, "{answer}").map_err(io)?;
         out.flush().map_err(io)?;
     }
     Ok(())
+}
+
+/// The answer to a line that cannot be used: the error, and the
+/// tracker's braking command (the motion then comes to rest).
+fn braking(tracker: &mut Tracker, reason: String, line: usize, dq: &mut [f64]) -> Value {
+    let braked = tracker.brake(dq).is_ok();
+    if !braked {
+        dq.iter_mut().for_each(|v| *v = 0.0);
+    }
+    json!({"error": reason, "line": line, "dq": dq, "done": false, "braking": true})
 }
 
 fn answer(
@@ -343,21 +396,45 @@ fn answer(
     start: nalgebra::Vector3<f64>,
     dq: &mut [f64],
 ) -> Result<Value> {
+    let mut refused = None;
     let maneuver = if request.stop {
         Some(("stop", tracker.stop(request.t)?))
     } else if let Some(to) = request.target {
         let target = start + nalgebra::Vector3::from(to);
-        Some(("retarget", tracker.retarget(request.t, target.into())?))
+        match tracker.retarget(request.t, target.into()) {
+            Ok(m) => Some(("retarget", m)),
+            // refused: the motion goes on unchanged, and the answer says why
+            Err(e @ (WaiterError::Refused { .. } | WaiterError::InvalidArgument { .. })) => {
+                refused = Some(e.to_string());
+                None
+            }
+            Err(e) => return Err(e),
+        }
     } else {
         None
     };
     let status = tracker.step(request.t, &request.q, dq)?;
-    let mut value = json!({"dq": dq, "done": status.done});
-    if let (Some((kind, m)), Some(map)) = (maneuver, value.as_object_mut()) {
-        map.insert(
-            kind.into(),
-            json!({"duration": m.duration, "distance": m.distance}),
-        );
+    let mut value = json!({
+        "dq": dq,
+        "done": status.done,
+        "filter": {
+            "mode": status.filter.mode,
+            "scale": status.filter.scale,
+            "tipping_usage": status.filter.tipping_usage,
+            "admitted": status.filter.admitted,
+        },
+    });
+    if let Some(map) = value.as_object_mut() {
+        if let Some((kind, m)) = maneuver {
+            map.insert(
+                kind.into(),
+                json!({"duration": m.duration, "distance": m.distance}),
+            );
+        }
+        if let Some(reason) = refused {
+            map.insert("error".into(), reason.into());
+            map.insert("refused".into(), true.into());
+        }
     }
     Ok(value)
 }

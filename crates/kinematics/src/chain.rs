@@ -438,11 +438,18 @@ impl Chain {
                 found: jacobian.ncols(),
             });
         }
-        Ok(self.jacobian_unchecked(q, jacobian))
+        Ok(self.jacobian_unchecked(q, jacobian, None))
     }
 
+    /// The Jacobian into `jacobian` and, when given, each joint's origin
+    /// (base frame) into `origins`.
     #[inline]
-    pub(crate) fn jacobian_unchecked(&self, q: &[f64], jacobian: &mut Matrix6xX<f64>) -> Frame {
+    pub(crate) fn jacobian_unchecked(
+        &self,
+        q: &[f64],
+        jacobian: &mut Matrix6xX<f64>,
+        mut origins: Option<&mut [Vector3<f64>]>,
+    ) -> Frame {
         let mut frame = Frame::identity();
         // First pass: axes (angular rows) and joint origins (linear rows).
         for (i, &value) in q.iter().enumerate() {
@@ -456,6 +463,9 @@ impl Chain {
         for (i, joint) in self.joints.iter().enumerate() {
             let mut column = jacobian.column_mut(i);
             let origin: Vector3<f64> = column.fixed_rows::<3>(0).into_owned();
+            if let Some(o) = origins.as_deref_mut() {
+                o[i] = origin;
+            }
             let axis: Vector3<f64> = column.fixed_rows::<3>(3).into_owned();
             match joint.kind {
                 JointKind::Revolute => {

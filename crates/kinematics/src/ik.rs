@@ -198,7 +198,7 @@ impl InverseKinematics {
                     orientation_error: eo.norm(),
                 });
             }
-            chain.jacobian_unchecked(q, &mut self.jacobian);
+            chain.jacobian_unchecked(q, &mut self.jacobian, None);
             let improved = loop {
                 // Active set: a joint at a limit that the step pushes further
                 // out is locked (its column removed) and the step recomputed,

@@ -2,12 +2,14 @@
 //! `(J J^T + damping I) y = rhs` for a 6 x n Jacobian: nalgebra's
 //! fixed-size 6 x 6 Cholesky, on the stack, so no solve allocates.
 
-use nalgebra::{Matrix6, Matrix6xX, Vector6};
+use nalgebra::{Cholesky, Matrix6, Matrix6xX, Vector6, U6};
 
 /// A solver of `(J J^T + damping I) y = rhs` (6 x 6), reused every tick.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct DampedNormal {
     normal: Matrix6<f64>,
+    /// The factor of the damped matrix of the last [`Self::factor`].
+    factor: Option<Cholesky<f64, U6>>,
 }
 
 impl DampedNormal {
@@ -44,12 +46,27 @@ impl DampedNormal {
     /// factorisation fails (only on overflow: the damped matrix is positive
     /// definite), so the caller's step is void rather than NaN.
     pub(crate) fn solve(&self, damping: f64, rhs: &Vector6<f64>) -> Vector6<f64> {
-        let mut damped = self.normal;
+        Self::damped_factor(&self.normal, damping).map_or_else(Vector6::zeros, |l| l.solve(rhs))
+    }
+
+    /// Factor the damped matrix once for several [`Self::solve_factored`].
+    pub(crate) fn factor(&mut self, damping: f64) {
+        self.factor = Self::damped_factor(&self.normal, damping);
+    }
+
+    /// `y` with `(J J^T + damping I) y = rhs` for the damping of the last
+    /// [`Self::factor`] (`y = 0` without a factor).
+    pub(crate) fn solve_factored(&self, rhs: &Vector6<f64>) -> Vector6<f64> {
+        self.factor
+            .as_ref()
+            .map_or_else(Vector6::zeros, |l| l.solve(rhs))
+    }
+
+    fn damped_factor(normal: &Matrix6<f64>, damping: f64) -> Option<Cholesky<f64, U6>> {
+        let mut damped = *normal;
         for r in 0..6 {
             damped[(r, r)] += damping;
         }
-        damped
-            .cholesky()
-            .map_or_else(Vector6::zeros, |l| l.solve(rhs))
+        damped.cholesky()
     }
 }

@@ -1,8 +1,8 @@
 //! Resolved-rate motion control for a redundant arm.
 
-use nalgebra::{Matrix6, Matrix6xX, Vector6};
+use nalgebra::{Matrix6, Matrix6xX, Vector3, Vector6};
 
-use crate::chain::{Chain, Frame};
+use crate::chain::{Chain, Frame, JointKind};
 use crate::error::{check_slice, KinematicsError, Result};
 use crate::normal::DampedNormal;
 
@@ -80,6 +80,12 @@ pub struct ResolvedRate {
     /// The diagonal of `W^-1` of a weighted resolution (`None`: the
     /// minimum-norm one, `W = I`).
     inverse_weights: Option<Vec<f64>>,
+    /// Each joint's origin at the last linearisation (base frame).
+    origins: Vec<Vector3<f64>>,
+    /// Which joints are prismatic.
+    prismatic: Vec<bool>,
+    /// The tip's position at the last linearisation.
+    tip: Vector3<f64>,
 }
 
 impl ResolvedRate {
@@ -95,6 +101,13 @@ impl ResolvedRate {
             normal: DampedNormal::new(),
             damping: 0.0,
             inverse_weights: None,
+            origins: vec![Vector3::zeros(); chain.dof()],
+            prismatic: chain
+                .joints()
+                .iter()
+                .map(|j| j.kind == JointKind::Prismatic)
+                .collect(),
+            tip: Vector3::zeros(),
         })
     }
 
@@ -202,7 +215,8 @@ impl ResolvedRate {
             });
         }
         check_slice("q", q, n)?;
-        let tip = chain.jacobian_unchecked(q, &mut self.jacobian);
+        let tip = chain.jacobian_unchecked(q, &mut self.jacobian, Some(&mut self.origins));
+        self.tip = tip.translation;
         match &self.inverse_weights {
             None => self.normal.set_gram(&self.jacobian),
             Some(w) => self.normal.set_weighted_gram(&self.jacobian, w),
@@ -215,6 +229,7 @@ impl ResolvedRate {
         } else {
             0.0
         };
+        self.normal.factor(self.damping);
         Ok(RateReport {
             manipulability,
             damping: self.damping,
@@ -257,12 +272,118 @@ impl ResolvedRate {
         for (i, column) in j.column_iter().enumerate() {
             rhs -= column * dq[i];
         }
-        let y = self.normal.solve(self.damping, &rhs);
+        let y = self.normal.solve_factored(&rhs);
         for (i, column) in j.column_iter().enumerate() {
             let w = self.inverse_weights.as_ref().map_or(1.0, |w| w[i]);
             dq[i] += w * column.dot(&y);
         }
         Ok(())
+    }
+}
+
+impl ResolvedRate {
+    /// The joint velocities `dq = J+ twist` for `twist` at the last
+    /// [`Self::linearize`] (the damped pseudo-inverse alone: no null-space
+    /// motion, whatever the posture gain). Linear in `twist`. Does not
+    /// allocate.
+    ///
+    /// # Errors
+    /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
+    /// for a `dq` of the wrong length or a non-finite twist.
+    pub fn pseudo_inverse(&self, twist: &Vector6<f64>, dq: &mut [f64]) -> Result<()> {
+        let n = self.jacobian.ncols();
+        check_slice("twist", twist.as_slice(), 6)?;
+        if dq.len() != n {
+            return Err(KinematicsError::Dimension {
+                what: "dq",
+                expected: n,
+                found: dq.len(),
+            });
+        }
+        let y = self.normal.solve_factored(twist);
+        for (i, column) in self.jacobian.column_iter().enumerate() {
+            let w = self.inverse_weights.as_ref().map_or(1.0, |w| w[i]);
+            dq[i] = w * column.dot(&y);
+        }
+        Ok(())
+    }
+
+    /// The tip twist `J dq` (linear then angular, base frame) of the joint
+    /// velocities `dq` at the last [`Self::linearize`]. Does not allocate.
+    ///
+    /// # Errors
+    /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
+    /// for a bad `dq`.
+    pub fn twist(&self, dq: &[f64]) -> Result<Vector6<f64>> {
+        check_slice("dq", dq, self.jacobian.ncols())?;
+        let mut twist = Vector6::zeros();
+        for (column, v) in self.jacobian.column_iter().zip(dq) {
+            twist += column * *v;
+        }
+        Ok(twist)
+    }
+
+    /// The velocity product `dJ/dt dq` at the last [`Self::linearize`]'s
+    /// `q` for joint velocities `dq`: the tip's acceleration (linear then
+    /// angular, base frame) when the joints move at `dq` without
+    /// accelerating. The tip acceleration of joint accelerations `ddq` is
+    /// `J ddq + dJ/dt dq`. Analytic, `O(n)`: each joint axis turns with the
+    /// links before it (`dz_i/dt = w_{i-1} x z_i`), each joint origin moves
+    /// with them. Does not allocate.
+    ///
+    /// ```
+    /// use waiter_kinematics::{ResolvedRate, ResolvedRateSettings, READY};
+    /// let chain = waiter_kinematics::panda::tray_chain()?;
+    /// let mut rate = ResolvedRate::new(&chain, ResolvedRateSettings::default())?;
+    /// let dq = [0.3, -0.2, 0.1, 0.4, -0.5, 0.2, 0.6];
+    /// rate.linearize(&chain, &READY)?;
+    /// let product = rate.velocity_product(&dq)?;
+    /// // against central differences of J dq along dq
+    /// let h = 1e-6;
+    /// let at = |sign: f64| -> nalgebra::Vector6<f64> {
+    ///     let q: Vec<f64> = READY.iter().zip(&dq).map(|(q, v)| q + sign * h * v).collect();
+    ///     let mut r = ResolvedRate::new(&chain, ResolvedRateSettings::default()).unwrap();
+    ///     r.linearize(&chain, &q).unwrap();
+    ///     r.twist(&dq).unwrap()
+    /// };
+    /// let numeric = (at(1.0) - at(-1.0)) / (2.0 * h);
+    /// assert!((product - numeric).norm() < 1e-7);
+    /// # Ok::<(), waiter_kinematics::KinematicsError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
+    /// for a bad `dq`.
+    pub fn velocity_product(&self, dq: &[f64]) -> Result<Vector6<f64>> {
+        let tip_velocity = self.twist(dq)?.fixed_rows::<3>(0).into_owned();
+        let mut omega = Vector3::zeros(); // of the link before joint i
+        let mut origin_velocity = Vector3::zeros(); // of joint i's origin
+        let mut previous = Vector3::zeros(); // joint i-1's origin
+        let mut linear = Vector3::zeros();
+        let mut angular = Vector3::zeros();
+        for (i, column) in self.jacobian.column_iter().enumerate() {
+            let o = self.origins[i];
+            let v = dq[i];
+            if self.prismatic[i] {
+                // the slide's origin is where the joint has slid to
+                let axis: Vector3<f64> = column.fixed_rows::<3>(0).into_owned();
+                origin_velocity += omega.cross(&(o - previous)) + axis * v;
+                linear += omega.cross(&axis) * v;
+            } else {
+                let axis: Vector3<f64> = column.fixed_rows::<3>(3).into_owned();
+                origin_velocity += omega.cross(&(o - previous));
+                let turning = omega.cross(&axis);
+                linear += (turning.cross(&(self.tip - o))
+                    + axis.cross(&(tip_velocity - origin_velocity)))
+                    * v;
+                angular += turning * v;
+                omega += axis * v;
+            }
+            previous = o;
+        }
+        Ok(Vector6::new(
+            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+        ))
     }
 }
 

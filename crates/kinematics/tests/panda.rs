@@ -182,3 +182,57 @@ fn every_joint_type_and_axis_against_k_and_differences() {
     // The prismatic column has no angular part.
     assert_eq!(j.fixed_view::<3, 1>(3, 0).norm(), 0.0);
 }
+
+/// The velocity product `dJ/dt dq` against central differences of `J dq`
+/// along `dq`, on the Panda and on the odd arm (a slide first, odd axes),
+/// at seeded random configurations and velocities.
+#[test]
+fn velocity_product_against_differences() {
+    use waiter_kinematics::{ResolvedRate, ResolvedRateSettings};
+    let panda = waiter_kinematics::panda::tray_chain().unwrap();
+    let odd = Chain::from_urdf_str(ODD_ARM, "base", "tool").unwrap();
+    let mut seed = 0x5eed_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for chain in [&panda, &odd] {
+        let n = chain.dof();
+        for _ in 0..50 {
+            let q: Vec<f64> = chain
+                .joints()
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = (j.limits.lower.max(-2.0), j.limits.upper.min(2.0));
+                    lo + (hi - lo) * 0.5 * (next() + 1.0)
+                })
+                .collect();
+            let dq: Vec<f64> = (0..n).map(|_| 2.0 * next()).collect();
+            let mut rate = ResolvedRate::new(chain, ResolvedRateSettings::default()).unwrap();
+            let damped = rate.linearize(chain, &q).unwrap().damping > 0.0;
+            let product = rate.velocity_product(&dq).unwrap();
+            let h = 1e-6;
+            let twist_at = |sign: f64| {
+                let shifted: Vec<f64> = q.iter().zip(&dq).map(|(q, v)| q + sign * h * v).collect();
+                let mut r = ResolvedRate::new(chain, ResolvedRateSettings::default()).unwrap();
+                r.linearize(chain, &shifted).unwrap();
+                r.twist(&dq).unwrap()
+            };
+            let numeric = (twist_at(1.0) - twist_at(-1.0)) / (2.0 * h);
+            assert!(
+                (product - numeric).norm() < 1e-6 * (1.0 + numeric.norm()),
+                "{} at {q:?}: {product} against {numeric}",
+                chain.tip()
+            );
+            // the pseudo-inverse reproduces a twist the arm can make
+            let twist = rate.twist(&dq).unwrap();
+            let mut back = vec![0.0; n];
+            rate.pseudo_inverse(&twist, &mut back).unwrap();
+            if n >= 6 && !damped {
+                assert!((rate.twist(&back).unwrap() - twist).norm() < 1e-9 * (1.0 + twist.norm()));
+            }
+        }
+    }
+}

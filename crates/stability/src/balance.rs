@@ -551,8 +551,99 @@ impl BalanceCondition {
     pub fn level_step(&self, base: [f64; 3], step: [f64; 3], bound: f64) -> f64 {
         let g = self.region.gravity;
         let f0 = [base[0], base[1], base[2] + g];
-        let df = step;
-        if !(f0.iter().chain(&df).all(|x| x.is_finite()) && bound > 0.0) || f0[2] <= 0.0 {
+        self.step_of_force(f0, step, [0.0; 2], [0.0; 2], bound)
+    }
+
+    /// The largest `s` in `[0, 1]` for which the tray moving as `base`
+    /// with its acceleration and angular acceleration changed by `s`
+    /// times `acceleration` and `angular_acceleration` (payload frame,
+    /// m/s^2 and rad/s^2; gravity and angular velocity held) keeps the
+    /// object within `bound`, as [`Self::evaluate`] and
+    /// [`BalanceState::within`] judge it. For a fixed angular velocity the
+    /// contact force and the moment are affine in both accelerations, so
+    /// the answer is closed-form as in [`Self::level_step`]. 0 when `base`
+    /// itself is outside, for a non-finite input, or for a rotating tray
+    /// when the payload has no mass distribution. Allocation-free.
+    ///
+    /// ```
+    /// use waiter_stability::{Payload, TrayMotion};
+    /// let json = r#"{"name": "cube", "friction": 0.5,
+    ///   "parts": [{"box": {"size": [0.1, 0.1, 0.1]}, "mass": 1.0, "position": [0, 0, 0.05]}]}"#;
+    /// let balance = Payload::from_json(json)?.balance(&Default::default())?;
+    /// // spinning about the vertical at 2 rad/s, accelerating along x
+    /// let base = TrayMotion {
+    ///     angular_velocity: [0.0, 0.0, 2.0],
+    ///     ..TrayMotion::level([1.0, 0.0, 0.0], 9.81)
+    /// };
+    /// let s = balance.step(&base, [8.0, 0.0, 0.0], [0.0, 3.0, 0.0], 0.8);
+    /// let at = |s: f64| TrayMotion {
+    ///     acceleration: [1.0 + 8.0 * s, 0.0, 0.0],
+    ///     angular_acceleration: [0.0, 3.0 * s, 0.0],
+    ///     ..base
+    /// };
+    /// // the edge of the admissible set, from either side
+    /// assert!(balance.evaluate(&at(s))?.within(0.8).is_ok());
+    /// assert!(balance.evaluate(&at(s + 1e-9))?.within(0.8).is_err());
+    /// # Ok::<(), waiter_stability::StabilityError>(())
+    /// ```
+    pub fn step(
+        &self,
+        base: &TrayMotion,
+        acceleration: [f64; 3],
+        angular_acceleration: [f64; 3],
+        bound: f64,
+    ) -> f64 {
+        let (c, k) = match &self.mass {
+            Some(m) => (m.centre_of_mass, m.inertia_per_mass),
+            None if base.rotates() || angular_acceleration.iter().any(|&x| x != 0.0) => return 0.0,
+            None => ([0.0; 3], [[0.0; 3]; 3]),
+        };
+        let w = base.angular_velocity;
+        let al = base.angular_acceleration;
+        let centripetal = cross(w, cross(w, c));
+        let tangential = cross(al, c);
+        let d_tangential = cross(angular_acceleration, c);
+        let mut f0 = [0.0; 3];
+        let mut df = [0.0; 3];
+        for i in 0..3 {
+            f0[i] = base.acceleration[i] + tangential[i] + centripetal[i] - base.gravity[i];
+            df[i] = acceleration[i] + d_tangential[i];
+        }
+        let kw = mat_vec(&k, w);
+        let k_al = mat_vec(&k, al);
+        let gyro = cross(w, kw);
+        let tau0 = [k_al[0] + gyro[0], k_al[1] + gyro[1]];
+        let dtau = mat_vec(&k, angular_acceleration);
+        let h = c[2];
+        let (m0, dm) = if h > 0.0 {
+            ([tau0[1] / h, -tau0[0] / h], [dtau[1] / h, -dtau[0] / h])
+        } else {
+            ([0.0; 2], [0.0; 2])
+        };
+        self.step_of_force(f0, df, m0, dm, bound)
+    }
+
+    /// The largest `s` in `[0, 1]` with the contact force `f0 + s df` and
+    /// the moment term `m0 + s dm` (the load is `(f_xy + m) / f_z`) within
+    /// `bound`.
+    fn step_of_force(
+        &self,
+        f0: [f64; 3],
+        df: [f64; 3],
+        m0: [f64; 2],
+        dm: [f64; 2],
+        bound: f64,
+    ) -> f64 {
+        let g = self.region.gravity;
+        if !(f0
+            .iter()
+            .chain(&df)
+            .chain(&m0)
+            .chain(&dm)
+            .all(|x| x.is_finite())
+            && bound > 0.0)
+            || f0[2] <= 0.0
+        {
             return 0.0;
         }
         let mut s = 1.0f64;
@@ -563,8 +654,8 @@ impl BalanceCondition {
         for line in &self.region.lines {
             let n = line.normal;
             let k = g / line.critical;
-            let c0 = (n[0] * f0[0] + n[1] * f0[1]) * k - bound * f0[2];
-            let c1 = (n[0] * df[0] + n[1] * df[1]) * k - bound * df[2];
+            let c0 = (n[0] * (f0[0] + m0[0]) + n[1] * (f0[1] + m0[1])) * k - bound * f0[2];
+            let c1 = (n[0] * (df[0] + dm[0]) + n[1] * (df[1] + dm[1])) * k - bound * df[2];
             if c0 > 0.0 || c0.is_nan() {
                 return 0.0;
             }

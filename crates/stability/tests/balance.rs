@@ -452,6 +452,83 @@ fn level_step_is_the_exact_edge_of_the_admissible_set() {
     assert_eq!(balance.level_step([0.0; 3], [1.0, 0.0, 0.0], 0.0), 0.0);
 }
 
+/// `step` (any tray motion: tilted, spinning, turning) against the balance
+/// state itself, as `level_step` above: the step it allows is within the
+/// bound, a hair more is not, shorter steps are within too; a payload
+/// without parts refuses a rotating tray (0).
+#[test]
+fn step_is_the_exact_edge_on_a_tilted_rotating_tray() {
+    let mut rng = waiter_testkit::Rng::new(waiter_testkit::DEFAULT_SEED ^ 0x57e9);
+    let mut short = 0usize;
+    for payload in [glass(), weighted_box()] {
+        let balance = payload.balance(&static_settings()).unwrap();
+        for _ in 0..3_000 {
+            let bound = rng.uniform(0.3, 1.0);
+            // gravity tilted by up to 0.15 rad
+            let (tx, ty) = (rng.uniform(-0.15, 0.15), rng.uniform(-0.15, 0.15));
+            let gravity = [
+                G * ty.sin(),
+                -G * tx.sin() * ty.cos(),
+                -G * tx.cos() * ty.cos(),
+            ];
+            let mut v = |scale: f64| {
+                [
+                    rng.uniform(-scale, scale),
+                    rng.uniform(-scale, scale),
+                    rng.uniform(-scale, scale),
+                ]
+            };
+            let base = TrayMotion {
+                gravity,
+                acceleration: v(0.4),
+                angular_velocity: v(1.5),
+                angular_acceleration: v(2.0),
+            };
+            let (da, dal) = (v(6.0), v(40.0));
+            let at = |s: f64| {
+                let mut m = base;
+                for i in 0..3 {
+                    m.acceleration[i] += s * da[i];
+                    m.angular_acceleration[i] += s * dal[i];
+                }
+                balance.evaluate(&m).unwrap().within(bound)
+            };
+            let s = balance.step(&base, da, dal, bound);
+            if at(0.0).is_err() {
+                assert_eq!(s, 0.0);
+                continue;
+            }
+            assert!(at(s).is_ok(), "{s}");
+            if s < 1.0 {
+                assert!(at(s + 1e-9 * (1.0 + s)).is_err() || at((s * 1.000001).min(1.0)).is_err());
+                short += 1;
+            }
+            assert!(at(0.5 * s).is_ok() && at(0.9 * s).is_ok());
+        }
+    }
+    assert!(short > 500, "{short}");
+    // the level step is the special case
+    let balance = glass().balance(&static_settings()).unwrap();
+    let level = TrayMotion::level([0.5, -0.2, 0.3], G);
+    assert_eq!(
+        balance.step(&level, [4.0, 1.0, -2.0], [0.0; 3], 0.8),
+        balance.level_step([0.5, -0.2, 0.3], [4.0, 1.0, -2.0], 0.8)
+    );
+    // without parts the rotation terms are unknown: nothing on a rotating tray
+    let trials = plywood().balance(&static_settings()).unwrap();
+    if trials.mass_distribution().is_none() {
+        let spinning = TrayMotion {
+            angular_velocity: [0.0, 0.0, 0.1],
+            ..level
+        };
+        assert_eq!(trials.step(&spinning, [1.0, 0.0, 0.0], [0.0; 3], 0.8), 0.0);
+        assert_eq!(
+            trials.step(&level, [1.0, 0.0, 0.0], [0.0, 0.1, 0.0], 0.8),
+            0.0
+        );
+    }
+}
+
 /// The gauge's binary search over the polar hull equals the scan of every
 /// line (its definition) for the shipped payloads (4,096 lines for a
 /// cylinder; the plywood's trial lines and box footprint), a region with a

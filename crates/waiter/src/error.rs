@@ -138,6 +138,18 @@ pub enum WaiterError {
         /// [`crate::plan::MAX_STREAM_DURATION`].
         limit: f64,
     },
+    /// A motion asked of the closed loop (a re-target) fails a check along
+    /// it; the tracker goes on as before.
+    #[error("{what} refused: {reason}")]
+    Refused {
+        /// What was asked (`target [0, 0.75, 0]`).
+        what: String,
+        /// The check it fails, and where.
+        reason: String,
+    },
+    /// A simulated loop lost the payload or ended off its target.
+    #[error("{0}")]
+    Unsafe(String),
     /// `--fit` found no scale at which every check passes.
     #[error("no scale down to {smallest} passes verification: {last}")]
     FitFailed {
@@ -165,6 +177,8 @@ impl WaiterError {
             WaiterError::Verification(_)
             | WaiterError::Unreachable { .. }
             | WaiterError::FitFailed { .. }
+            | WaiterError::Refused { .. }
+            | WaiterError::Unsafe(_)
             | WaiterError::TooLong { .. } => EXIT_INFEASIBLE,
             _ => EXIT_INVALID,
         }

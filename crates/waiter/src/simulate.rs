@@ -23,7 +23,7 @@ use crate::error::{Result, WaiterError};
 use crate::plan::Plan;
 use crate::robot::Robot;
 use crate::track::{Maneuver, Tracker, TrackerSettings};
-use crate::verify::{check_balance, PayloadCheck};
+use crate::verify::for_each_balance_state;
 
 /// A sudden joint offset.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -156,6 +156,9 @@ pub struct PayloadReport {
     pub min_normal_load: f64,
     /// Both usages at most 1 and the normal load positive: it stays put.
     pub stable: bool,
+    /// When the tray first fell away from the payload (s), if it did; the
+    /// usages are then those of the ticks while it pressed.
+    pub lifts_off_at_s: Option<f64>,
 }
 
 /// What one loop did.
@@ -236,7 +239,10 @@ pub fn simulate(
     let mut q = plan.position(0).to_vec();
     let mut actual = vec![0.0; n];
     let (mut applied, mut pending, mut command) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let ticks = plan.ticks() + (settings.settle / dt).round() as usize;
+    // until the plan's stream and a stop or re-target have ended, then the
+    // settling time (extended when the maneuver is planned)
+    let settle_ticks = (settings.settle / dt).round() as usize;
+    let mut ticks = plan.ticks() + settle_ticks;
     let tick_of = |t: f64| (t / dt).round() as usize;
     let push_tick = settings.push.map(|p| tick_of(p.at));
     let event_tick = settings.event.filter(|_| closed).map(|e| match e {
@@ -248,7 +254,8 @@ pub fn simulate(
     let mut commands = Vec::with_capacity(ticks * n);
     let mut done = false;
     let mut maneuver: Option<(&'static str, Maneuver)> = None;
-    for k in 0..ticks {
+    let mut k = 0;
+    while k < ticks {
         let t = k as f64 * dt;
         if Some(k) == push_tick {
             if let Some(p) = settings.push {
@@ -263,6 +270,10 @@ pub fn simulate(
                     maneuver = Some(("retarget", tracker.retarget(t, target.into())?));
                 }
                 None => {}
+            }
+            if let Some((_, m)) = &maneuver {
+                ticks =
+                    ticks.max(((m.start_time + m.duration) / dt).ceil() as usize + settle_ticks);
             }
         }
         let tip = chain.tip_frame(&q)?;
@@ -294,6 +305,7 @@ pub fn simulate(
             }
             q[i] += actual[i] * dt;
         }
+        k += 1;
     }
 
     // distance to the path: the nearest segment of the reference's trace,
@@ -340,42 +352,43 @@ pub fn simulate(
 
     // the payload, on either side of the bump
     let in_tray = start.rotation.transpose() * plan.base_to_payload.transpose();
-    let rocking = waiter_stability::RockingSettings::default();
-    let check = PayloadCheck {
-        balance: &plan.balance,
-        in_tray,
-        bound: f64::INFINITY,
-        gravity: plan.balance.region().gravity(),
-        blocks: &[],
-        rocking: &rocking,
-    };
     let split = push_tick.unwrap_or(ticks).min(ticks);
     let mut payload = PayloadReport {
         max_tipping_usage: 0.0,
         max_sliding_usage: plan.balance.friction().map(|_| 0.0),
         min_normal_load: f64::INFINITY,
         stable: true,
+        lifts_off_at_s: None,
     };
     for (from, to) in [(0, split), (split, ticks)] {
         if to <= from + 2 {
             continue;
         }
-        match check_balance(&tray[from..to], &rotations[from..to], dt, &check) {
-            Ok(summary) => {
-                payload.max_tipping_usage =
-                    payload.max_tipping_usage.max(summary.max_tipping_usage);
-                if let (Some(m), Some(s)) = (
-                    payload.max_sliding_usage.as_mut(),
-                    summary.max_sliding_usage,
-                ) {
-                    *m = m.max(s);
+        let judged = for_each_balance_state(
+            &tray[from..to],
+            &rotations[from..to],
+            dt,
+            &plan.balance,
+            &in_tray,
+            plan.balance.region().gravity(),
+            |k, state| {
+                payload.min_normal_load = payload.min_normal_load.min(state.contact_force[2]);
+                if state.contact_force[2] > 0.0 {
+                    payload.max_tipping_usage = payload.max_tipping_usage.max(state.tipping_usage);
+                    if let (Some(m), Some(s)) =
+                        (payload.max_sliding_usage.as_mut(), state.sliding_usage)
+                    {
+                        *m = m.max(s);
+                    }
+                } else if payload.lifts_off_at_s.is_none() {
+                    payload.lifts_off_at_s = Some((from + k) as f64 * dt);
                 }
-                payload.min_normal_load = payload.min_normal_load.min(summary.min_normal_load);
-            }
-            Err(_) => {
-                // only a lift-off fails an unbounded check
-                payload.min_normal_load = payload.min_normal_load.min(0.0);
-            }
+                Ok(())
+            },
+        );
+        if judged.is_err() {
+            // the condition could not be evaluated: not judged stable
+            payload.min_normal_load = payload.min_normal_load.min(0.0);
         }
     }
     payload.stable = payload.max_tipping_usage <= 1.0

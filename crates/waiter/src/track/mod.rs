@@ -39,19 +39,40 @@
 //! (`waiter_mintime::to_rest`, Ruckig's state-to-state optimum). Both are
 //! closed-form and allocation-free, like every tick.
 //!
+//! Every command then passes the safety filter ([`filter`]): the tray
+//! motion it makes from the measured joints, as the robot differentiates
+//! commands, is judged by the payload's 3D balance condition (the tray's
+//! measured orientation, its rotation) and every joint's limits before it
+//! leaves the tick; a command that fails is drawn back towards the
+//! reference, or towards holding the tray's velocity when a bump left even
+//! the reference inadmissible. Measurements are checked first: a time that
+//! does not advance by about a period, joints outside their limits or far
+//! from where the last commands put them are refused, and
+//! [`Tracker::brake`] gives the command to send instead. A re-target is
+//! replayed on the arm's kinematics from the measured joints before it is
+//! accepted. On a tilting plan the orientation reference is the planned
+//! tilt, and a stop or re-target tilts with its own acceleration.
+//!
 //! # Limitations
-//! - The correction's balance is judged for a level, non-rotating tray; the
-//!   orientation correction is only rate-limited.
+//! - The filter predicts the tray from the commands: an arm that lags
+//!   reaches them late (a weighted average of past commands, inside the
+//!   same convex admissible set for a slowly turning tray), a dropped
+//!   cycle doubles one tick's acceleration; the bound's distance from 1
+//!   absorbs both.
 //! - Inside a blended corner, a stop keeps the motion's direction and drops
 //!   the turning part of the reference acceleration at once.
 //! - A new target off the current line of motion is refused (a blend from
 //!   the current motion is not built); stop, then plan a new move.
-//! - The tracker does not check joint limits: verify the plan, and keep
-//!   corrections small.
+
+mod filter;
+mod reference;
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{orientation_error, Chain, ResolvedRate, ResolvedRateSettings};
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
+
+pub use filter::{FilterMode, Filtered, POSITION_BRAKING_SHARE};
+use reference::{RefState, Reference};
 
 use crate::error::{Result, WaiterError};
 use crate::plan::Plan;
@@ -80,6 +101,18 @@ pub struct TrackerSettings {
     pub max_correction_jerk: f64,
     /// The resolved rate's damping (the posture gain is 0, as in the plan).
     pub resolved_rate: ResolvedRateSettings,
+    /// The longest time between two measurements (s) before a measurement
+    /// is refused as implausible. Default 0.1 (100 periods at 1 kHz); a
+    /// measurement less than half a period after the last is refused too.
+    pub max_time_step: f64,
+    /// How far a measured joint may be outside its position limits (rad or
+    /// m) before the measurement is refused. Default 0.01.
+    pub joint_tolerance: f64,
+    /// How far a measured joint may be from where the last measurement and
+    /// the commands since put it (rad or m) before the measurement is
+    /// refused. Default 0.1: five times the largest bump the tracker is
+    /// tested against.
+    pub max_joint_jump: f64,
 }
 
 impl Default for TrackerSettings {
@@ -94,6 +127,9 @@ impl Default for TrackerSettings {
                 posture_gain: 0.0,
                 ..ResolvedRateSettings::default()
             },
+            max_time_step: 0.1,
+            joint_tolerance: 0.01,
+            max_joint_jump: 0.1,
         }
     }
 }
@@ -109,6 +145,15 @@ impl TrackerSettings {
         crate::error::positive("max_angular_acceleration", self.max_angular_acceleration)?;
         crate::error::positive("max_correction_jerk", self.max_correction_jerk)?;
         crate::error::positive("payload_bound", self.payload_bound)?;
+        crate::error::positive("max_time_step", self.max_time_step)?;
+        crate::error::positive("max_joint_jump", self.max_joint_jump)?;
+        if !(self.joint_tolerance.is_finite() && self.joint_tolerance >= 0.0) {
+            return Err(WaiterError::InvalidArgument {
+                name: "joint_tolerance",
+                value: crate::error::short(self.joint_tolerance),
+                reason: "must be finite and >= 0".into(),
+            });
+        }
         if self.payload_bound > 1.0 {
             return Err(WaiterError::InvalidArgument {
                 name: "payload_bound",
@@ -131,6 +176,8 @@ pub struct TrackStatus {
     /// The reference has ended (the plan, a stop or a re-target) and the
     /// tray is within [`DONE_TOLERANCE`] of its end.
     pub done: bool,
+    /// What the safety filter found for the command emitted.
+    pub filter: Filtered,
 }
 
 /// What [`Tracker::stop`] or [`Tracker::retarget`] planned.
@@ -146,31 +193,6 @@ pub struct Maneuver {
     /// The acceleration limits along the line of motion it used:
     /// (speed-up, braking), m/s^2.
     pub limits: (f64, f64),
-}
-
-/// The reference a tracker follows. (Held inline, not boxed: a stop is
-/// planned inside a control tick, which must not allocate.)
-#[derive(Clone, Copy, Debug)]
-#[allow(clippy::large_enum_variant)]
-enum Reference {
-    /// The plan's tray path.
-    Plan,
-    /// A jerk-limited motion along a line (a stop or a re-target).
-    Line {
-        origin: Vector3<f64>,
-        direction: Vector3<f64>,
-        start_time: f64,
-        profile: StateTrajectory,
-    },
-}
-
-/// The reference's position, velocity and acceleration at one time.
-#[derive(Clone, Copy, Debug)]
-struct RefState {
-    position: Vector3<f64>,
-    velocity: Vector3<f64>,
-    acceleration: Vector3<f64>,
-    ended: bool,
 }
 
 /// Within this distance of the end (m) after the reference has ended, a
@@ -221,13 +243,30 @@ pub struct Tracker<'a> {
     chain: &'a Chain,
     plan: &'a Plan,
     rate: ResolvedRate,
+    /// A second resolved rate, for replaying a re-target.
+    probe: ResolvedRate,
     settings: TrackerSettings,
     level: Matrix3<f64>,
     rest: Vec<f64>,
-    /// The last command and its rate (rad/s, rad/s^2), for the limiter.
+    /// The payload's mass distribution is known: the rotation terms count.
+    rotation_terms: bool,
+    /// The last command and its rate (rad/s, rad/s^2), for the filter.
     last_command: Vec<f64>,
     last_rate: Vec<f64>,
+    /// The last good measurement: its time, joints and tray orientation.
+    last_time: Option<f64>,
+    last_q: Vec<f64>,
+    last_rotation: Matrix3<f64>,
+    /// Scratch for the filter (hold, reference and segment commands) and
+    /// the re-target replay.
+    hold: Vec<f64>,
+    anchor: Vec<f64>,
+    scratch: Vec<f64>,
+    delta: Vec<f64>,
+    probe_q: Vec<f64>,
     reference: Reference,
+    /// The reference is a stop.
+    stopping: bool,
     /// The position correction velocity `c` (m/s).
     correction: Vector3<f64>,
     /// Its rate of change (m/s^2).
@@ -236,30 +275,27 @@ pub struct Tracker<'a> {
     spin: Vector3<f64>,
 }
 
+/// A re-target's replay: the tray must stay within this distance (m) of
+/// the new motion on the arm's kinematics, or the target is refused as out
+/// of reach.
+pub const REACH_TOLERANCE: f64 = 5e-3;
+
 impl<'a> Tracker<'a> {
-    /// A tracker of `plan` on `robot` (the robot it was planned for).
+    /// A tracker of `plan` on `robot` (the robot it was planned for); a
+    /// tilting plan's orientation reference is its planned tilt.
     ///
     /// # Errors
-    /// [`WaiterError::InvalidArgument`] for bad settings, a plan of
-    /// another robot or a tilting plan; kinematics errors.
+    /// [`WaiterError::InvalidArgument`] for bad settings or a plan of
+    /// another robot; kinematics errors.
     pub fn new(robot: &'a Robot, plan: &'a Plan, settings: TrackerSettings) -> Result<Self> {
         settings.validate()?;
         let chain = robot.working_chain();
-        if chain.dof() != plan.dof() {
+        let n = chain.dof();
+        if n != plan.dof() {
             return Err(WaiterError::InvalidArgument {
                 name: "plan",
                 value: format!("{} joints", plan.dof()),
-                reason: format!("the robot has {} joints", chain.dof()),
-            });
-        }
-        if plan.tilt_reference.is_some() {
-            // the correction, stop and re-target judge a level tray
-            return Err(WaiterError::InvalidArgument {
-                name: "plan",
-                value: "a tilting plan".into(),
-                reason: "the tracker follows level-tray plans; stream a tilting plan as \
-                         planned (its commands are verified whole)"
-                    .into(),
+                reason: format!("the robot has {n} joints"),
             });
         }
         let rest = plan.position(0).to_vec();
@@ -268,12 +304,23 @@ impl<'a> Tracker<'a> {
             chain,
             plan,
             rate: ResolvedRate::new(chain, settings.resolved_rate)?,
+            probe: ResolvedRate::new(chain, settings.resolved_rate)?,
             settings,
             level,
-            last_command: vec![0.0; chain.dof()],
-            last_rate: vec![0.0; chain.dof()],
+            rotation_terms: plan.balance.mass_distribution().is_some(),
+            last_command: vec![0.0; n],
+            last_rate: vec![0.0; n],
+            last_time: None,
+            last_q: rest.clone(),
+            last_rotation: level,
+            hold: vec![0.0; n],
+            anchor: vec![0.0; n],
+            scratch: vec![0.0; n],
+            delta: vec![0.0; n],
+            probe_q: vec![0.0; n],
             rest,
             reference: Reference::Plan,
+            stopping: false,
             correction: Vector3::zeros(),
             rate_of_correction: Vector3::zeros(),
             spin: Vector3::zeros(),
@@ -283,55 +330,29 @@ impl<'a> Tracker<'a> {
     /// The path time at stream time `t` (s): the path starts at the second
     /// command and is stretched to whole ticks by the plan's time scale.
     pub fn path_time(&self, t: f64) -> f64 {
-        ((t - self.plan.period) * self.plan.time_scale).clamp(0.0, self.plan.path.duration())
+        reference::path_time(self.plan, t)
     }
 
     /// The reference tray position at stream time `t` (m, base frame): the
-    /// plan's path, or the stop or re-target that replaced it.
+    /// plan's path, or the stop or re-target that replaced it (on a tilting
+    /// plan, the tilted tray's origin).
     pub fn reference_position(&self, t: f64) -> Vector3<f64> {
         self.reference_at(t).position
     }
 
+    /// The reference tray orientation at stream time `t` (base frame).
+    pub fn reference_rotation(&self, t: f64) -> Matrix3<f64> {
+        self.reference_at(t).rotation
+    }
+
+    /// The tracker's last command (rad/s): what a bridge sends again when
+    /// it has nothing newer.
+    pub fn last_command(&self) -> &[f64] {
+        &self.last_command
+    }
+
     fn reference_at(&self, t: f64) -> RefState {
-        match self.reference {
-            Reference::Plan => {
-                let path = &self.plan.path;
-                let tau = self.path_time(t);
-                let state = path.state_at(tau);
-                // the path's motion in stream time; at rest before and after
-                let moving = t > self.plan.period && tau < path.duration();
-                let k = self.plan.time_scale;
-                RefState {
-                    position: state.position,
-                    velocity: if moving {
-                        state.velocity * k
-                    } else {
-                        Vector3::zeros()
-                    },
-                    acceleration: if moving {
-                        state.acceleration * (k * k)
-                    } else {
-                        Vector3::zeros()
-                    },
-                    ended: tau >= path.duration(),
-                }
-            }
-            Reference::Line {
-                origin,
-                direction,
-                start_time,
-                profile,
-            } => {
-                let local = t - start_time;
-                let [s, v, a, _] = profile.state_at(local);
-                RefState {
-                    position: origin + direction * s,
-                    velocity: direction * v,
-                    acceleration: direction * a,
-                    ended: local >= profile.duration(),
-                }
-            }
-        }
+        reference::state_at(self.plan, &self.reference, &self.level, t)
     }
 
     /// The largest level-tray acceleration along the unit `u` (base frame)
@@ -345,18 +366,97 @@ impl<'a> Tracker<'a> {
                 .level_step([0.0; 3], [p.x, p.y, p.z], bound)
     }
 
+    /// Refuse a measurement that cannot be the arm's: a time that does not
+    /// advance by about a period, joints outside their limits (beyond
+    /// [`TrackerSettings::joint_tolerance`]) or far from where the last
+    /// measurement and commands put them.
+    fn check_measurement(&self, t: f64, q: &[f64]) -> Result<()> {
+        check_time(t)?;
+        let n = self.chain.dof();
+        if q.len() != n {
+            return Err(WaiterError::InvalidArgument {
+                name: "q",
+                value: format!("{} numbers", q.len()),
+                reason: format!("the robot has {n} joints"),
+            });
+        }
+        let dt = self.plan.period;
+        let gap = self.last_time.map(|last| t - last);
+        if let Some(gap) = gap {
+            if !(gap >= 0.5 * dt && gap <= self.settings.max_time_step) {
+                return Err(WaiterError::InvalidArgument {
+                    name: "t",
+                    value: crate::error::short(t),
+                    reason: format!(
+                        "{} s after the last measurement: must advance by about one period \
+                         ({} s), at most {} s",
+                        crate::error::short(gap),
+                        crate::error::short(dt),
+                        crate::error::short(self.settings.max_time_step)
+                    ),
+                });
+            }
+        }
+        let tolerance = self.settings.joint_tolerance;
+        for (i, (joint, &x)) in self.chain.joints().iter().zip(q).enumerate() {
+            let l = joint.limits;
+            if !(x.is_finite() && x >= l.lower - tolerance && x <= l.upper + tolerance) {
+                return Err(WaiterError::InvalidArgument {
+                    name: "q",
+                    value: format!("q{} = {}", i + 1, crate::error::short(x)),
+                    reason: format!(
+                        "outside joint {}'s limits [{}, {}] by more than {}",
+                        i + 1,
+                        crate::error::short(l.lower),
+                        crate::error::short(l.upper),
+                        crate::error::short(tolerance)
+                    ),
+                });
+            }
+            if let Some(gap) = gap {
+                let expected = self.last_q[i] + self.last_command[i] * gap;
+                if (x - expected).abs() > self.settings.max_joint_jump {
+                    return Err(WaiterError::InvalidArgument {
+                        name: "q",
+                        value: format!("q{} = {}", i + 1, crate::error::short(x)),
+                        reason: format!(
+                            "{} from where the last measurement and commands put it \
+                             (at most {})",
+                            crate::error::short((x - expected).abs()),
+                            crate::error::short(self.settings.max_joint_jump)
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The joint velocities to command at stream time `t` (s since the
-    /// first command) for the measured joints `q` (rad), into `dq`.
-    /// Allocation-free.
+    /// first command) for the measured joints `q` (rad), into `dq`: the
+    /// reference's velocity plus the correction, through the safety
+    /// filter. Allocation-free.
     ///
     /// # Errors
-    /// [`WaiterError::InvalidArgument`] for a non-finite time or slices of
-    /// the wrong length; kinematics errors for non-finite joints.
+    /// [`WaiterError::InvalidArgument`] for an implausible measurement (a
+    /// time, joints out of range or far from the last: nothing is changed;
+    /// send [`Self::brake`]'s command) or slices of the wrong length;
+    /// kinematics errors.
     pub fn step(&mut self, t: f64, q: &[f64], dq: &mut [f64]) -> Result<TrackStatus> {
-        check_time(t)?;
+        self.check_measurement(t, q)?;
+        if dq.len() != q.len() {
+            return Err(WaiterError::InvalidArgument {
+                name: "dq",
+                value: format!("{} numbers", dq.len()),
+                reason: format!("the robot has {} joints", q.len()),
+            });
+        }
         // the kinematics once: the tip for the feedback, the Jacobian for
-        // the resolved rate
+        // the resolved rate and the filter
         let tip = self.rate.linearize(self.chain, q)?.tip;
+        self.last_q.copy_from_slice(q);
+        self.last_time = Some(t);
+        self.last_rotation = tip.rotation;
         let reference = self.reference_at(t);
         let dt = self.plan.period;
         let error = reference.position - tip.translation;
@@ -389,10 +489,6 @@ impl<'a> Tracker<'a> {
         } else {
             Vector3::zeros()
         };
-        // the rate moves towards that by at most the jerk per tick, then is
-        // drawn back from the reference's acceleration (inside the
-        // admissible set) until their sum is admissible: the part across
-        // the path first, the part along it with what is left
         let mut change = rate_wanted - self.rate_of_correction;
         let most = jerk * dt;
         let n = change.norm();
@@ -410,10 +506,10 @@ impl<'a> Tracker<'a> {
         };
         let across = across * level_step(&self.plan.balance, a_ref, r * across, bound);
         let along = along * level_step(&self.plan.balance, a_ref + r * across, r * along, bound);
-        self.rate_of_correction = across + along;
-        self.correction += self.rate_of_correction * dt;
+        let previous_correction = self.correction;
+        self.correction += (across + along) * dt;
 
-        let rotation = orientation_error(&self.level, &tip.rotation);
+        let rotation = orientation_error(&reference.rotation, &tip.rotation);
         let angle = rotation.norm();
         let turn = self.settings.max_angular_acceleration;
         let spin_wanted = if angle > 0.0 {
@@ -434,48 +530,27 @@ impl<'a> Tracker<'a> {
         };
 
         let linear = reference.velocity + self.correction;
+        let angular = reference.angular_velocity + self.spin;
         let twist = Vector6::new(
-            linear.x,
-            linear.y,
-            linear.z,
-            self.spin.x,
-            self.spin.y,
-            self.spin.z,
+            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
         );
         self.rate.solve(q, &twist, &self.rest, dq)?;
-        self.limit_rate(dq);
+        let (filtered, emitted) = self.filter(
+            &tip.rotation,
+            Some((reference.acceleration, reference.angular_acceleration)),
+            dq,
+        )?;
+        // the corrections are what was emitted (no wind-up while the filter
+        // holds them back)
+        self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - reference.velocity;
+        self.rate_of_correction = (self.correction - previous_correction) / dt;
+        self.spin = Vector3::new(emitted[3], emitted[4], emitted[5]) - reference.angular_velocity;
         Ok(TrackStatus {
             position_error: distance,
-            orientation_error: rotation.norm(),
-            done: reference.ended && distance <= DONE_TOLERANCE,
+            orientation_error: angle,
+            done: reference.level.ended && distance <= DONE_TOLERANCE,
+            filter: filtered,
         })
-    }
-
-    /// Keep each joint's command within [`RATE_LIMIT_SHARE`] of its
-    /// velocity, acceleration and jerk limits as the robot differentiates
-    /// commands (backward differences at the period): a measured jump (a
-    /// bump, a dropped cycle) would otherwise ask for a step.
-    fn limit_rate(&mut self, dq: &mut [f64]) {
-        let dt = self.plan.period;
-        for (i, joint) in self.chain.joints().iter().enumerate() {
-            let l = joint.limits;
-            let (v_max, a_max, j_max) = (
-                RATE_LIMIT_SHARE * l.velocity,
-                RATE_LIMIT_SHARE * l.acceleration,
-                RATE_LIMIT_SHARE * l.jerk,
-            );
-            let previous = self.last_command[i];
-            let rate = ((dq[i] - previous) / dt)
-                .clamp(
-                    self.last_rate[i] - j_max * dt,
-                    self.last_rate[i] + j_max * dt,
-                )
-                .clamp(-a_max, a_max);
-            let v = (previous + rate * dt).clamp(-v_max, v_max);
-            self.last_rate[i] = (v - previous) / dt;
-            self.last_command[i] = v;
-            dq[i] = v;
-        }
     }
 
     /// Stop at stream time `t`: from the reference's state there (moving
@@ -488,7 +563,7 @@ impl<'a> Tracker<'a> {
     /// [`WaiterError::InvalidArgument`] for a non-finite time.
     pub fn stop(&mut self, t: f64) -> Result<Maneuver> {
         check_time(t)?;
-        let now = self.reference_at(t);
+        let now = self.reference_at(t).level;
         let speed = now.velocity.norm();
         let direction = if speed > 0.0 {
             now.velocity / speed
@@ -504,7 +579,9 @@ impl<'a> Tracker<'a> {
         };
         let (limits, used) = self.line_limits(&direction, &start);
         let profile = waiter_mintime::stop(start, &limits).map_err(planner)?;
-        Ok(self.follow(t, now.position, direction, profile, used))
+        let maneuver = self.follow(t, now.position, direction, profile, used);
+        self.stopping = true;
+        Ok(maneuver)
     }
 
     /// Re-target at stream time `t` to rest at `target` (m, base frame):
@@ -525,8 +602,9 @@ impl<'a> Tracker<'a> {
                 reason: "must be finite and within 1 km (m)".into(),
             });
         }
+        let asked = target;
         let target = Vector3::from(target);
-        let now = self.reference_at(t);
+        let now = self.reference_at(t).level;
         let offset = target - now.position;
         let speed = now.velocity.norm();
         let direction = if speed > 0.0 {
@@ -555,7 +633,25 @@ impl<'a> Tracker<'a> {
         };
         let (limits, used) = self.line_limits(&direction, &start);
         let profile = waiter_mintime::to_rest(start, distance, &limits).map_err(planner)?;
-        Ok(self.follow(t, now.position, direction, profile, used))
+        let candidate = Reference::Line {
+            origin: now.position,
+            direction,
+            start_time: t,
+            profile,
+        };
+        self.replay(&candidate, t, t + profile.duration())
+            .map_err(|reason| WaiterError::Refused {
+                what: format!(
+                    "target [{}, {}, {}]",
+                    crate::error::short(asked[0]),
+                    crate::error::short(asked[1]),
+                    crate::error::short(asked[2])
+                ),
+                reason,
+            })?;
+        let maneuver = self.follow(t, now.position, direction, profile, used);
+        self.stopping = false;
+        Ok(maneuver)
     }
 
     /// The limits of a line maneuver along `u` from `start`: the payload's
@@ -582,6 +678,89 @@ impl<'a> Tracker<'a> {
             },
             (speed_up, braking),
         )
+    }
+
+    /// Replay `candidate` from `from` to `to` (stream time) on the arm's
+    /// kinematics from the last measured joints, with the resolved rate
+    /// and the position and orientation feedback: every joint strictly
+    /// inside its limits and below its velocity limit, the tray within
+    /// [`REACH_TOLERANCE`] of the motion. Allocation-free; about half a
+    /// microsecond per tick of the motion.
+    fn replay(
+        &mut self,
+        candidate: &Reference,
+        from: f64,
+        to: f64,
+    ) -> std::result::Result<(), String> {
+        let dt = self.plan.period;
+        if self.last_time.is_some() {
+            self.probe_q.copy_from_slice(&self.last_q);
+        } else {
+            // not measured yet: where the plan's stream has the arm
+            let tick = ((from / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
+            self.probe_q.copy_from_slice(self.plan.position(tick));
+        }
+        let ticks = ((to - from) / dt).ceil().max(0.0) as usize + 1;
+        // the tray may start off the motion (a bump): it must not get
+        // further than that plus the tolerance
+        let mut allowed = f64::INFINITY;
+        for k in 0..=ticks {
+            let t = from + k as f64 * dt;
+            let state = reference::state_at(self.plan, candidate, &self.level, t);
+            let tip = self
+                .probe
+                .linearize(self.chain, &self.probe_q)
+                .map_err(|e| e.to_string())?
+                .tip;
+            let error = state.position - tip.translation;
+            if k == 0 {
+                allowed = error.norm() + REACH_TOLERANCE;
+            }
+            if error.norm() > allowed {
+                return Err(format!(
+                    "the arm cannot follow it: {:.1} mm off at {:.3} s of {:.3} s (out of reach)",
+                    error.norm() * 1e3,
+                    t - from,
+                    to - from
+                ));
+            }
+            let linear = state.velocity + error * self.settings.position_gain;
+            let angular = state.angular_velocity
+                + orientation_error(&state.rotation, &tip.rotation)
+                    * self.settings.orientation_gain;
+            let twist = Vector6::new(
+                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+            );
+            self.probe
+                .solve(&self.probe_q, &twist, &self.rest, &mut self.scratch)
+                .map_err(|e| e.to_string())?;
+            for (i, joint) in self.chain.joints().iter().enumerate() {
+                let l = joint.limits;
+                let v = self.scratch[i];
+                if v.abs() > RATE_LIMIT_SHARE * l.velocity {
+                    return Err(format!(
+                        "joint {} would move at {:.3} rad/s at {:.3} s (limit {})",
+                        i + 1,
+                        v,
+                        t - from,
+                        crate::error::short(l.velocity)
+                    ));
+                }
+                let next = self.probe_q[i] + v * dt;
+                if next <= l.lower || next >= l.upper {
+                    return Err(format!(
+                        "joint {} would reach {:.4} at {:.3} s (limits [{}, {}])",
+                        i + 1,
+                        next,
+                        t - from,
+                        crate::error::short(l.lower),
+                        crate::error::short(l.upper)
+                    ));
+                }
+                self.probe_q[i] = next;
+            }
+        }
+        Ok(())
     }
 
     fn follow(

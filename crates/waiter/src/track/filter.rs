@@ -1,0 +1,375 @@
+//! The per-tick safety filter: every command a [`Tracker`] emits is judged
+//! as the robot will execute it before it leaves the tick.
+//!
+//! From the measured joints `q` and the previous command `dq_p`, a command
+//! `dq` moves the tray with the twist `J(q) dq` and accelerates it by
+//!
+//! ```text
+//! A(dq) = J(q) (dq - dq_p) / dt + dJ/dt(q, dq_p) dq_p      (linear; angular)
+//! ```
+//!
+//! (the robot differentiates commands at the period; the velocity product
+//! `dJ/dt dq_p` is the turning of the arm's own motion). `A` is judged by
+//! the payload's 3D balance condition at the tray's measured orientation
+//! with the rotation terms (`w`, `al`), as the verifier judges a plan, at
+//! [`TrackerSettings::payload_bound`](super::TrackerSettings), and every
+//! joint's velocity, acceleration and jerk by backward differences, and
+//! its position by the distance it needs to brake, at
+//! [`RATE_LIMIT_SHARE`](super::RATE_LIMIT_SHARE) of the limits.
+//!
+//! Three commands span what the filter may emit: the tracker's own
+//! (path, correction), the *reference* command (`A` = the reference's
+//! acceleration, from the measured state) and the *hold* command (`A = 0`:
+//! the tray keeps its measured velocity). Commands on the segment from the
+//! reference to the tracker's are affine in `A` (the balance condition is
+//! closed-form along it, [`BalanceCondition::step`]) and in every joint
+//! quantity (an interval each). The filter emits the point of that segment
+//! nearest the tracker's command that passes; when the reference itself
+//! fails from the measured state (a bump turned the tray), the segment
+//! from the hold command to the reference.
+//!
+//! [`BalanceCondition::step`]: waiter_stability::BalanceCondition::step
+
+use nalgebra::{Matrix3, Vector3, Vector6};
+use serde::Serialize;
+use waiter_stability::TrayMotion;
+
+use super::{Tracker, RATE_LIMIT_SHARE};
+use crate::error::Result;
+
+/// Which segment the filter took its command from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FilterMode {
+    /// The tracker's command, or a point between it and the reference
+    /// command (`scale` says where: 1 = the tracker's).
+    Tracking,
+    /// The reference command failed from the measured state: a point
+    /// between the hold command (`scale` 0) and the reference (1).
+    TowardReference,
+    /// Even holding the tray's velocity fails the payload: the hold
+    /// command (the payload's bound is already exceeded by the tray's
+    /// pose or rotation alone).
+    Holding,
+    /// The joint limits left no point the payload admits, or none at all:
+    /// each joint held within its limits on its own.
+    JointLimited,
+}
+
+/// What the filter found for the command that left the tick.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Filtered {
+    /// Where on its segment the command is (see [`FilterMode`]).
+    pub scale: f64,
+    /// The segment.
+    pub mode: FilterMode,
+    /// The predicted tipping usage of the command (1 = the static limit).
+    pub tipping_usage: f64,
+    /// The predicted sliding usage, when the friction is known.
+    pub sliding_usage: Option<f64>,
+    /// The largest joint velocity, acceleration or jerk usage of the
+    /// command as the robot differentiates it (1 = a limit).
+    pub joint_usage: f64,
+    /// The command is within the payload's bound and the joints' share of
+    /// their limits.
+    pub admitted: bool,
+}
+
+/// Below this share of a joint's acceleration limit the filter brakes
+/// towards a position limit: the velocity towards it is at most
+/// `sqrt(2 a d)` at distance `d`.
+pub const POSITION_BRAKING_SHARE: f64 = 0.5;
+
+/// A lower and an upper bound on the segment parameter `s`.
+#[derive(Clone, Copy, Debug)]
+struct Interval {
+    lo: f64,
+    hi: f64,
+}
+
+impl Interval {
+    /// Intersect with `{s : low <= alpha + beta s <= high}`.
+    fn keep(&mut self, alpha: f64, beta: f64, low: f64, high: f64) {
+        if beta.abs() <= 1e-300 {
+            if !(alpha >= low && alpha <= high) {
+                self.lo = f64::INFINITY;
+            }
+            return;
+        }
+        let (a, b) = ((low - alpha) / beta, (high - alpha) / beta);
+        self.lo = self.lo.max(a.min(b));
+        self.hi = self.hi.min(a.max(b));
+    }
+}
+
+impl Tracker<'_> {
+    /// The payload-frame motion of a command whose tray twist is `twist`,
+    /// from the previous command's twist `before` and velocity product
+    /// `bias`, at the tray orientation `frame` (payload frame in the
+    /// world).
+    fn motion(
+        &self,
+        twist: &Vector6<f64>,
+        before: &Vector6<f64>,
+        bias: &Vector6<f64>,
+        frame: &[[f64; 3]; 3],
+    ) -> TrayMotion {
+        let dt = self.plan.period;
+        let a = (twist - before) / dt + bias;
+        let (w, al) = if self.rotation_terms {
+            ([twist[3], twist[4], twist[5]], [a[3], a[4], a[5]])
+        } else {
+            ([0.0; 3], [0.0; 3])
+        };
+        TrayMotion::from_world(
+            frame,
+            [a[0], a[1], a[2]],
+            w,
+            al,
+            self.plan.balance.region().gravity(),
+        )
+    }
+
+    fn admits(&self, motion: &TrayMotion) -> bool {
+        self.plan
+            .balance
+            .evaluate(motion)
+            .is_ok_and(|s| s.within(self.settings.payload_bound).is_ok())
+    }
+
+    /// Filter the tracker's command `dq` (in place) at the measured tray
+    /// orientation `rotation`, with the reference's tray acceleration
+    /// `target` (linear, angular; `None`: the hold command is the
+    /// reference). The Jacobian is the last linearisation's. Returns the
+    /// verdict and the emitted command's tray twist. Allocation-free.
+    pub(super) fn filter(
+        &mut self,
+        rotation: &Matrix3<f64>,
+        target: Option<(Vector3<f64>, Vector3<f64>)>,
+        dq: &mut [f64],
+    ) -> Result<(Filtered, Vector6<f64>)> {
+        let dt = self.plan.period;
+        let n = dq.len();
+        let bias = self.rate.velocity_product(&self.last_command)?;
+        let before = self.rate.twist(&self.last_command)?;
+        // the hold command: no tray acceleration
+        self.rate.pseudo_inverse(&(-bias), &mut self.scratch)?;
+        for i in 0..n {
+            self.hold[i] = self.last_command[i] + dt * self.scratch[i];
+        }
+        // the reference command: the reference's acceleration
+        match target {
+            Some((a, al)) => {
+                let want = Vector6::new(a.x, a.y, a.z, al.x, al.y, al.z) - bias;
+                self.rate.pseudo_inverse(&want, &mut self.scratch)?;
+                for i in 0..n {
+                    self.anchor[i] = self.last_command[i] + dt * self.scratch[i];
+                }
+            }
+            None => self.anchor.copy_from_slice(&self.hold),
+        }
+        let r = rotation * self.plan.in_tray;
+        let frame = [
+            [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
+            [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
+            [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
+        ];
+        let t_hold = self.rate.twist(&self.hold)?;
+        let t_anchor = self.rate.twist(&self.anchor)?;
+        let t_command = self.rate.twist(dq)?;
+        let m_anchor = self.motion(&t_anchor, &before, &bias, &frame);
+        let m_hold = self.motion(&t_hold, &before, &bias, &frame);
+        // the segment: from -> to
+        let (mode, t_from, t_to, m_from) = if self.admits(&m_anchor) {
+            self.scratch.copy_from_slice(&self.anchor);
+            for i in 0..n {
+                self.delta[i] = dq[i] - self.anchor[i];
+            }
+            (FilterMode::Tracking, t_anchor, t_command, m_anchor)
+        } else if self.admits(&m_hold) {
+            self.scratch.copy_from_slice(&self.hold);
+            for i in 0..n {
+                self.delta[i] = self.anchor[i] - self.hold[i];
+            }
+            (FilterMode::TowardReference, t_hold, t_anchor, m_hold)
+        } else {
+            self.scratch.copy_from_slice(&self.hold);
+            self.delta.fill(0.0);
+            (FilterMode::Holding, t_hold, t_hold, m_hold)
+        };
+        // the payload: closed-form along the segment at the start's angular
+        // velocity, then checked at the end's own
+        let mut s = if mode == FilterMode::Holding {
+            0.0
+        } else {
+            let m_to = self.motion(&t_to, &before, &bias, &frame);
+            let mut da = [0.0; 3];
+            let mut dal = [0.0; 3];
+            for i in 0..3 {
+                da[i] = m_to.acceleration[i] - m_from.acceleration[i];
+                dal[i] = m_to.angular_acceleration[i] - m_from.angular_acceleration[i];
+            }
+            let bound = self.settings.payload_bound;
+            let mut s = self.plan.balance.step(&m_from, da, dal, bound);
+            for _ in 0..40 {
+                let twist = t_from + (t_to - t_from) * s;
+                if s == 0.0 || self.admits(&self.motion(&twist, &before, &bias, &frame)) {
+                    break;
+                }
+                s *= 0.5;
+            }
+            s
+        };
+        // the joints: an interval of the segment each
+        let mut allowed = Interval { lo: 0.0, hi: 1.0 };
+        for (i, joint) in self.chain.joints().iter().enumerate() {
+            let l = joint.limits;
+            let (v_max, a_max, j_max) = (
+                RATE_LIMIT_SHARE * l.velocity,
+                RATE_LIMIT_SHARE * l.acceleration,
+                RATE_LIMIT_SHARE * l.jerk,
+            );
+            let (x, d) = (self.scratch[i], self.delta[i]);
+            let p = self.last_command[i];
+            let ra = self.last_rate[i];
+            allowed.keep(x, d, -v_max, v_max);
+            allowed.keep((x - p) / dt, d / dt, -a_max, a_max);
+            allowed.keep(((x - p) / dt - ra) / dt, d / (dt * dt), -j_max, j_max);
+            // towards a position limit no faster than it can brake
+            let brake = POSITION_BRAKING_SHARE * a_max;
+            let q = self.last_q[i];
+            let up = if l.upper.is_finite() {
+                (2.0 * brake * (l.upper - q).max(0.0)).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            let down = if l.lower.is_finite() {
+                -(2.0 * brake * (q - l.lower).max(0.0)).sqrt()
+            } else {
+                f64::NEG_INFINITY
+            };
+            allowed.keep(x, d, down, up);
+        }
+        let mut mode = mode;
+        if allowed.lo <= allowed.hi {
+            if s < allowed.lo || s > allowed.hi {
+                mode = FilterMode::JointLimited;
+            }
+            s = s.clamp(allowed.lo, allowed.hi);
+            for i in 0..n {
+                dq[i] = self.scratch[i] + s * self.delta[i];
+            }
+        } else {
+            // no point of the segment keeps every joint within: each joint
+            // on its own
+            mode = FilterMode::JointLimited;
+            for i in 0..n {
+                dq[i] = self.scratch[i] + s * self.delta[i];
+            }
+            self.clamp_joints(dq);
+        }
+        // the verdict on what leaves
+        let emitted = self.rate.twist(dq)?;
+        let state = self
+            .plan
+            .balance
+            .evaluate(&self.motion(&emitted, &before, &bias, &frame));
+        let (tipping_usage, sliding_usage, payload_ok) = match state {
+            Ok(state) => (
+                state.tipping_usage,
+                state.sliding_usage,
+                state.within(self.settings.payload_bound).is_ok(),
+            ),
+            Err(_) => (f64::INFINITY, None, false),
+        };
+        let mut joint_usage = 0.0f64;
+        for (i, joint) in self.chain.joints().iter().enumerate() {
+            let l = joint.limits;
+            let rate = (dq[i] - self.last_command[i]) / dt;
+            let jerk = (rate - self.last_rate[i]) / dt;
+            joint_usage = joint_usage
+                .max(dq[i].abs() / l.velocity)
+                .max(rate.abs() / l.acceleration)
+                .max(jerk.abs() / l.jerk);
+            self.last_rate[i] = rate;
+            self.last_command[i] = dq[i];
+        }
+        let filtered = Filtered {
+            scale: s,
+            mode,
+            tipping_usage,
+            sliding_usage,
+            joint_usage,
+            admitted: payload_ok && joint_usage <= RATE_LIMIT_SHARE * (1.0 + 1e-9),
+        };
+        Ok((filtered, emitted))
+    }
+
+    /// Hold each joint's command within [`RATE_LIMIT_SHARE`] of its
+    /// velocity, acceleration and jerk limits on its own (the filter's
+    /// last resort; the tray's motion is then judged as it comes).
+    fn clamp_joints(&self, dq: &mut [f64]) {
+        let dt = self.plan.period;
+        for (i, joint) in self.chain.joints().iter().enumerate() {
+            let l = joint.limits;
+            let (v_max, a_max, j_max) = (
+                RATE_LIMIT_SHARE * l.velocity,
+                RATE_LIMIT_SHARE * l.acceleration,
+                RATE_LIMIT_SHARE * l.jerk,
+            );
+            let previous = self.last_command[i];
+            let rate = ((dq[i] - previous) / dt)
+                .clamp(
+                    self.last_rate[i] - j_max * dt,
+                    self.last_rate[i] + j_max * dt,
+                )
+                .clamp(-a_max, a_max);
+            dq[i] = (previous + rate * dt).clamp(-v_max, v_max);
+        }
+    }
+
+    /// The braking command, for a tick whose measurement cannot be used (a
+    /// bad line, a time that jumps, joints out of range): from the last
+    /// good measurement, every joint's velocity scaled down together so
+    /// that the tray brakes at the payload's braking limit along its
+    /// motion (the plan's margin), through the filter (towards the hold
+    /// command). The reference becomes a stop, so later ticks come to rest
+    /// rather than catch up. At rest before any good measurement: zeros.
+    /// Allocation-free.
+    ///
+    /// # Errors
+    /// Kinematics errors (none for a tracker that has stepped).
+    pub fn brake(&mut self, dq: &mut [f64]) -> Result<Filtered> {
+        let Some(last_time) = self.last_time else {
+            dq.iter_mut().for_each(|v| *v = 0.0);
+            return Ok(Filtered {
+                scale: 0.0,
+                mode: FilterMode::Holding,
+                tipping_usage: 0.0,
+                sliding_usage: None,
+                joint_usage: 0.0,
+                admitted: true,
+            });
+        };
+        let dt = self.plan.period;
+        let before = self.rate.twist(&self.last_command)?;
+        let v = Vector3::new(before[0], before[1], before[2]);
+        let speed = v.norm();
+        let factor = if speed > 0.0 {
+            let braking = self.limit_along(&(-v / speed), self.plan.margin);
+            (1.0 - braking * dt / speed).max(0.0)
+        } else {
+            0.0
+        };
+        for (d, last) in dq.iter_mut().zip(&self.last_command) {
+            *d = last * factor;
+        }
+        let rotation = self.last_rotation;
+        let (filtered, _) = self.filter(&rotation, None, dq)?;
+        if !self.stopping {
+            self.stop(last_time + dt)?;
+        }
+        self.last_time = Some(last_time + dt);
+        Ok(filtered)
+    }
+}
