@@ -277,6 +277,30 @@ pub enum Redundancy {
     LimitWeighted,
 }
 
+/// The resolved rate of `redundancy` on `chain`.
+///
+/// # Errors
+/// Kinematics errors for bad settings.
+pub fn resolved_rate(
+    chain: &Chain,
+    redundancy: Redundancy,
+    settings: ResolvedRateSettings,
+) -> Result<ResolvedRate> {
+    Ok(match redundancy {
+        Redundancy::MinimumNorm => ResolvedRate::new(chain, settings)?,
+        Redundancy::LimitWeighted => {
+            let limits: Vec<f64> = chain
+                .joints()
+                .iter()
+                .map(|j| j.limits.acceleration)
+                .collect();
+            let mean = limits.iter().sum::<f64>() / limits.len().max(1) as f64;
+            let scales: Vec<f64> = limits.iter().map(|a| a / mean).collect();
+            ResolvedRate::with_scales(chain, settings, &scales)?
+        }
+    })
+}
+
 impl PlanSettings {
     /// Check every field: a finite positive rate and gains, and the
     /// resolved-rate and verification settings.
@@ -362,6 +386,9 @@ pub struct Plan {
     /// The payload frame's orientation in the tray frame (a rotation about
     /// the tray normal).
     pub in_tray: Matrix3<f64>,
+    /// How its stream resolved the arm's redundancy (a tracker resolves it
+    /// the same way).
+    pub redundancy: Redundancy,
 }
 
 impl Plan {
@@ -807,6 +834,7 @@ pub(crate) fn plan_from_stage(
         tilt_reference,
         start_rotation: start_frame.rotation,
         in_tray,
+        redundancy: settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
     })
 }
 
@@ -991,19 +1019,11 @@ fn generate(
     let ticks = reference.steps + 3;
     let mut positions = vec![0.0; ticks * n];
     let mut velocities = vec![0.0; ticks * n];
-    let mut rate = match settings.redundancy.unwrap_or(Redundancy::MinimumNorm) {
-        Redundancy::MinimumNorm => ResolvedRate::new(chain, settings.resolved_rate)?,
-        Redundancy::LimitWeighted => {
-            let limits: Vec<f64> = chain
-                .joints()
-                .iter()
-                .map(|j| j.limits.acceleration)
-                .collect();
-            let mean = limits.iter().sum::<f64>() / limits.len().max(1) as f64;
-            let scales: Vec<f64> = limits.iter().map(|a| a / mean).collect();
-            ResolvedRate::with_scales(chain, settings.resolved_rate, &scales)?
-        }
-    };
+    let mut rate = resolved_rate(
+        chain,
+        settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
+        settings.resolved_rate,
+    )?;
     let mut q = start.to_vec();
     let mut dq = vec![0.0; n];
     // the pose ahead of each tick is the next tick's own: computed once

@@ -16,7 +16,7 @@
 //! - The arm model is kinematic: a lag per joint, no dynamics, no torque
 //!   limits, no measurement noise.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
 use crate::error::{Result, WaiterError};
@@ -196,6 +196,26 @@ pub struct LoopReport {
     pub done: bool,
     /// The stop or re-target, when one was asked (closed loop).
     pub maneuver: Option<ManeuverReport>,
+    /// The simulated tray's pose at every tick (base frame), for replays
+    /// in other engines.
+    #[serde(skip)]
+    pub tray: Vec<(Vector3<f64>, Matrix3<f64>)>,
+    /// The largest share of the payload bound the tracker's filter
+    /// predicted for its commands, and the ticks it was not admitted
+    /// (closed loop).
+    pub filter: Option<FilterReport>,
+}
+
+/// What the tracker's safety filter predicted over a closed loop.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FilterReport {
+    /// The largest predicted tipping usage of an emitted command.
+    pub max_tipping_usage: f64,
+    /// Ticks whose command the filter drew back (scale < 1 or another
+    /// mode than tracking).
+    pub filtered_ticks: usize,
+    /// Ticks whose command it could not admit.
+    pub not_admitted_ticks: usize,
 }
 
 /// A stop or re-target as simulated.
@@ -253,6 +273,11 @@ pub fn simulate(
     let mut reference = Vec::with_capacity(ticks);
     let mut commands = Vec::with_capacity(ticks * n);
     let mut done = false;
+    let mut filter = FilterReport {
+        max_tipping_usage: 0.0,
+        filtered_ticks: 0,
+        not_admitted_ticks: 0,
+    };
     let mut maneuver: Option<(&'static str, Maneuver)> = None;
     let mut k = 0;
     while k < ticks {
@@ -285,7 +310,16 @@ pub fn simulate(
             plan.path.position(tracker.path_time(t))
         });
         if closed {
-            done = tracker.step(t, &q, &mut command)?.done;
+            let status = tracker.step(t, &q, &mut command)?;
+            done = status.done;
+            let f = status.filter;
+            filter.max_tipping_usage = filter.max_tipping_usage.max(f.tipping_usage);
+            if f.scale < 1.0 || f.mode != crate::track::FilterMode::Tracking {
+                filter.filtered_ticks += 1;
+            }
+            if !f.admitted {
+                filter.not_admitted_ticks += 1;
+            }
         } else if k < plan.ticks() {
             command.copy_from_slice(plan.velocity(k));
         } else {
@@ -423,6 +457,12 @@ pub fn simulate(
         payload,
         done,
         maneuver,
+        tray: tray
+            .iter()
+            .copied()
+            .zip(rotations.iter().copied())
+            .collect(),
+        filter: closed.then_some(filter),
     })
 }
 

@@ -19,14 +19,15 @@
 //!
 //! Three commands span what the filter may emit: the tracker's own
 //! (path, correction), the *reference* command (`A` = the reference's
-//! acceleration, from the measured state) and the *hold* command (`A = 0`:
-//! the tray keeps its measured velocity). Commands on the segment from the
+//! acceleration, from the measured state) and the *hold* command (`A` =
+//! the acceleration the tray's measured tilt compensates, the load along
+//! its normal; on a level tray `A = 0`, the tray keeps its velocity). Commands on the segment from the
 //! reference to the tracker's are affine in `A` (the balance condition is
 //! closed-form along it, [`BalanceCondition::step`]) and in every joint
 //! quantity (an interval each). The filter emits the point of that segment
 //! nearest the tracker's command that passes; when the reference itself
 //! fails from the measured state (a bump turned the tray), the segment
-//! from the hold command to the reference.
+//! from the hold command to the tracker's.
 //!
 //! [`BalanceCondition::step`]: waiter_stability::BalanceCondition::step
 
@@ -45,8 +46,8 @@ pub enum FilterMode {
     /// command (`scale` says where: 1 = the tracker's).
     Tracking,
     /// The reference command failed from the measured state: a point
-    /// between the hold command (`scale` 0) and the reference (1).
-    TowardReference,
+    /// between the hold command (`scale` 0) and the tracker's (1).
+    FromHold,
     /// Even holding the tray's velocity fails the payload: the hold
     /// command (the payload's bound is already exceeded by the tray's
     /// pose or rotation alone).
@@ -152,8 +153,17 @@ impl Tracker<'_> {
         let n = dq.len();
         let bias = self.rate.velocity_product(&self.last_command)?;
         let before = self.rate.twist(&self.last_command)?;
-        // the hold command: no tray acceleration
-        self.rate.pseudo_inverse(&(-bias), &mut self.scratch)?;
+        // the hold command: the tray acceleration its measured tilt
+        // compensates (the load along the tray normal; none on a level tray)
+        let normal = rotation.column(2);
+        let g = self.plan.balance.region().gravity();
+        let centre = if normal.z > 0.1 {
+            Vector3::new(g * normal.x / normal.z, g * normal.y / normal.z, 0.0)
+        } else {
+            Vector3::zeros()
+        };
+        let want = Vector6::new(centre.x, centre.y, 0.0, 0.0, 0.0, 0.0) - bias;
+        self.rate.pseudo_inverse(&want, &mut self.scratch)?;
         for i in 0..n {
             self.hold[i] = self.last_command[i] + dt * self.scratch[i];
         }
@@ -187,11 +197,13 @@ impl Tracker<'_> {
             }
             (FilterMode::Tracking, t_anchor, t_command, m_anchor)
         } else if self.admits(&m_hold) {
+            // (towards the tracker's own command: its corrections are what
+            // bring the tray back to where the reference is admissible)
             self.scratch.copy_from_slice(&self.hold);
             for i in 0..n {
-                self.delta[i] = self.anchor[i] - self.hold[i];
+                self.delta[i] = dq[i] - self.hold[i];
             }
-            (FilterMode::TowardReference, t_hold, t_anchor, m_hold)
+            (FilterMode::FromHold, t_hold, t_command, m_hold)
         } else {
             self.scratch.copy_from_slice(&self.hold);
             self.delta.fill(0.0);

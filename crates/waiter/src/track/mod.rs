@@ -59,6 +59,13 @@
 //!   same convex admissible set for a slowly turning tray), a dropped
 //!   cycle doubles one tick's acceleration; the bound's distance from 1
 //!   absorbs both.
+//! - On a tilting plan the filter judges the commanded acceleration at the
+//!   measured tilt: an arm lagging by 0.02 s or more tilts late, the filter
+//!   holds the motion back, and the tray falls behind its reference
+//!   (measured: 0.15-0.38 m behind, payload usage up to 1.2 at 0.03 s).
+//!   Tilting plans are tested at lags up to 0.01 s.
+//! - Inside a blended corner the plan's own motion uses most of the bound:
+//!   a 0.02 rad bump there is corrected in up to 1.7 s.
 //! - Inside a blended corner, a stop keeps the motion's direction and drops
 //!   the turning part of the reference acceleration at once.
 //! - A new target off the current line of motion is refused (a blend from
@@ -70,12 +77,13 @@ mod reference;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{orientation_error, Chain, ResolvedRate, ResolvedRateSettings};
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
+use waiter_stability::TrayMotion;
 
 pub use filter::{FilterMode, Filtered, POSITION_BRAKING_SHARE};
 use reference::{RefState, Reference};
 
 use crate::error::{Result, WaiterError};
-use crate::plan::Plan;
+use crate::plan::{resolved_rate, Plan};
 use crate::robot::Robot;
 
 /// Settings of a [`Tracker`]; plain data with documented defaults.
@@ -303,8 +311,8 @@ impl<'a> Tracker<'a> {
         Ok(Self {
             chain,
             plan,
-            rate: ResolvedRate::new(chain, settings.resolved_rate)?,
-            probe: ResolvedRate::new(chain, settings.resolved_rate)?,
+            rate: resolved_rate(chain, plan.redundancy, settings.resolved_rate)?,
+            probe: resolved_rate(chain, plan.redundancy, settings.resolved_rate)?,
             settings,
             level,
             rotation_terms: plan.balance.mass_distribution().is_some(),
@@ -364,6 +372,29 @@ impl<'a> Tracker<'a> {
                 .plan
                 .balance
                 .level_step([0.0; 3], [p.x, p.y, p.z], bound)
+    }
+
+    /// The reference's motion as the payload sees it (payload frame
+    /// `frame` in the world), rotation terms when the mass distribution is
+    /// known.
+    fn reference_motion(&self, reference: &RefState, frame: &Matrix3<f64>) -> TrayMotion {
+        let rows = [
+            [frame[(0, 0)], frame[(0, 1)], frame[(0, 2)]],
+            [frame[(1, 0)], frame[(1, 1)], frame[(1, 2)]],
+            [frame[(2, 0)], frame[(2, 1)], frame[(2, 2)]],
+        ];
+        let (w, al) = if self.rotation_terms {
+            (reference.angular_velocity, reference.angular_acceleration)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        TrayMotion::from_world(
+            &rows,
+            reference.acceleration.into(),
+            w.into(),
+            al.into(),
+            self.plan.balance.region().gravity(),
+        )
     }
 
     /// Refuse a measurement that cannot be the arm's: a time that does not
@@ -464,13 +495,20 @@ impl<'a> Tracker<'a> {
 
         // the correction's target: proportional near the path, braking-aware
         // far from it
-        let r = self.plan.base_to_payload;
-        let bound = self.settings.payload_bound;
-        let a_ref = r * reference.acceleration;
+        // the reference's own motion in its payload frame: the correction
+        // is shaped within the balance around it (on a tilting plan, around
+        // the tilted tray's)
+        let frame = reference.rotation * self.plan.in_tray;
+        let ref_motion = self.reference_motion(&reference, &frame);
+        let within = |base: &TrayMotion, step: &Vector3<f64>| {
+            let p = frame.transpose() * step;
+            self.plan
+                .balance
+                .step(base, [p.x, p.y, p.z], [0.0; 3], self.settings.payload_bound)
+        };
         let wanted = if distance > 0.0 {
             let towards = error / distance;
-            let back = r * towards * -PROBE;
-            let braking = PROBE * level_step(&self.plan.balance, a_ref, back, bound);
+            let braking = PROBE * within(&ref_motion, &(towards * -PROBE));
             let speed = (self.settings.position_gain * distance)
                 .min((2.0 * CORRECTION_BRAKING_SHARE * braking * distance).sqrt());
             towards * speed
@@ -504,8 +542,13 @@ impl<'a> Tracker<'a> {
         } else {
             (rate, Vector3::zeros())
         };
-        let across = across * level_step(&self.plan.balance, a_ref, r * across, bound);
-        let along = along * level_step(&self.plan.balance, a_ref + r * across, r * along, bound);
+        let across = across * within(&ref_motion, &across);
+        let mut moved = ref_motion;
+        let shift = frame.transpose() * across;
+        for (a, d) in moved.acceleration.iter_mut().zip(shift.iter()) {
+            *a += d;
+        }
+        let along = along * within(&moved, &along);
         let previous_correction = self.correction;
         self.correction += (across + along) * dt;
 
@@ -784,16 +827,6 @@ impl<'a> Tracker<'a> {
             limits,
         }
     }
-}
-
-/// `BalanceCondition::level_step` on nalgebra vectors (payload frame).
-fn level_step(
-    balance: &waiter_stability::BalanceCondition,
-    base: Vector3<f64>,
-    step: Vector3<f64>,
-    bound: f64,
-) -> f64 {
-    balance.level_step([base.x, base.y, base.z], [step.x, step.y, step.z], bound)
 }
 
 fn check_time(t: f64) -> Result<()> {
