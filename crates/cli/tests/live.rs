@@ -201,3 +201,193 @@ fn track_stops_and_retargets_on_request() {
         .contains("off the line"));
     assert!(answers[1001]["dq"].is_array());
 }
+
+/// `waiter track` driven line by line by an ideal velocity-controlled arm
+/// (each answer's `dq` integrated over the period): what a bridge does.
+struct Bridge {
+    child: std::process::Child,
+    input: std::process::ChildStdin,
+    output: std::io::BufReader<std::process::ChildStdout>,
+}
+
+impl Bridge {
+    fn new() -> Self {
+        use std::process::{Command, Stdio};
+        let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
+            .arg("track")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let input = child.stdin.take().unwrap();
+        let output = std::io::BufReader::new(child.stdout.take().unwrap());
+        Self {
+            child,
+            input,
+            output,
+        }
+    }
+
+    fn send(&mut self, line: &str) -> Value {
+        use std::io::{BufRead, Write};
+        writeln!(self.input, "{line}").unwrap();
+        self.input.flush().unwrap();
+        let mut answer = String::new();
+        self.output.read_line(&mut answer).unwrap();
+        serde_json::from_str(&answer).unwrap()
+    }
+}
+
+impl Drop for Bridge {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn dq_of(answer: &Value) -> Vec<f64> {
+    let dq: Vec<f64> = answer["dq"]
+        .as_array()
+        .unwrap_or_else(|| panic!("no dq: {answer}"))
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(dq.len(), 7, "{answer}");
+    assert!(dq.iter().all(|v| v.is_finite()), "{answer}");
+    dq
+}
+
+/// Every implausible line at full speed (t = 0.8 s) is answered with an
+/// error and a `dq` a bridge can send: integrated by the arm, the tray
+/// brakes to rest with the payload within 0.85 of its limits (the balance
+/// condition on the tray's motion) and every joint within 95% of its
+/// limits; an unreachable target is refused and the motion goes on to its
+/// end.
+#[test]
+fn track_answers_implausible_lines_with_a_braking_command() {
+    let robot = waiter::robot::Robot::panda().unwrap();
+    let plan = waiter::plan::plan(
+        &robot,
+        &waiter::plan::PlanRequest::paper_default().unwrap(),
+        &waiter::plan::PlanSettings::default(),
+    )
+    .unwrap();
+    let chain = robot.working_chain();
+    let dt = plan.period;
+    let bad_lines: [(&str, Box<dyn Fn(f64, &[f64]) -> String>); 8] = [
+        ("t behind", Box::new(|t, q| serde_json::json!({"t": t - 0.3, "q": q}).to_string())),
+        ("t ahead", Box::new(|t, q| serde_json::json!({"t": t + 1.0, "q": q}).to_string())),
+        ("q outside", Box::new(|t, q| {
+            let mut q = q.to_vec();
+            q[3] = 0.5; // joint 4's upper limit is -0.0698
+            serde_json::json!({"t": t, "q": q}).to_string()
+        })),
+        ("q 1e300", Box::new(|t, q| {
+            let mut q = q.to_vec();
+            q[0] = 1e300;
+            serde_json::json!({"t": t, "q": q}).to_string()
+        })),
+        ("q jumps", Box::new(|t, q| {
+            let mut q = q.to_vec();
+            q[1] += 0.3;
+            serde_json::json!({"t": t, "q": q}).to_string()
+        })),
+        ("not JSON", Box::new(|_, _| "{\"t\": 0.8, \"q\": [".to_string())),
+        ("no q", Box::new(|t, _| serde_json::json!({"t": t}).to_string())),
+        ("unreachable", Box::new(|t, q| {
+            serde_json::json!({"t": t, "q": q, "target": [0.0, 0.75]}).to_string()
+        })),
+    ];
+    let in_tray = plan.in_tray;
+    for (name, bad) in &bad_lines {
+        let mut bridge = Bridge::new();
+        let mut q = plan.position(0).to_vec();
+        let mut poses = Vec::new();
+        let mut commands: Vec<Vec<f64>> = Vec::new();
+        let mut answered_bad = None;
+        let ticks = plan.ticks() + 1500;
+        let mut t = 0.0;
+        for k in 0..ticks {
+            let line = if k == 800 {
+                bad(t, &q)
+            } else {
+                serde_json::json!({"t": t, "q": q}).to_string()
+            };
+            let answer = bridge.send(&line);
+            if k == 800 {
+                assert!(answer["error"].is_string(), "{name}: {answer}");
+                answered_bad = Some(answer.clone());
+            } else {
+                assert!(answer["error"].is_null(), "{name} at tick {k}: {answer}");
+            }
+            let dq = dq_of(&answer);
+            let frame = chain.tip_frame(&q).unwrap();
+            poses.push((frame.translation, frame.rotation));
+            q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * dt);
+            commands.push(dq);
+            t += dt;
+        }
+        let answer = answered_bad.unwrap();
+        // the payload under the tray's motion
+        let (positions, rotations): (Vec<_>, Vec<_>) = poses.into_iter().unzip();
+        let mut worst = 0.0f64;
+        waiter::verify::for_each_balance_state(
+            &positions,
+            &rotations,
+            dt,
+            &plan.balance,
+            &in_tray,
+            plan.balance.region().gravity(),
+            |_, state| {
+                assert!(state.contact_force[2] > 0.0);
+                worst = worst.max(state.tipping_usage);
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert!(worst <= 0.85, "{name}: tipping usage {worst}");
+        // the joints as the robot differentiates the commands
+        let mut previous = (vec![0.0; 7], vec![0.0; 7]);
+        for dq in &commands {
+            for (i, joint) in chain.joints().iter().enumerate() {
+                let a = (dq[i] - previous.0[i]) / dt;
+                let j = (a - previous.1[i]) / dt;
+                let l = joint.limits;
+                assert!(dq[i].abs() <= 0.95 * l.velocity * (1.0 + 1e-9), "{name}");
+                assert!(a.abs() <= 0.95 * l.acceleration * (1.0 + 1e-9), "{name}: joint {} acc {a}", i + 1);
+                assert!(j.abs() <= 0.95 * l.jerk * (1.0 + 1e-9), "{name}: joint {} jerk {j}", i + 1);
+                previous.0[i] = dq[i];
+                previous.1[i] = a;
+            }
+        }
+        let last = commands.last().unwrap();
+        let moving = last.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(moving < 1e-6, "{name}: still moving {moving}");
+        let end = positions.last().unwrap();
+        let planned_end = plan.path.points().last().copied().unwrap();
+        if *name == "unreachable" {
+            // refused: the motion went on to the plan's end
+            assert_eq!(answer["refused"], true, "{answer}");
+            assert!(answer["error"].as_str().unwrap().contains("refused"), "{answer}");
+            assert!((end - planned_end).norm() < 1e-3, "{}", (end - planned_end).norm());
+        } else {
+            // braked: at rest short of the plan's end
+            assert_eq!(answer["braking"], true, "{name}: {answer}");
+            assert!((end - planned_end).norm() > 0.02, "{name}: {}", (end - planned_end).norm());
+        }
+    }
+}
+
+/// `simulate` exits 3 when a loop loses the payload: a long lag on a
+/// tilting plan (documented), and a bump far beyond what the loop can
+/// absorb; 0 for the default bump.
+#[test]
+fn simulate_exits_3_when_a_loop_loses_the_payload() {
+    let lost = waiter(&["simulate", "--tilt", "--lag", "0.03"]);
+    assert_eq!(lost.status.code(), Some(3), "{lost:?}");
+    let text = String::from_utf8_lossy(&lost.stderr);
+    assert!(text.contains("closed loop") && text.contains("tipping usage"), "{text}");
+    let fine = waiter(&["simulate", "--push-at", "1.0", "--push", "0.02", "--push-joint", "4"]);
+    assert_eq!(fine.status.code(), Some(0), "{fine:?}");
+}
