@@ -276,28 +276,50 @@ fn track_answers_implausible_lines_with_a_braking_command() {
     let chain = robot.working_chain();
     let dt = plan.period;
     let bad_lines: [(&str, Box<dyn Fn(f64, &[f64]) -> String>); 8] = [
-        ("t behind", Box::new(|t, q| serde_json::json!({"t": t - 0.3, "q": q}).to_string())),
-        ("t ahead", Box::new(|t, q| serde_json::json!({"t": t + 1.0, "q": q}).to_string())),
-        ("q outside", Box::new(|t, q| {
-            let mut q = q.to_vec();
-            q[3] = 0.5; // joint 4's upper limit is -0.0698
-            serde_json::json!({"t": t, "q": q}).to_string()
-        })),
-        ("q 1e300", Box::new(|t, q| {
-            let mut q = q.to_vec();
-            q[0] = 1e300;
-            serde_json::json!({"t": t, "q": q}).to_string()
-        })),
-        ("q jumps", Box::new(|t, q| {
-            let mut q = q.to_vec();
-            q[1] += 0.3;
-            serde_json::json!({"t": t, "q": q}).to_string()
-        })),
-        ("not JSON", Box::new(|_, _| "{\"t\": 0.8, \"q\": [".to_string())),
-        ("no q", Box::new(|t, _| serde_json::json!({"t": t}).to_string())),
-        ("unreachable", Box::new(|t, q| {
-            serde_json::json!({"t": t, "q": q, "target": [0.0, 0.75]}).to_string()
-        })),
+        (
+            "t behind",
+            Box::new(|t, q| serde_json::json!({"t": t - 0.3, "q": q}).to_string()),
+        ),
+        (
+            "t ahead",
+            Box::new(|t, q| serde_json::json!({"t": t + 1.0, "q": q}).to_string()),
+        ),
+        (
+            "q outside",
+            Box::new(|t, q| {
+                let mut q = q.to_vec();
+                q[3] = 0.5; // joint 4's upper limit is -0.0698
+                serde_json::json!({"t": t, "q": q}).to_string()
+            }),
+        ),
+        (
+            "q 1e300",
+            Box::new(|t, q| {
+                let mut q = q.to_vec();
+                q[0] = 1e300;
+                serde_json::json!({"t": t, "q": q}).to_string()
+            }),
+        ),
+        (
+            "q jumps",
+            Box::new(|t, q| {
+                let mut q = q.to_vec();
+                q[1] += 0.3;
+                serde_json::json!({"t": t, "q": q}).to_string()
+            }),
+        ),
+        (
+            "not JSON",
+            Box::new(|_, _| "{\"t\": 0.8, \"q\": [".to_string()),
+        ),
+        (
+            "no q",
+            Box::new(|t, _| serde_json::json!({"t": t}).to_string()),
+        ),
+        (
+            "unreachable",
+            Box::new(|t, q| serde_json::json!({"t": t, "q": q, "target": [0.0, 0.75]}).to_string()),
+        ),
     ];
     let in_tray = plan.in_tray;
     for (name, bad) in &bad_lines {
@@ -355,8 +377,16 @@ fn track_answers_implausible_lines_with_a_braking_command() {
                 let j = (a - previous.1[i]) / dt;
                 let l = joint.limits;
                 assert!(dq[i].abs() <= 0.95 * l.velocity * (1.0 + 1e-9), "{name}");
-                assert!(a.abs() <= 0.95 * l.acceleration * (1.0 + 1e-9), "{name}: joint {} acc {a}", i + 1);
-                assert!(j.abs() <= 0.95 * l.jerk * (1.0 + 1e-9), "{name}: joint {} jerk {j}", i + 1);
+                assert!(
+                    a.abs() <= 0.95 * l.acceleration * (1.0 + 1e-9),
+                    "{name}: joint {} acc {a}",
+                    i + 1
+                );
+                assert!(
+                    j.abs() <= 0.95 * l.jerk * (1.0 + 1e-9),
+                    "{name}: joint {} jerk {j}",
+                    i + 1
+                );
                 previous.0[i] = dq[i];
                 previous.1[i] = a;
             }
@@ -369,12 +399,23 @@ fn track_answers_implausible_lines_with_a_braking_command() {
         if *name == "unreachable" {
             // refused: the motion went on to the plan's end
             assert_eq!(answer["refused"], true, "{answer}");
-            assert!(answer["error"].as_str().unwrap().contains("refused"), "{answer}");
-            assert!((end - planned_end).norm() < 1e-3, "{}", (end - planned_end).norm());
+            assert!(
+                answer["error"].as_str().unwrap().contains("refused"),
+                "{answer}"
+            );
+            assert!(
+                (end - planned_end).norm() < 1e-3,
+                "{}",
+                (end - planned_end).norm()
+            );
         } else {
             // braked: at rest short of the plan's end
             assert_eq!(answer["braking"], true, "{name}: {answer}");
-            assert!((end - planned_end).norm() > 0.02, "{name}: {}", (end - planned_end).norm());
+            assert!(
+                (end - planned_end).norm() > 0.02,
+                "{name}: {}",
+                (end - planned_end).norm()
+            );
         }
     }
 }
@@ -387,7 +428,18 @@ fn simulate_exits_3_when_a_loop_loses_the_payload() {
     let lost = waiter(&["simulate", "--tilt", "--lag", "0.03"]);
     assert_eq!(lost.status.code(), Some(3), "{lost:?}");
     let text = String::from_utf8_lossy(&lost.stderr);
-    assert!(text.contains("closed loop") && text.contains("tipping usage"), "{text}");
-    let fine = waiter(&["simulate", "--push-at", "1.0", "--push", "0.02", "--push-joint", "4"]);
+    assert!(
+        text.contains("closed loop") && text.contains("tipping usage"),
+        "{text}"
+    );
+    let fine = waiter(&[
+        "simulate",
+        "--push-at",
+        "1.0",
+        "--push",
+        "0.02",
+        "--push-joint",
+        "4",
+    ]);
     assert_eq!(fine.status.code(), Some(0), "{fine:?}");
 }

@@ -1,0 +1,109 @@
+"""waiter.Tracker: the closed loop from Python, against `waiter track` (the
+Rust tracker behind the command line) on the same measurements."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import waiter
+from test_waiter import binary
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return waiter.plan()
+
+
+def ideal_loop(tracker, plan, ticks, bump=None):
+    """An ideal velocity-controlled arm: each command integrated over the
+    period; `bump` = (tick, joint, angle)."""
+    q = plan.q[0].copy()
+    measured, commands = [], []
+    for k in range(ticks):
+        if bump and k == bump[0]:
+            q[bump[1]] += bump[2]
+        measured.append(q.copy())
+        dq = tracker.step(k * plan.period, q)
+        assert dq.shape == (7,) and dq.dtype == np.float64
+        commands.append(dq.copy())
+        q += dq * plan.period
+    return np.array(measured), np.array(commands)
+
+
+def test_the_tracker_is_the_command_lines(plan):
+    ticks = len(plan.t) + 300
+    measured, commands = ideal_loop(waiter.Tracker(plan), plan, ticks, bump=(900, 3, 0.01))
+    lines = "".join(
+        json.dumps({"t": k * plan.period, "q": list(map(float, q))}) + "\n"
+        for k, q in enumerate(measured)
+    )
+    out = subprocess.run(
+        [binary(), "track"], input=lines, capture_output=True, text=True, check=True
+    )
+    answers = [json.loads(line) for line in out.stdout.splitlines()]
+    assert len(answers) == ticks
+    rust = np.array([a["dq"] for a in answers])
+    # the same tracker: to the last digits (JSON round-trips f64)
+    assert np.max(np.abs(rust - commands)) < 1e-12
+    assert answers[-1]["done"] is True
+
+
+def test_an_ideal_arm_follows_the_plan_and_ends_done(plan):
+    tracker = waiter.Tracker(plan)
+    assert tracker.status is None and not tracker.done
+    measured, commands = ideal_loop(tracker, plan, len(plan.t) + 200)
+    assert tracker.done
+    # measured on the plan, it commands the plan
+    n = len(plan.t)
+    assert np.max(np.abs(commands[:n] - plan.dq)) < 2e-3
+    status = tracker.status
+    assert status["filter"]["admitted"] is True
+    assert status["position_error"] < 1e-3
+    assert "done=True" in repr(tracker)
+
+
+def test_implausible_measurements_are_value_errors_and_brake_answers(plan):
+    tracker = waiter.Tracker(plan)
+    q = plan.q[0].copy()
+    for k in range(800):
+        dq = tracker.step(k * plan.period, q)
+        q += dq * plan.period
+    t = 800 * plan.period
+    with pytest.raises(ValueError, match="after the last measurement"):
+        tracker.step(t - 0.3, q)
+    with pytest.raises(ValueError, match="outside joint 1"):
+        tracker.step(t, [1e300, *q[1:]])
+    with pytest.raises(ValueError, match="q has 6"):
+        tracker.step(t, q[:6])
+    with pytest.raises(TypeError):
+        tracker.step("now", q)
+    moving = np.abs(tracker.step(t, q)).max()
+    braking = tracker.brake()
+    assert braking.shape == (7,)
+    # braking: every joint slower than the last command
+    assert np.abs(braking).max() < moving
+
+
+def test_stop_and_retarget(plan):
+    tracker = waiter.Tracker(plan)
+    q = plan.q[0].copy()
+    for k in range(1000):
+        if k == 700:
+            stop = tracker.stop(k * plan.period)
+            assert stop["duration"] > 0.1 and stop["distance"] > 0.01
+        dq = tracker.step(k * plan.period, q)
+        q += dq * plan.period
+    # at rest: a target the arm cannot reach is refused, the motion unchanged
+    with pytest.raises(waiter.Infeasible, match="refused"):
+        tracker.retarget(1000 * plan.period, [0.0, 0.9, 0.0])
+    move = tracker.retarget(1000 * plan.period, [0.0, 0.05])
+    assert move["duration"] > 0.1
+    with pytest.raises(ValueError):
+        tracker.retarget(1000 * plan.period, [0.0])
+
+
+def test_only_a_plan_is_tracked():
+    with pytest.raises(TypeError, match="waiter.Plan"):
+        waiter.Tracker({"move": [0, 0.4]})
