@@ -2,7 +2,8 @@
 //! targets: the default ~2 s move planned, streamed at 1 kHz and verified in
 //! <= 5 ms, i.e. >= 400x faster than real time; one stream tick <= 1 us;
 //! issue 14: a path with four via points, blended, in <= 15 ms; issue 16:
-//! one closed-loop Tracker tick <= 1.5 us beside the open-loop tick and a
+//! one closed-loop Tracker tick (issue 23: with its safety filter) <= 2 us
+//! beside the open-loop tick and a
 //! `k`-crate Jacobian + pseudo-inverse, a safe stop planned in <= 10 us;
 //! issue 15: the tilting plan's search, no target).
 use std::hint::black_box;
@@ -34,12 +35,18 @@ fn bench_plan(c: &mut Criterion) {
     // issue 16: one closed-loop tick (FK + payload-safe feedback + resolved
     // rate + joint-rate limiter) from measured joints, on the plan and off
     // it (a bumped arm: joint 1 2 cm.rad off, the correction working)
-    let mut tracker = waiter::track::Tracker::new(&robot, &planned, Default::default())
+    // (a fresh tracker each time the plan starts again: a measurement
+    // that jumps back in time is refused)
+    let fresh = waiter::track::Tracker::new(&robot, &planned, Default::default())
         .expect("tracker of the default plan");
+    let mut tracker = fresh.clone();
     let mut tick = 0usize;
     let mut dq = [0.0; 7];
     let mut on_path = || {
         tick = (tick + 1) % planned.ticks();
+        if tick == 0 {
+            tracker = fresh.clone();
+        }
         let t = tick as f64 * planned.period;
         black_box(
             tracker
@@ -57,12 +64,14 @@ fn bench_plan(c: &mut Criterion) {
             q
         })
         .collect();
-    let mut bumped_tracker = waiter::track::Tracker::new(&robot, &planned, Default::default())
-        .expect("tracker of the default plan");
+    let mut bumped_tracker = fresh.clone();
     let mut bumped_tick = 0usize;
     let mut dq2 = [0.0; 7];
     let mut off_path = || {
         bumped_tick = (bumped_tick + 1) % planned.ticks();
+        if bumped_tick == 0 {
+            bumped_tracker = fresh.clone();
+        }
         let t = bumped_tick as f64 * planned.period;
         black_box(
             bumped_tracker
@@ -73,7 +82,9 @@ fn bench_plan(c: &mut Criterion) {
     c.bench_function("plan/one closed-loop Tracker tick, correcting", |b| {
         b.iter(&mut off_path)
     });
-    // a safe stop and a re-target planned inside a tick (target <= 10 us)
+    // a safe stop planned inside a tick (target <= 10 us); a re-target,
+    // replayed on the kinematics over its whole motion before it is
+    // accepted (issue 23), takes about half a microsecond per tick of it
     let stopper = waiter::track::Tracker::new(&robot, &planned, Default::default())
         .expect("tracker of the default plan");
     let end = planned.path.points()[1];
@@ -148,9 +159,9 @@ fn bench_plan(c: &mut Criterion) {
     };
     let (stop, retarget) = (maneuver(false), maneuver(true));
     println!(
-        "closed-loop tick: {:.2} us on the path, {:.2} us correcting (target <= 1.5 us); open-loop tick {:.1} ns; \
+        "closed-loop tick: {:.2} us on the path, {:.2} us correcting (with the safety filter, target <= 2 us); open-loop tick {:.1} ns; \
          k Jacobian + pseudo-inverse {:.2} us = {:.1}x the closed-loop tick; safe stop planned in {:.2} us, \
-         re-target in {:.2} us (target <= 10 us)",
+         re-target replayed on the kinematics in {:.2} us (target <= 10 us for the stop)",
         closed * 1e6,
         correcting * 1e6,
         open * 1e9,

@@ -275,7 +275,8 @@ fn track_answers_implausible_lines_with_a_braking_command() {
     .unwrap();
     let chain = robot.working_chain();
     let dt = plan.period;
-    let bad_lines: [(&str, Box<dyn Fn(f64, &[f64]) -> String>); 8] = [
+    type Line = Box<dyn Fn(f64, &[f64]) -> String>;
+    let bad_lines: [(&str, Line); 8] = [
         (
             "t behind",
             Box::new(|t, q| serde_json::json!({"t": t - 0.3, "q": q}).to_string()),

@@ -103,6 +103,7 @@ impl Interval {
     }
 }
 
+#[allow(clippy::needless_range_loop)] // several buffers indexed together
 impl Tracker<'_> {
     /// The payload-frame motion of a command whose tray twist is `twist`,
     /// from the previous command's twist `before` and velocity product
@@ -153,20 +154,6 @@ impl Tracker<'_> {
         let n = dq.len();
         let bias = self.rate.velocity_product(&self.last_command)?;
         let before = self.rate.twist(&self.last_command)?;
-        // the hold command: the tray acceleration its measured tilt
-        // compensates (the load along the tray normal; none on a level tray)
-        let normal = rotation.column(2);
-        let g = self.plan.balance.region().gravity();
-        let centre = if normal.z > 0.1 {
-            Vector3::new(g * normal.x / normal.z, g * normal.y / normal.z, 0.0)
-        } else {
-            Vector3::zeros()
-        };
-        let want = Vector6::new(centre.x, centre.y, 0.0, 0.0, 0.0, 0.0) - bias;
-        self.rate.pseudo_inverse(&want, &mut self.scratch)?;
-        for i in 0..n {
-            self.hold[i] = self.last_command[i] + dt * self.scratch[i];
-        }
         // the reference command: the reference's acceleration
         match target {
             Some((a, al)) => {
@@ -176,7 +163,10 @@ impl Tracker<'_> {
                     self.anchor[i] = self.last_command[i] + dt * self.scratch[i];
                 }
             }
-            None => self.anchor.copy_from_slice(&self.hold),
+            None => {
+                self.hold_command(rotation, &bias)?;
+                self.anchor.copy_from_slice(&self.hold);
+            }
         }
         let r = rotation * self.plan.in_tray;
         let frame = [
@@ -184,13 +174,19 @@ impl Tracker<'_> {
             [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
             [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
         ];
-        let t_hold = self.rate.twist(&self.hold)?;
         let t_anchor = self.rate.twist(&self.anchor)?;
         let t_command = self.rate.twist(dq)?;
         let m_anchor = self.motion(&t_anchor, &before, &bias, &frame);
-        let m_hold = self.motion(&t_hold, &before, &bias, &frame);
+        let anchor_admitted = self.admits(&m_anchor);
+        let (t_hold, m_hold) = if anchor_admitted {
+            (t_anchor, m_anchor)
+        } else {
+            self.hold_command(rotation, &bias)?;
+            let t_hold = self.rate.twist(&self.hold)?;
+            (t_hold, self.motion(&t_hold, &before, &bias, &frame))
+        };
         // the segment: from -> to
-        let (mode, t_from, t_to, m_from) = if self.admits(&m_anchor) {
+        let (mode, t_from, t_to, m_from) = if anchor_admitted {
             self.scratch.copy_from_slice(&self.anchor);
             for i in 0..n {
                 self.delta[i] = dq[i] - self.anchor[i];
@@ -225,7 +221,12 @@ impl Tracker<'_> {
             let mut s = self.plan.balance.step(&m_from, da, dal, bound);
             for _ in 0..40 {
                 let twist = t_from + (t_to - t_from) * s;
-                if s == 0.0 || self.admits(&self.motion(&twist, &before, &bias, &frame)) {
+                // (the closed form holds the start's angular velocity; it
+                // differs from the end's by one tick's angular
+                // acceleration: at 1 the emitted command's own verdict,
+                // below, is the check)
+                if s == 0.0 || s == 1.0 || self.admits(&self.motion(&twist, &before, &bias, &frame))
+                {
                     break;
                 }
                 s *= 0.5;
@@ -315,6 +316,27 @@ impl Tracker<'_> {
             admitted: payload_ok && joint_usage <= RATE_LIMIT_SHARE * (1.0 + 1e-9),
         };
         Ok((filtered, emitted))
+    }
+
+    /// The hold command into `self.hold`: the tray acceleration its
+    /// measured tilt compensates (the load along the tray normal; none on a
+    /// level tray), from the last command.
+    fn hold_command(&mut self, rotation: &Matrix3<f64>, bias: &Vector6<f64>) -> Result<()> {
+        let dt = self.plan.period;
+        let n = self.hold.len();
+        let normal = rotation.column(2);
+        let g = self.plan.balance.region().gravity();
+        let centre = if normal.z > 0.1 {
+            Vector3::new(g * normal.x / normal.z, g * normal.y / normal.z, 0.0)
+        } else {
+            Vector3::zeros()
+        };
+        let want = Vector6::new(centre.x, centre.y, 0.0, 0.0, 0.0, 0.0) - bias;
+        self.rate.pseudo_inverse(&want, &mut self.scratch)?;
+        for i in 0..n {
+            self.hold[i] = self.last_command[i] + dt * self.scratch[i];
+        }
+        Ok(())
     }
 
     /// Hold each joint's command within [`RATE_LIMIT_SHARE`] of its
