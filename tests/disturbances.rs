@@ -9,7 +9,12 @@
 //! back within 1 mm of its path within 0.5 s and ends on its target. The
 //! open loop of the same case is measured beside it.
 
+mod common;
+
 use std::sync::OnceLock;
+
+use common::rapier::{carry_with_jump, plywood_equivalent, Body, Outcome};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
@@ -219,4 +224,119 @@ fn a_tilting_plan_keeps_the_payload_through_every_bump() {
         0,
         (PAYLOAD_BOUND, RECOVERY),
     );
+}
+
+/// The simulated tray's pose at time `t` (s) of a loop: positions linear
+/// between ticks, rotations spherically; the tick before the bump is
+/// interpolated towards the bumped pose with the bump undone (the engine
+/// moves tray and object by the bump at once).
+fn tray_pose(report: &LoopReport, dt: f64, t: f64) -> (Vector3<f64>, Matrix3<f64>) {
+    let x = (t / dt).clamp(0.0, (report.tray.len() - 1) as f64);
+    let k = (x.floor() as usize).min(report.tray.len() - 2);
+    let s = x - k as f64;
+    let ((p0, r0), (mut p1, mut r1)) = (report.tray[k], report.tray[k + 1]);
+    if let Some((at, (shift, turn))) = report.bump {
+        if k + 1 == (at / dt).round() as usize {
+            p1 = turn.transpose() * (p1 - shift);
+            r1 = turn.transpose() * r1;
+        }
+    }
+    let q0 = UnitQuaternion::from_matrix(&r0);
+    let q1 = UnitQuaternion::from_matrix(&r1);
+    (
+        p0 + (p1 - p0) * s,
+        q0.slerp(&q1, s).to_rotation_matrix().into_inner(),
+    )
+}
+
+/// rapier3d with the plywood-equivalent block on the simulated arm's tray:
+/// the issue's table (joints 4, 3 and 1 bumped by up to 0.02 rad at 1 s,
+/// lag 0.02 s, drops) and the matrix's hardest cases, on the default plan,
+/// the corner and the tilting one. Where the balance condition keeps the closed loop
+/// within 0.85, the block stays on rapier's tray too; the open loop is
+/// carried beside it.
+#[test]
+fn rapier_keeps_the_block_up_through_the_bumps_in_closed_loop() {
+    let cases = [
+        (0, 0.02, 3, 0.005, 1.0),
+        (0, 0.02, 3, 0.02, 1.0),
+        (0, 0.02, 3, -0.02, 1.0),
+        (0, 0.02, 2, 0.02, 1.0),
+        (0, 0.02, 0, 0.02, 1.0),
+        (0, 0.01, 4, 0.02, 0.4),
+        (1, 0.01, 5, -0.02, 1.2),
+        (2, 0.01, 3, 0.02, 0.8),
+        (2, 0.0, 1, -0.02, 0.4),
+    ];
+    for (which, lag, joint, angle, at) in cases {
+        let (name, plan) = &plans()[which];
+        let block = if plan.tilt_reference.is_some() {
+            scaled(1.0)
+        } else {
+            scaled(3.0)
+        };
+        let drop_every = if lag > 0.0 { 100 } else { 0 };
+        let (closed, open) = run(plan, lag, drop_every, Push { at, joint, angle });
+        let dt = plan.period;
+        let carried = |report: &LoopReport| {
+            let duration = (report.tray.len() - 1) as f64 * dt;
+            carry_with_jump(
+                block,
+                1.5,
+                &plan.in_tray,
+                duration,
+                |t| tray_pose(report, dt, t),
+                report.bump,
+                false,
+            )
+        };
+        let (outcome, turn, slip) = carried(&closed);
+        let (open_outcome, open_turn, _) = carried(&open);
+        println!(
+            "{name}: joint {} {angle:+} rad at {at} s, lag {lag}: closed loop {outcome:?} \
+             (turned {turn:.4} rad, slipped {slip:.4} m, balance usage {:.3}); open loop \
+             {open_outcome:?} (turned {open_turn:.4} rad, usage {:.3})",
+            joint + 1,
+            closed.payload.max_tipping_usage,
+            open.payload.max_tipping_usage
+        );
+        assert!(closed.payload.max_tipping_usage <= 0.95); // (the corner case: 0.906)
+        assert_eq!(outcome, Outcome::Stays, "{name}");
+    }
+    // the engine tells: the default move 1.5x faster (2.25x the
+    // acceleration, usage 1.58) tips the same block over
+    let plan = &plans()[0].1;
+    let fast = common::rapier::carry(
+        scaled(3.0),
+        1.5,
+        &plan.in_tray,
+        plan.duration() / 1.5,
+        |t| plan.tray_pose(1.5 * t),
+    );
+    assert_eq!(fast.0, Outcome::Tips, "{fast:?}");
+}
+
+/// The plywood-equivalent block (its support levers and centre-of-mass
+/// height from the payload's balance condition) scaled by `k`: the same
+/// static tipping limits. On a level tray rapier resolves the contacts of
+/// the 3x block (21 mm long) but not those of the 1x one (7 mm): that one
+/// falls over even on the planned default move, which the balance
+/// condition and the rocking model find safe (usage 0.70, no rocking). A
+/// tilting tray turns about the 1x block's centre of mass: it is carried
+/// at 1x.
+fn scaled(k: f64) -> Body {
+    match plywood_equivalent() {
+        Body::Block {
+            rear,
+            front,
+            side,
+            height,
+        } => Body::Block {
+            rear: rear * k,
+            front: front * k,
+            side: side * k,
+            height: height * k,
+        },
+        other => other,
+    }
 }

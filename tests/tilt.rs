@@ -5,27 +5,24 @@
 //! and a tall glass stay up on the tilting tray and fall over when the
 //! same centre-of-mass motion is carried on a level tray.
 
+mod common;
+
 use std::sync::OnceLock;
 
+use common::rapier::{carry, plywood_equivalent, Body, Outcome, GRAVITY, SLID, TIPPED};
 use nalgebra::{Matrix3, Vector3};
-use rapier3d::prelude::*;
 use waiter::error::WaiterError;
 use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
 use waiter::tilt::{Tilt, JOINT_USAGE_TARGET};
 use waiter_stability::{LimitSettings, Payload, TrayMotion};
 
-const GRAVITY: f64 = 9.81;
-
 fn robot() -> &'static Robot {
     static ROBOT: OnceLock<Robot> = OnceLock::new();
     ROBOT.get_or_init(|| Robot::panda().unwrap())
 }
 
-fn payload(name: &str) -> Payload {
-    let path = format!("{}/robots/payloads/{name}.json", env!("CARGO_MANIFEST_DIR"));
-    Payload::from_json(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::rapier::payload;
 
 /// The default move at V = 1 m/s and jerk `jerk`, with the tray tilting.
 fn request(name: &str, jerk: f64) -> PlanRequest {
@@ -344,185 +341,6 @@ fn a_tilted_path_through_a_via_point_verifies() {
     assert!(plan.verification.via_deviation_m[0] <= 0.03 + 5e-4);
     // the blend overlaps the segments
     assert!(plan.path.duration() < plan.path.stop_and_go_duration());
-}
-
-// ---- rapier3d: the payload on the moving tray ----
-
-/// Seconds at rest before the tray moves (the contact settles).
-const SETTLE: f64 = 0.3;
-/// rapier's length unit (m): its geometric tolerances (the 5 mm slop, the
-/// 2 cm prediction distance at 1 m) scale with it. The plywood block's
-/// support levers are 2.7 and 4.2 mm, below the default slop: at 1 cm the
-/// slop is 50 um. (At 1 m the block rocks off a tilting tray that the
-/// model and rapier at 5 mm and 2 cm both find safe; 0.5 cm and 2 cm give
-/// the same verdicts as 1 cm.)
-const LENGTH_UNIT: f32 = 0.01;
-/// Seconds after the plan ends that the tray is held still.
-const AFTER: f64 = 0.5;
-/// The object counts as tipped past this rotation relative to the tray
-/// (rad).
-const TIPPED: f64 = 0.05;
-/// It counts as sliding past this slip relative to the tray (m).
-const SLID: f64 = 0.005;
-
-#[derive(Debug, PartialEq, Eq, Clone, Copy)]
-enum Outcome {
-    Stays,
-    Tips,
-    Slides,
-}
-
-/// What the simulated object is: a box with the payload's support levers
-/// (the plywood-equivalent block), or a cylinder.
-#[derive(Clone, Copy, Debug)]
-enum Body {
-    /// Footprint `[-rear, front] x [-side, side]` around the centre of
-    /// mass's ground point (payload frame), centre of mass at `height`.
-    Block {
-        rear: f64,
-        front: f64,
-        side: f64,
-        height: f64,
-    },
-    /// A solid cylinder standing on its base.
-    Cylinder { radius: f64, height: f64 },
-}
-
-fn to_glam(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x as f32, v.y as f32, v.z as f32)
-}
-
-fn to_rotation(r: &Matrix3<f64>) -> Rotation {
-    let m = Matrix::from_cols(
-        Vector::new(r[(0, 0)] as f32, r[(1, 0)] as f32, r[(2, 0)] as f32),
-        Vector::new(r[(0, 1)] as f32, r[(1, 1)] as f32, r[(2, 1)] as f32),
-        Vector::new(r[(0, 2)] as f32, r[(1, 2)] as f32, r[(2, 2)] as f32),
-    );
-    Rotation::from_mat3(&m).normalize()
-}
-
-/// Carry `body` (friction `mu`) on a kinematic tray whose pose at path time
-/// `t` is `pose(t)`, for `duration` s of path time. The body starts at rest
-/// on the tray in the payload frame `in_tray` (the tray frame's origin on
-/// the surface).
-fn carry(
-    body: Body,
-    mu: f64,
-    in_tray: &Matrix3<f64>,
-    duration: f64,
-    pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
-) -> (Outcome, f64, f64) {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
-    world.integration_parameters.dt = 5e-4;
-    world.integration_parameters.length_unit = LENGTH_UNIT;
-    let dt = world.integration_parameters.dt as f64;
-    let (p0, r0) = pose(0.0);
-    let (tray, _) = world.insert(
-        RigidBodyBuilder::kinematic_position_based()
-            .pose(Pose::from_parts(to_glam(&p0), to_rotation(&r0))),
-        ColliderBuilder::cuboid(0.3, 0.3, 0.01)
-            .translation(Vector::new(0.0, 0.0, -0.01))
-            .friction(mu as f32)
-            .restitution(0.0),
-    );
-    // the payload frame in the world at the start
-    let frame = r0 * in_tray;
-    let (collider, centre) = match body {
-        Body::Block {
-            rear,
-            front,
-            side,
-            height,
-        } => {
-            let (lx, ly, lz) = (rear + front, 2.0 * side, 2.0 * height);
-            let centre_x = 0.5 * (front - rear);
-            let mass = 0.1f32;
-            let inertia = Vector::new(
-                (mass as f64 * (ly * ly + lz * lz) / 12.0) as f32,
-                (mass as f64 * (lx * lx + lz * lz) / 12.0) as f32,
-                (mass as f64 * (lx * lx + ly * ly) / 12.0) as f32,
-            );
-            (
-                ColliderBuilder::cuboid((0.5 * lx) as f32, (0.5 * ly) as f32, (0.5 * lz) as f32)
-                    .mass_properties(MassProperties::new(
-                        Vector::new(-centre_x as f32, 0.0, 0.0),
-                        mass,
-                        inertia,
-                    )),
-                Vector3::new(centre_x, 0.0, height),
-            )
-        }
-        Body::Cylinder { radius, height } => (
-            // rapier's cylinders stand along their y axis: turned to z
-            ColliderBuilder::cylinder((0.5 * height) as f32, radius as f32)
-                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                .density(500.0),
-            Vector3::new(0.0, 0.0, 0.5 * height),
-        ),
-    };
-    let (object, _) = world.insert(
-        RigidBodyBuilder::dynamic()
-            .pose(Pose::from_parts(
-                to_glam(&(p0 + frame * centre)),
-                to_rotation(&frame),
-            ))
-            .can_sleep(false),
-        collider.friction(mu as f32).restitution(0.0),
-    );
-    let base = -to_glam(&centre);
-    let relative = |world: &PhysicsWorld| {
-        let t = &world.bodies[tray];
-        let o = &world.bodies[object];
-        let rotation = t.rotation().inverse() * *o.rotation();
-        let offset = t.rotation().inverse() * (o.translation() - t.translation());
-        (rotation, offset)
-    };
-    let steps = ((SETTLE + duration + AFTER) / dt).ceil() as usize;
-    let mut start = None;
-    let (mut largest_turn, mut largest_slip) = (0.0f64, 0.0f64);
-    for k in 0..steps {
-        let time = (k + 1) as f64 * dt;
-        let (p, r) = pose((time - SETTLE).clamp(0.0, duration));
-        world.bodies[tray]
-            .set_next_kinematic_position(Pose::from_parts(to_glam(&p), to_rotation(&r)));
-        world.step();
-        if time < SETTLE {
-            continue;
-        }
-        let (rotation, offset) = relative(&world);
-        let (rotation0, offset0) = *start.get_or_insert((rotation, offset));
-        let turned = (rotation0.inverse() * rotation).to_scaled_axis().length() as f64;
-        largest_turn = largest_turn.max(turned);
-        if turned > TIPPED {
-            return (Outcome::Tips, largest_turn, largest_slip);
-        }
-        // the slip of the object's base centre (not of its centre, which
-        // moves as it rocks)
-        let slip = (offset - offset0) + (rotation * base - rotation0 * base);
-        let slip = (slip.x as f64).hypot(slip.y as f64);
-        largest_slip = largest_slip.max(slip);
-        if slip > SLID {
-            return (Outcome::Slides, largest_turn, largest_slip);
-        }
-    }
-    (Outcome::Stays, largest_turn, largest_slip)
-}
-
-/// The plywood block as the balance condition sees it: the support levers
-/// along +-x and +-y from its region, its centre of mass height.
-fn plywood_equivalent() -> Body {
-    let balance = payload("plywood-block")
-        .balance(&LimitSettings::default())
-        .unwrap();
-    let h = balance.mass_distribution().unwrap().centre_of_mass[2];
-    let lever = |u: [f64; 2]| balance.region().reach(u).unwrap().critical * h / GRAVITY;
-    Body::Block {
-        rear: lever([1.0, 0.0]),
-        front: lever([-1.0, 0.0]),
-        side: lever([0.0, 1.0]),
-        height: h,
-    }
 }
 
 #[test]

@@ -200,6 +200,10 @@ pub struct LoopReport {
     /// in other engines.
     #[serde(skip)]
     pub tray: Vec<(Vector3<f64>, Matrix3<f64>)>,
+    /// The bump as a rigid motion of the tray (`x -> R x + p`, base frame)
+    /// at its time (s): `(t, (p, R))`, for replays in other engines.
+    #[serde(skip)]
+    pub bump: Option<(f64, (Vector3<f64>, Matrix3<f64>))>,
     /// The largest share of the payload bound the tracker's filter
     /// predicted for its commands, and the ticks it was not admitted
     /// (closed loop).
@@ -273,6 +277,7 @@ pub fn simulate(
     let mut reference = Vec::with_capacity(ticks);
     let mut commands = Vec::with_capacity(ticks * n);
     let mut done = false;
+    let mut bump = None;
     let mut filter = FilterReport {
         max_tipping_usage: 0.0,
         filtered_ticks: 0,
@@ -284,7 +289,11 @@ pub fn simulate(
         let t = k as f64 * dt;
         if Some(k) == push_tick {
             if let Some(p) = settings.push {
+                let before = chain.tip_frame(&q)?;
                 q[p.joint] += p.angle;
+                let after = chain.tip_frame(&q)?;
+                let turn = after.rotation * before.rotation.transpose();
+                bump = Some((t, (after.translation - turn * before.translation, turn)));
             }
         }
         if Some(k) == event_tick {
@@ -462,6 +471,7 @@ pub fn simulate(
             .copied()
             .zip(rotations.iter().copied())
             .collect(),
+        bump,
         filter: closed.then_some(filter),
     })
 }

@@ -1,0 +1,4 @@
+//! Helpers shared by the workspace tests.
+#![allow(dead_code)]
+
+pub mod rapier;
