@@ -205,16 +205,18 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
 
 /// Inside the corner the plan's own motion uses most of the payload's
 /// bound: a 0.02 rad bump there is corrected within what is left, in up to
-/// 1.7 s (6 of 56 cases beyond 0.5 s), and one case reaches 0.906 (its
-/// open loop 1.056). At a lag of 0.03 s the open loop itself reaches 1.05.
+/// 1.6 s (6 of 56 cases beyond 0.5 s), and one case reaches 0.906 (its
+/// open loop 1.056). At a lag of 0.03 s the open loop itself reaches 1.05,
+/// and so does the closed loop: not judged here (a gap of the tracker).
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
     matrix("corner", &plans()[1].1, &[0.0, 0.01], 6, (0.95, 2.0));
 }
 
-/// At lags of 0 and 0.01 s. (At 0.02-0.03 s the filter judges the
-/// commanded acceleration at the measured, lagging tilt and holds the
-/// motion back: a limitation of the tracker, stated in its docs.)
+/// The filter judges each command at the orientation the arm will execute
+/// it at (the measured one turned by the commands' lead over the
+/// measurements); judged at the measured, lagging tilt, a lag of 0.02 s
+/// used to leave the tray 0.15-0.38 m behind.
 #[test]
 fn a_tilting_plan_keeps_the_payload_through_every_bump() {
     matrix(

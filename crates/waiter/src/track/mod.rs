@@ -45,7 +45,10 @@
 //! measured orientation, its rotation) and every joint's limits before it
 //! leaves the tick; a command that fails is drawn back towards the
 //! reference, or towards holding the tray's velocity when a bump left even
-//! the reference inadmissible. Measurements are checked first: a time that
+//! the reference inadmissible. Each command is judged at the orientation
+//! the arm will execute it at: the measured one turned by the lead of the
+//! commands over the measured joints (a lagging arm tilts late).
+//! Measurements are checked first: a time that
 //! does not advance by about a period, joints outside their limits or far
 //! from where the last commands put them are refused, and
 //! [`Tracker::brake`] gives the command to send instead. A re-target is
@@ -59,13 +62,15 @@
 //!   same convex admissible set for a slowly turning tray), a dropped
 //!   cycle doubles one tick's acceleration; the bound's distance from 1
 //!   absorbs both.
-//! - On a tilting plan the filter judges the commanded acceleration at the
-//!   measured tilt: an arm lagging by 0.02 s or more tilts late, the filter
-//!   holds the motion back, and the tray falls behind its reference
-//!   (measured: 0.15-0.38 m behind, payload usage up to 1.2 at 0.03 s).
-//!   Tilting plans are tested at lags up to 0.01 s.
+//! - The lead of the commands over the measurements (the arm's lag) is
+//!   estimated from the measured motion, a bump's step cut to
+//!   [`LEAD_STEP`]: a bump of a few milliradians looks like a lag for a
+//!   tick.
 //! - Inside a blended corner the plan's own motion uses most of the bound:
-//!   a 0.02 rad bump there is corrected in up to 1.7 s.
+//!   a 0.02 rad bump there is corrected in up to 1.6 s; an arm lagging by
+//!   0.03 s moves the tray through the corner at up to 1.05 of the static
+//!   limit, in open loop and in closed loop alike (the commands are within
+//!   the bound; their lagged execution is not).
 //! - Inside a blended corner, a stop keeps the motion's direction and drops
 //!   the turning part of the reference acceleration at once.
 //! - A new target off the current line of motion is refused (a blend from
@@ -272,6 +277,8 @@ pub struct Tracker<'a> {
     scratch: Vec<f64>,
     delta: Vec<f64>,
     probe_q: Vec<f64>,
+    /// How far the commands lead the measured joints (rad).
+    lead: Vec<f64>,
     reference: Reference,
     /// The reference is a stop.
     stopping: bool,
@@ -282,6 +289,14 @@ pub struct Tracker<'a> {
     /// The orientation correction `w_c` (rad/s).
     spin: Vector3<f64>,
 }
+
+/// The most the lead of the commands over the measured joints changes in
+/// one measurement (rad): a lag moves it by about `a tau dt` (3e-4 rad at
+/// 10 rad/s^2, 0.03 s, 1 ms); a bump's step is not a lag.
+pub const LEAD_STEP: f64 = 1e-3;
+
+/// The lead is forgotten over this time (s), so that it cannot drift.
+pub const LEAD_MEMORY: f64 = 0.5;
 
 /// A re-target's replay: the tray must stay within this distance (m) of
 /// the new motion on the arm's kinematics, or the target is refused as out
@@ -326,6 +341,7 @@ impl<'a> Tracker<'a> {
             scratch: vec![0.0; n],
             delta: vec![0.0; n],
             probe_q: vec![0.0; n],
+            lead: vec![0.0; n],
             rest,
             reference: Reference::Plan,
             stopping: false,
@@ -485,9 +501,27 @@ impl<'a> Tracker<'a> {
         // the kinematics once: the tip for the feedback, the Jacobian for
         // the resolved rate and the filter
         let tip = self.rate.linearize(self.chain, q)?.tip;
+        // how far the commands lead the measured joints (the arm's lag):
+        // the commands' integral less the measured motion, a bump's step
+        // cut to LEAD_STEP, forgotten over LEAD_MEMORY
+        if let Some(last) = self.last_time {
+            let gap = t - last;
+            let keep = (1.0 - gap / LEAD_MEMORY).max(0.0);
+            for i in 0..q.len() {
+                let step = (self.last_command[i] * gap - (q[i] - self.last_q[i]))
+                    .clamp(-LEAD_STEP, LEAD_STEP);
+                self.lead[i] = (self.lead[i] + step) * keep;
+            }
+        }
+        // the orientation the commands are executed at: the measured one,
+        // turned by the lead
+        let turn = self.rate.twist(&self.lead)?;
+        let executed = nalgebra::Rotation3::new(Vector3::new(turn[3], turn[4], turn[5]))
+            .into_inner()
+            * tip.rotation;
         self.last_q.copy_from_slice(q);
         self.last_time = Some(t);
-        self.last_rotation = tip.rotation;
+        self.last_rotation = executed;
         let reference = self.reference_at(t);
         let dt = self.plan.period;
         let error = reference.position - tip.translation;
@@ -579,7 +613,7 @@ impl<'a> Tracker<'a> {
         );
         self.rate.solve(q, &twist, &self.rest, dq)?;
         let (filtered, emitted) = self.filter(
-            &tip.rotation,
+            &executed,
             Some((reference.acceleration, reference.angular_acceleration)),
             dq,
         )?;
