@@ -421,16 +421,24 @@ fn track_answers_implausible_lines_with_a_braking_command() {
     }
 }
 
-/// `simulate` exits 3 when a loop loses the payload: a long lag on a
-/// tilting plan (documented), and a bump far beyond what the loop can
-/// absorb; 0 for the default bump.
+/// `simulate` exits 3 when a loop loses the payload: a bump of 0.3 rad on
+/// joint 4 tilts the tray beyond what the block takes (the tracker refuses
+/// the measurement and brakes); 0 for the default bump.
 #[test]
 fn simulate_exits_3_when_a_loop_loses_the_payload() {
-    let lost = waiter(&["simulate", "--tilt", "--lag", "0.03"]);
+    let lost = waiter(&[
+        "simulate",
+        "--push-at",
+        "1.0",
+        "--push",
+        "0.3",
+        "--push-joint",
+        "4",
+    ]);
     assert_eq!(lost.status.code(), Some(3), "{lost:?}");
     let text = String::from_utf8_lossy(&lost.stderr);
     assert!(
-        text.contains("closed loop") && text.contains("tipping usage"),
+        text.contains("loop: the payload") && text.contains("tipping usage"),
         "{text}"
     );
     let fine = waiter(&[

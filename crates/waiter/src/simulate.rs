@@ -220,6 +220,9 @@ pub struct FilterReport {
     pub filtered_ticks: usize,
     /// Ticks whose command it could not admit.
     pub not_admitted_ticks: usize,
+    /// Ticks whose measurement the tracker refused (answered with its
+    /// braking command).
+    pub refused_ticks: usize,
 }
 
 /// A stop or re-target as simulated.
@@ -282,6 +285,7 @@ pub fn simulate(
         max_tipping_usage: 0.0,
         filtered_ticks: 0,
         not_admitted_ticks: 0,
+        refused_ticks: 0,
     };
     let mut maneuver: Option<(&'static str, Maneuver)> = None;
     let mut k = 0;
@@ -319,9 +323,20 @@ pub fn simulate(
             plan.path.position(tracker.path_time(t))
         });
         if closed {
-            let status = tracker.step(t, &q, &mut command)?;
-            done = status.done;
-            let f = status.filter;
+            // a measurement the tracker refuses (a bump beyond what it
+            // believes): the braking command, as a bridge sends it
+            let f = match tracker.step(t, &q, &mut command) {
+                Ok(status) => {
+                    done = status.done;
+                    status.filter
+                }
+                Err(WaiterError::InvalidArgument { .. }) => {
+                    filter.refused_ticks += 1;
+                    done = false;
+                    tracker.brake(&mut command)?
+                }
+                Err(e) => return Err(e),
+            };
             filter.max_tipping_usage = filter.max_tipping_usage.max(f.tipping_usage);
             if f.scale < 1.0 || f.mode != crate::track::FilterMode::Tracking {
                 filter.filtered_ticks += 1;
