@@ -94,7 +94,7 @@ pub fn carry_with_jump(
     in_tray: &Matrix3<f64>,
     duration: f64,
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
-    jump: Option<(f64, (Vector3<f64>, Matrix3<f64>))>,
+    jump: Option<(f64, waiter::simulate::RigidMotion)>,
     stop_early: bool,
 ) -> (Outcome, f64, f64) {
     let mut world = PhysicsWorld::new();

@@ -552,6 +552,7 @@ impl BalanceCondition {
         let g = self.region.gravity;
         let f0 = [base[0], base[1], base[2] + g];
         self.step_of_force(f0, step, [0.0; 2], [0.0; 2], bound)
+            .unwrap_or(0.0)
     }
 
     /// The largest `s` in `[0, 1]` for which the tray moving as `base`
@@ -593,9 +594,25 @@ impl BalanceCondition {
         angular_acceleration: [f64; 3],
         bound: f64,
     ) -> f64 {
+        self.step_within(base, acceleration, angular_acceleration, bound)
+            .unwrap_or(0.0)
+    }
+
+    /// [`Self::step`], `None` when `base` itself is outside the bound (or
+    /// cannot be judged): one evaluation tells both whether the base is
+    /// admissible and how far the step may go. Allocation-free.
+    pub fn step_within(
+        &self,
+        base: &TrayMotion,
+        acceleration: [f64; 3],
+        angular_acceleration: [f64; 3],
+        bound: f64,
+    ) -> Option<f64> {
         let (c, k) = match &self.mass {
             Some(m) => (m.centre_of_mass, m.inertia_per_mass),
-            None if base.rotates() || angular_acceleration.iter().any(|&x| x != 0.0) => return 0.0,
+            None if base.rotates() || angular_acceleration.iter().any(|&x| x != 0.0) => {
+                return None
+            }
             None => ([0.0; 3], [[0.0; 3]; 3]),
         };
         let w = base.angular_velocity;
@@ -633,7 +650,7 @@ impl BalanceCondition {
         m0: [f64; 2],
         dm: [f64; 2],
         bound: f64,
-    ) -> f64 {
+    ) -> Option<f64> {
         let g = self.region.gravity;
         if !(f0
             .iter()
@@ -644,7 +661,7 @@ impl BalanceCondition {
             && bound > 0.0)
             || f0[2] <= 0.0
         {
-            return 0.0;
+            return None;
         }
         let mut s = 1.0f64;
         // keep pressing on the tray
@@ -657,7 +674,7 @@ impl BalanceCondition {
             let c0 = (n[0] * (f0[0] + m0[0]) + n[1] * (f0[1] + m0[1])) * k - bound * f0[2];
             let c1 = (n[0] * (df[0] + dm[0]) + n[1] * (df[1] + dm[1])) * k - bound * df[2];
             if c0 > 0.0 || c0.is_nan() {
-                return 0.0;
+                return None;
             }
             if c1 > 0.0 {
                 s = s.min(-c0 / c1);
@@ -670,7 +687,7 @@ impl BalanceCondition {
             let b = 2.0 * (f0[0] * df[0] + f0[1] * df[1] - m * m * f0[2] * df[2]);
             let c = f0[0] * f0[0] + f0[1] * f0[1] - m * m * f0[2] * f0[2];
             if c > 0.0 {
-                return 0.0;
+                return None;
             }
             // the feasible s form an interval from 0 (a convex cone, f_z > 0):
             // its end is the first root above 0 where q turns positive
@@ -710,7 +727,7 @@ impl BalanceCondition {
         if s < 1.0 {
             s *= 1.0 - LEVEL_STEP_INSET;
         }
-        s.clamp(0.0, 1.0)
+        Some(s.clamp(0.0, 1.0))
     }
 
     /// The balance state under `motion`. Allocation-free.

@@ -203,12 +203,15 @@ pub struct LoopReport {
     /// The bump as a rigid motion of the tray (`x -> R x + p`, base frame)
     /// at its time (s): `(t, (p, R))`, for replays in other engines.
     #[serde(skip)]
-    pub bump: Option<(f64, (Vector3<f64>, Matrix3<f64>))>,
+    pub bump: Option<(f64, RigidMotion)>,
     /// The largest share of the payload bound the tracker's filter
     /// predicted for its commands, and the ticks it was not admitted
     /// (closed loop).
     pub filter: Option<FilterReport>,
 }
+
+/// A rigid motion `x -> R x + p` as `(p, R)` (base frame).
+pub type RigidMotion = (Vector3<f64>, Matrix3<f64>);
 
 /// What the tracker's safety filter predicted over a closed loop.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]

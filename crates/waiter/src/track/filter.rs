@@ -176,63 +176,55 @@ impl Tracker<'_> {
         ];
         let t_anchor = self.rate.twist(&self.anchor)?;
         let t_command = self.rate.twist(dq)?;
-        let m_anchor = self.motion(&t_anchor, &before, &bias, &frame);
-        let anchor_admitted = self.admits(&m_anchor);
-        let (t_hold, m_hold) = if anchor_admitted {
-            (t_anchor, m_anchor)
-        } else {
-            self.hold_command(rotation, &bias)?;
-            let t_hold = self.rate.twist(&self.hold)?;
-            (t_hold, self.motion(&t_hold, &before, &bias, &frame))
-        };
-        // the segment: from -> to
-        let (mode, t_from, t_to, m_from) = if anchor_admitted {
-            self.scratch.copy_from_slice(&self.anchor);
-            for i in 0..n {
-                self.delta[i] = dq[i] - self.anchor[i];
-            }
-            (FilterMode::Tracking, t_anchor, t_command, m_anchor)
-        } else if self.admits(&m_hold) {
-            // (towards the tracker's own command: its corrections are what
-            // bring the tray back to where the reference is admissible)
-            self.scratch.copy_from_slice(&self.hold);
-            for i in 0..n {
-                self.delta[i] = dq[i] - self.hold[i];
-            }
-            (FilterMode::FromHold, t_hold, t_command, m_hold)
-        } else {
-            self.scratch.copy_from_slice(&self.hold);
-            self.delta.fill(0.0);
-            (FilterMode::Holding, t_hold, t_hold, m_hold)
-        };
-        // the payload: closed-form along the segment at the start's angular
-        // velocity, then checked at the end's own
-        let mut s = if mode == FilterMode::Holding {
-            0.0
-        } else {
-            let m_to = self.motion(&t_to, &before, &bias, &frame);
+        let bound = self.settings.payload_bound;
+        let m_command = self.motion(&t_command, &before, &bias, &frame);
+        // how far along from -> the command the payload admits; `None`
+        // when `from` itself is outside (closed-form at the start's angular
+        // velocity)
+        let along = |from: &TrayMotion| {
             let mut da = [0.0; 3];
             let mut dal = [0.0; 3];
             for i in 0..3 {
-                da[i] = m_to.acceleration[i] - m_from.acceleration[i];
-                dal[i] = m_to.angular_acceleration[i] - m_from.angular_acceleration[i];
+                da[i] = m_command.acceleration[i] - from.acceleration[i];
+                dal[i] = m_command.angular_acceleration[i] - from.angular_acceleration[i];
             }
-            let bound = self.settings.payload_bound;
-            let mut s = self.plan.balance.step(&m_from, da, dal, bound);
-            for _ in 0..40 {
-                let twist = t_from + (t_to - t_from) * s;
-                // (the closed form holds the start's angular velocity; it
-                // differs from the end's by one tick's angular
-                // acceleration: at 1 the emitted command's own verdict,
-                // below, is the check)
-                if s == 0.0 || s == 1.0 || self.admits(&self.motion(&twist, &before, &bias, &frame))
-                {
-                    break;
-                }
-                s *= 0.5;
-            }
-            s
+            self.plan.balance.step_within(from, da, dal, bound)
         };
+        let m_anchor = self.motion(&t_anchor, &before, &bias, &frame);
+        // the segment: from -> the command
+        let (mode, t_from, s) = if let Some(s) = along(&m_anchor) {
+            self.scratch.copy_from_slice(&self.anchor);
+            (FilterMode::Tracking, t_anchor, s)
+        } else {
+            // (from the hold command towards the tracker's own: its
+            // corrections are what bring the tray back to where the
+            // reference is admissible)
+            self.hold_command(rotation, &bias)?;
+            self.scratch.copy_from_slice(&self.hold);
+            let t_hold = self.rate.twist(&self.hold)?;
+            let m_hold = self.motion(&t_hold, &before, &bias, &frame);
+            match along(&m_hold) {
+                Some(s) => (FilterMode::FromHold, t_hold, s),
+                None => (FilterMode::Holding, t_hold, 0.0),
+            }
+        };
+        for i in 0..n {
+            self.delta[i] = if mode == FilterMode::Holding {
+                0.0
+            } else {
+                dq[i] - self.scratch[i]
+            };
+        }
+        // the angular velocity changes along the segment by one tick's
+        // angular acceleration: below 1, checked at the point's own
+        let mut s = s;
+        for _ in 0..40 {
+            let twist = t_from + (t_command - t_from) * s;
+            if s == 0.0 || s == 1.0 || self.admits(&self.motion(&twist, &before, &bias, &frame)) {
+                break;
+            }
+            s *= 0.5;
+        }
         // the joints: an interval of the segment each
         let mut allowed = Interval { lo: 0.0, hi: 1.0 };
         for (i, joint) in self.chain.joints().iter().enumerate() {

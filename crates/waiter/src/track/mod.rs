@@ -290,6 +290,9 @@ pub struct Tracker<'a> {
     spin: Vector3<f64>,
 }
 
+/// A re-target is replayed on the kinematics at this many periods a step.
+pub const REPLAY_STRIDE: usize = 5;
+
 /// The most the lead of the commands over the measured joints changes in
 /// one measurement (rad): a lag moves it by about `a tau dt` (3e-4 rad at
 /// 10 rad/s^2, 0.03 s, 1 ms); a bump's step is not a lag.
@@ -507,10 +510,15 @@ impl<'a> Tracker<'a> {
         if let Some(last) = self.last_time {
             let gap = t - last;
             let keep = (1.0 - gap / LEAD_MEMORY).max(0.0);
-            for i in 0..q.len() {
-                let step = (self.last_command[i] * gap - (q[i] - self.last_q[i]))
-                    .clamp(-LEAD_STEP, LEAD_STEP);
-                self.lead[i] = (self.lead[i] + step) * keep;
+            for (((lead, command), now), before) in self
+                .lead
+                .iter_mut()
+                .zip(&self.last_command)
+                .zip(q)
+                .zip(&self.last_q)
+            {
+                let step = (command * gap - (now - before)).clamp(-LEAD_STEP, LEAD_STEP);
+                *lead = (*lead + step) * keep;
             }
         }
         // the orientation the commands are executed at: the measured one,
@@ -761,8 +769,8 @@ impl<'a> Tracker<'a> {
     /// kinematics from the last measured joints, with the resolved rate
     /// and the position and orientation feedback: every joint strictly
     /// inside its limits and below its velocity limit, the tray within
-    /// [`REACH_TOLERANCE`] of the motion. Allocation-free; about half a
-    /// microsecond per tick of the motion.
+    /// [`REACH_TOLERANCE`] of the motion, at every [`REPLAY_STRIDE`]-th
+    /// tick. Allocation-free; about 0.1 microsecond per tick of the motion.
     fn replay(
         &mut self,
         candidate: &Reference,
@@ -777,12 +785,15 @@ impl<'a> Tracker<'a> {
             let tick = ((from / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
             self.probe_q.copy_from_slice(self.plan.position(tick));
         }
-        let ticks = ((to - from) / dt).ceil().max(0.0) as usize + 1;
+        // at REPLAY_STRIDE periods a step (the joints' limits are checked
+        // at every step; the kinematics are smooth over 5 ms)
+        let step = dt * REPLAY_STRIDE as f64;
+        let ticks = ((to - from) / step).ceil().max(0.0) as usize + 1;
         // the tray may start off the motion (a bump): it must not get
         // further than that plus the tolerance
         let mut allowed = f64::INFINITY;
         for k in 0..=ticks {
-            let t = from + k as f64 * dt;
+            let t = (from + k as f64 * step).min(to);
             let state = reference::state_at(self.plan, candidate, &self.level, t);
             let tip = self
                 .probe
@@ -823,7 +834,7 @@ impl<'a> Tracker<'a> {
                         crate::error::short(l.velocity)
                     ));
                 }
-                let next = self.probe_q[i] + v * dt;
+                let next = self.probe_q[i] + v * step;
                 if next <= l.lower || next >= l.upper {
                     return Err(format!(
                         "joint {} would reach {:.4} at {:.3} s (limits [{}, {}])",
