@@ -205,12 +205,12 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
 
 /// Inside the corner the plan's own motion uses most of the payload's
 /// bound: a 0.02 rad bump there is corrected within what is left, in up to
-/// 1.6 s (6 of 56 cases beyond 0.5 s), and one case reaches 0.906 (its
+/// 0.86 s (5 of 56 cases beyond 0.5 s), and one case reaches 0.906 (its
 /// open loop 1.056). At a lag of 0.03 s the open loop itself reaches 1.05,
 /// and so does the closed loop: not judged here (a gap of the tracker).
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
-    matrix("corner", &plans()[1].1, &[0.0, 0.01], 6, (0.95, 2.0));
+    matrix("corner", &plans()[1].1, &[0.0, 0.01], 6, (0.95, 1.0));
 }
 
 /// The filter judges each command at the orientation the arm will execute

@@ -81,6 +81,24 @@ pub struct Filtered {
 /// `sqrt(2 a d)` at distance `d`.
 pub const POSITION_BRAKING_SHARE: f64 = 0.5;
 
+/// How the filter shrinks a closed-form step that its own angular velocity
+/// puts a hair outside: by a millionth first (the edge moves by that
+/// much), then ever more, to 0 in the end.
+const SHRINK: [f64; 12] = [
+    1.0 - 1e-9,
+    1.0 - 1e-6,
+    1.0 - 1e-4,
+    0.99,
+    0.9,
+    0.5,
+    0.5,
+    0.5,
+    0.5,
+    0.5,
+    0.5,
+    0.0,
+];
+
 /// A lower and an upper bound on the segment parameter `s`.
 #[derive(Clone, Copy, Debug)]
 struct Interval {
@@ -218,12 +236,12 @@ impl Tracker<'_> {
         // the angular velocity changes along the segment by one tick's
         // angular acceleration: below 1, checked at the point's own
         let mut s = s;
-        for _ in 0..40 {
+        for shrink in SHRINK {
             let twist = t_from + (t_command - t_from) * s;
             if s == 0.0 || s == 1.0 || self.admits(&self.motion(&twist, &before, &bias, &frame)) {
                 break;
             }
-            s *= 0.5;
+            s *= shrink;
         }
         // the joints: an interval of the segment each
         let mut allowed = Interval { lo: 0.0, hi: 1.0 };

@@ -67,7 +67,7 @@
 //!   [`LEAD_STEP`]: a bump of a few milliradians looks like a lag for a
 //!   tick.
 //! - Inside a blended corner the plan's own motion uses most of the bound:
-//!   a 0.02 rad bump there is corrected in up to 1.6 s; an arm lagging by
+//!   a 0.02 rad bump there is corrected in up to 0.86 s; an arm lagging by
 //!   0.03 s moves the tray through the corner at up to 1.05 of the static
 //!   limit, in open loop and in closed loop alike (the commands are within
 //!   the bound; their lagged execution is not).
