@@ -76,6 +76,7 @@
 //! - A new target off the current line of motion is refused (a blend from
 //!   the current motion is not built); stop, then plan a new move.
 
+mod checks;
 mod filter;
 mod reference;
 
@@ -416,72 +417,6 @@ impl<'a> Tracker<'a> {
         )
     }
 
-    /// Refuse a measurement that cannot be the arm's: a time that does not
-    /// advance by about a period, joints outside their limits (beyond
-    /// [`TrackerSettings::joint_tolerance`]) or far from where the last
-    /// measurement and commands put them.
-    fn check_measurement(&self, t: f64, q: &[f64]) -> Result<()> {
-        check_time(t)?;
-        let n = self.chain.dof();
-        if q.len() != n {
-            return Err(WaiterError::InvalidArgument {
-                name: "q",
-                value: format!("{} numbers", q.len()),
-                reason: format!("the robot has {n} joints"),
-            });
-        }
-        let dt = self.plan.period;
-        let gap = self.last_time.map(|last| t - last);
-        if let Some(gap) = gap {
-            if !(gap >= 0.5 * dt && gap <= self.settings.max_time_step) {
-                return Err(WaiterError::InvalidArgument {
-                    name: "t",
-                    value: crate::error::short(t),
-                    reason: format!(
-                        "{} s after the last measurement: must advance by about one period \
-                         ({} s), at most {} s",
-                        crate::error::short(gap),
-                        crate::error::short(dt),
-                        crate::error::short(self.settings.max_time_step)
-                    ),
-                });
-            }
-        }
-        let tolerance = self.settings.joint_tolerance;
-        for (i, (joint, &x)) in self.chain.joints().iter().zip(q).enumerate() {
-            let l = joint.limits;
-            if !(x.is_finite() && x >= l.lower - tolerance && x <= l.upper + tolerance) {
-                return Err(WaiterError::InvalidArgument {
-                    name: "q",
-                    value: format!("q{} = {}", i + 1, crate::error::short(x)),
-                    reason: format!(
-                        "outside joint {}'s limits [{}, {}] by more than {}",
-                        i + 1,
-                        crate::error::short(l.lower),
-                        crate::error::short(l.upper),
-                        crate::error::short(tolerance)
-                    ),
-                });
-            }
-            if let Some(gap) = gap {
-                let expected = self.last_q[i] + self.last_command[i] * gap;
-                if (x - expected).abs() > self.settings.max_joint_jump {
-                    return Err(WaiterError::InvalidArgument {
-                        name: "q",
-                        value: format!("q{} = {}", i + 1, crate::error::short(x)),
-                        reason: format!(
-                            "{} from where the last measurement and commands put it \
-                             (at most {})",
-                            crate::error::short((x - expected).abs()),
-                            crate::error::short(self.settings.max_joint_jump)
-                        ),
-                    });
-                }
-            }
-        }
-        Ok(())
-    }
-
     /// The joint velocities to command at stream time `t` (s since the
     /// first command) for the measured joints `q` (rad), into `dq`: the
     /// reference's velocity plus the correction, through the safety
@@ -763,92 +698,6 @@ impl<'a> Tracker<'a> {
             },
             (speed_up, braking),
         )
-    }
-
-    /// Replay `candidate` from `from` to `to` (stream time) on the arm's
-    /// kinematics from the last measured joints, with the resolved rate
-    /// and the position and orientation feedback: every joint strictly
-    /// inside its limits and below its velocity limit, the tray within
-    /// [`REACH_TOLERANCE`] of the motion, at every [`REPLAY_STRIDE`]-th
-    /// tick. Allocation-free; about 0.1 microsecond per tick of the motion.
-    fn replay(
-        &mut self,
-        candidate: &Reference,
-        from: f64,
-        to: f64,
-    ) -> std::result::Result<(), String> {
-        let dt = self.plan.period;
-        if self.last_time.is_some() {
-            self.probe_q.copy_from_slice(&self.last_q);
-        } else {
-            // not measured yet: where the plan's stream has the arm
-            let tick = ((from / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
-            self.probe_q.copy_from_slice(self.plan.position(tick));
-        }
-        // at REPLAY_STRIDE periods a step (the joints' limits are checked
-        // at every step; the kinematics are smooth over 5 ms)
-        let step = dt * REPLAY_STRIDE as f64;
-        let ticks = ((to - from) / step).ceil().max(0.0) as usize + 1;
-        // the tray may start off the motion (a bump): it must not get
-        // further than that plus the tolerance
-        let mut allowed = f64::INFINITY;
-        for k in 0..=ticks {
-            let t = (from + k as f64 * step).min(to);
-            let state = reference::state_at(self.plan, candidate, &self.level, t);
-            let tip = self
-                .probe
-                .linearize(self.chain, &self.probe_q)
-                .map_err(|e| e.to_string())?
-                .tip;
-            let error = state.position - tip.translation;
-            if k == 0 {
-                allowed = error.norm() + REACH_TOLERANCE;
-            }
-            if error.norm() > allowed {
-                return Err(format!(
-                    "the arm cannot follow it: {:.1} mm off at {:.3} s of {:.3} s (out of reach)",
-                    error.norm() * 1e3,
-                    t - from,
-                    to - from
-                ));
-            }
-            let linear = state.velocity + error * self.settings.position_gain;
-            let angular = state.angular_velocity
-                + orientation_error(&state.rotation, &tip.rotation)
-                    * self.settings.orientation_gain;
-            let twist = Vector6::new(
-                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
-            );
-            self.probe
-                .solve(&self.probe_q, &twist, &self.rest, &mut self.scratch)
-                .map_err(|e| e.to_string())?;
-            for (i, joint) in self.chain.joints().iter().enumerate() {
-                let l = joint.limits;
-                let v = self.scratch[i];
-                if v.abs() > RATE_LIMIT_SHARE * l.velocity {
-                    return Err(format!(
-                        "joint {} would move at {:.3} rad/s at {:.3} s (limit {})",
-                        i + 1,
-                        v,
-                        t - from,
-                        crate::error::short(l.velocity)
-                    ));
-                }
-                let next = self.probe_q[i] + v * step;
-                if next <= l.lower || next >= l.upper {
-                    return Err(format!(
-                        "joint {} would reach {:.4} at {:.3} s (limits [{}, {}])",
-                        i + 1,
-                        next,
-                        t - from,
-                        crate::error::short(l.lower),
-                        crate::error::short(l.upper)
-                    ));
-                }
-                self.probe_q[i] = next;
-            }
-        }
-        Ok(())
     }
 
     fn follow(

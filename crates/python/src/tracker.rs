@@ -1,0 +1,176 @@
+//! `waiter.Tracker`: the closed loop of a plan, the tracker of `waiter
+//! track` (`waiter::track::Tracker`), for rclpy and libfranka bridges.
+
+use std::sync::Arc;
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+
+use crate::{convert, panda, to_py, to_python, Plan};
+
+/// The closed loop of a `Plan` for a velocity-controlled arm (the same
+/// tracker as `waiter track`): `step(t, q)` with the measured joints (rad)
+/// at stream time `t` (s since the first command) returns the joint
+/// velocities to command, a NumPy array of shape (7,), every one through
+/// the payload and joint-limit safety filter. An implausible measurement (a
+/// time that does not advance by about a period, joints outside their
+/// limits or far from the last) is a ValueError: send `brake()`'s command
+/// instead. `stop(t)` and `retarget(t, point)` replace the reference
+/// (`point` relative to the tray's start, m; a target the arm cannot
+/// follow is `waiter.Infeasible` and the motion goes on).
+///
+/// ```python
+/// import waiter
+/// plan = waiter.plan()
+/// tracker = waiter.Tracker(plan)
+/// q = plan.q[0].copy()
+/// for k in range(len(plan.t)):
+///     dq = tracker.step(k * plan.period, q)   # q measured on the robot
+///     q += dq * plan.period                  # here an ideal arm
+/// ```
+#[pyclass(module = "waiter")]
+pub(crate) struct Tracker {
+    /// Borrows `plan` (declared first: dropped before it).
+    tracker: waiter::track::Tracker<'static>,
+    plan: Arc<waiter::plan::Plan>,
+    dq: Vec<f64>,
+    done: bool,
+    status: Option<waiter::track::TrackStatus>,
+}
+
+#[pymethods]
+impl Tracker {
+    #[new]
+    #[pyo3(text_signature = "(plan)")]
+    fn new(plan: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let plan = plan
+            .cast::<Plan>()
+            .map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "plan must be a waiter.Plan, got {}",
+                    plan.get_type()
+                        .name()
+                        .map_or_else(|_| "?".to_string(), |n| n.to_string())
+                ))
+            })?
+            .get()
+            .plan
+            .clone();
+        // SAFETY: the plan lives in the Arc this struct holds for as long as
+        // the tracker (dropped first); the robot is the static Panda.
+        let borrowed: &'static waiter::plan::Plan = unsafe { &*Arc::as_ptr(&plan) };
+        let tracker = waiter::track::Tracker::new(
+            panda()?,
+            borrowed,
+            waiter::track::TrackerSettings::default(),
+        )
+        .map_err(to_py)?;
+        let n = plan.dof();
+        Ok(Self {
+            tracker,
+            plan,
+            dq: vec![0.0; n],
+            done: false,
+            status: None,
+        })
+    }
+
+    /// The command for the joints `q` (rad) measured at `t` (s): a NumPy
+    /// array of shape (7,), rad/s.
+    #[pyo3(text_signature = "($self, t, q)")]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = convert::number("t", t)?;
+        let q = convert::vector("q", q, Some(self.plan.dof()))?;
+        let status = self.tracker.step(t, &q, &mut self.dq).map_err(to_py)?;
+        self.done = status.done;
+        self.status = Some(status);
+        Ok(PyArray1::from_slice(py, &self.dq))
+    }
+
+    /// The braking command (rad/s, shape (7,)) for a tick whose
+    /// measurement cannot be used: the tray brakes to rest within the
+    /// payload's limits, and the reference becomes a stop.
+    #[pyo3(text_signature = "($self)")]
+    fn brake<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.tracker.brake(&mut self.dq).map_err(to_py)?;
+        self.done = false;
+        Ok(PyArray1::from_slice(py, &self.dq))
+    }
+
+    /// Stop at `t` (s): the time-optimal jerk-limited stop within the
+    /// payload's braking limit. Returns `{"duration": s, "distance": m}`.
+    #[pyo3(text_signature = "($self, t)")]
+    fn stop<'py>(&mut self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        let t = convert::number("t", t)?;
+        let m = self.tracker.stop(t).map_err(to_py)?;
+        to_python(
+            py,
+            &serde_json::json!({"duration": m.duration, "distance": m.distance}),
+        )
+    }
+
+    /// Re-target at `t` (s) to rest at `point` (2 or 3 numbers, m, from the
+    /// tray's start) on the current line of motion, after replaying it on
+    /// the arm's kinematics. Returns `{"duration": s, "distance": m}`.
+    #[pyo3(text_signature = "($self, t, point)")]
+    fn retarget<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: &Bound<'py, PyAny>,
+        point: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let t = convert::number("t", t)?;
+        let values = convert::vector("point", point, None)?;
+        let relative = waiter::task::point(&values, "point").map_err(to_py)?;
+        let start = self.plan.path.points()[0];
+        let target = [
+            start.x + relative[0],
+            start.y + relative[1],
+            start.z + relative[2],
+        ];
+        let m = self.tracker.retarget(t, target).map_err(to_py)?;
+        to_python(
+            py,
+            &serde_json::json!({"duration": m.duration, "distance": m.distance}),
+        )
+    }
+
+    /// The reference has ended and the tray is within 1 mm of its end.
+    #[getter]
+    fn done(&self) -> bool {
+        self.done
+    }
+
+    /// What the last `step` measured and what its safety filter found:
+    /// `{"position_error": m, "orientation_error": rad, "done": bool,
+    /// "filter": {"mode", "scale", "tipping_usage", "joint_usage",
+    /// "admitted"}}`, or None before the first step.
+    #[getter]
+    fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.status {
+            None => Ok(py.None().into_bound(py)),
+            Some(s) => to_python(
+                py,
+                &serde_json::json!({
+                    "position_error": s.position_error,
+                    "orientation_error": s.orientation_error,
+                    "done": s.done,
+                    "filter": s.filter,
+                }),
+            ),
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "waiter.Tracker(plan of {:.3} s, done={})",
+            self.plan.duration(),
+            if self.done { "True" } else { "False" }
+        )
+    }
+}
