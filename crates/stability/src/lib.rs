@@ -72,6 +72,7 @@ mod error;
 mod geometry;
 mod index;
 mod limits;
+mod motion;
 mod payload;
 mod polygon;
 mod rocking;
@@ -79,7 +80,7 @@ mod trials;
 
 pub use balance::{
     BalanceCondition, BalanceState, Imbalance, MassDistribution, Reach, SupportLine, SupportRegion,
-    TrayMotion, KNOWN_AXIS_TOLERANCE, LEVEL_STEP_INSET,
+    KNOWN_AXIS_TOLERANCE, LEVEL_STEP_INSET,
 };
 pub use error::{Result, StabilityError};
 pub use geometry::{
@@ -91,6 +92,7 @@ pub use limits::{
     Drag, LimitReport, LimitSettings, LimitSource, TippingLimit, TrayLimits, TrialStatistic,
     AIR_DENSITY, DEFAULT_SAFETY_MARGIN, MIN_SAFETY_MARGIN,
 };
+pub use motion::TrayMotion;
 pub use payload::{Payload, MAX_FRICTION, MIN_FRICTION};
 pub use polygon::ConvexPolygon;
 pub use rocking::{
