@@ -42,12 +42,14 @@
 //!   path outside the crate: publishing needs them copied in.
 
 pub mod error;
+pub mod level;
 pub mod output;
 pub mod paper;
 pub mod path;
 pub mod plan;
 pub mod profile;
 pub mod reproduce;
+pub mod request;
 pub mod robot;
 pub mod simulate;
 pub mod stability;
@@ -55,5 +57,6 @@ pub mod stream;
 pub mod summary;
 pub mod task;
 pub mod tilt;
+pub mod tilt_search;
 pub mod track;
 pub mod verify;

@@ -1,0 +1,493 @@
+//! The level planner: the tray path through the via points at each
+//! segment's caps ([`crate::path`]), reachability, the closed-loop
+//! resolved rate at 1 kHz, and the independent verification
+//! ([`crate::verify`]). A tilting plan is the same pipeline with the tray
+//! turned by a [`TiltReference`]; [`crate::tilt_search`] chooses its caps.
+
+use nalgebra::{Matrix3, Vector3, Vector6};
+use waiter_kinematics::{Chain, Frame, IkSettings, InverseKinematics};
+use waiter_stability::{BalanceCondition, LimitSettings, RockingSettings};
+
+use crate::error::{Result, WaiterError};
+use crate::path::{plan_path, PathLimits, TrayPath};
+use crate::request::*;
+use crate::robot::Robot;
+use crate::tilt::TiltReference;
+use crate::verify::{verify, PayloadCheck, Reference};
+
+/// The first stage of a plan: the start (checked), the payload's balance
+/// condition and frame, and the tray path with every segment's profile;
+/// no stream yet. Cheap next to the stream and its verification (a
+/// profile per segment), so the tilting search bounds its candidates
+/// with it.
+pub(crate) struct PathStage {
+    /// The start configuration.
+    pub start: Vec<f64>,
+    /// The tray frame there.
+    pub start_frame: Frame,
+    /// The payload's limit settings (the request's margin).
+    pub limit_settings: LimitSettings,
+    /// The payload's balance condition.
+    pub balance: BalanceCondition,
+    /// The first segment's horizontal direction (base frame).
+    pub first_horizontal: Vector3<f64>,
+    /// The move direction in the payload frame.
+    pub payload_direction: [f64; 2],
+    /// Base frame -> payload frame (level tray).
+    pub base_to_payload: [[f64; 3]; 3],
+    /// The tray path.
+    pub path: TrayPath,
+}
+
+/// [`PathStage`] of a valid request.
+pub(crate) fn path_stage(
+    robot: &Robot,
+    request: &PlanRequest,
+    scale: f64,
+    tilt_caps: Option<&TiltCaps>,
+) -> Result<PathStage> {
+    let (start, start_frame) = start_of(robot, request)?;
+    let mut limit_settings = LimitSettings::default();
+    if let Some(m) = request.margin {
+        limit_settings.margin = m;
+    }
+    let origin = start_frame.translation;
+    let relative: Vec<Vector3<f64>> = request
+        .points
+        .iter()
+        .map(|p| Vector3::new(p[0], p[1], p[2]))
+        .collect();
+    // The payload's +x: the first segment with a horizontal part, turned
+    // by the payload's yaw; the tray (and so the payload) keeps its yaw.
+    let first_horizontal = {
+        let mut from = Vector3::zeros();
+        let mut found = Vector3::x();
+        for &to in &relative {
+            let d = to - from;
+            let h = d.x.hypot(d.y);
+            if h > 0.0 {
+                found = Vector3::new(d.x / h, d.y / h, 0.0);
+                break;
+            }
+            from = to;
+        }
+        found
+    };
+    let payload_direction = request.payload_direction();
+    let balance = request.payload.balance(&limit_settings)?;
+    let heading = first_horizontal.y.atan2(first_horizontal.x) + request.payload_yaw;
+    let (sin, cos) = heading.sin_cos();
+    // base -> payload: the transpose of the payload's axes in the base frame
+    let base_to_payload = [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]];
+    let path_limits = PathLimits {
+        payload: &request.payload,
+        balance: &balance,
+        base_to_payload,
+        margin: limit_settings.margin,
+        gravity: limit_settings.gravity,
+        first_direction: payload_direction,
+        overrides: (request.accel, request.decel),
+        settings: &limit_settings,
+        velocity: request.velocity * tilt_caps.map_or(1.0, |_| scale),
+        jerk: tilt_caps.map_or(request.jerk, |t| t.jerk),
+        order: request.order,
+        method: request.method,
+        effort_weight: request.effort_weight,
+        scale: tilt_caps.map_or(scale, |_| 1.0),
+        tilt: tilt_caps.map(|t| t.load_angle),
+        higher: tilt_caps.map_or(&[], |t| &t.higher),
+    };
+    let path = plan_path(origin, &relative, request.blend, &path_limits)?;
+    Ok(PathStage {
+        start,
+        start_frame,
+        limit_settings,
+        balance,
+        first_horizontal,
+        payload_direction,
+        base_to_payload,
+        path,
+    })
+}
+
+/// One plan: a level tray (`tilt` `None`), or a tilting one with the
+/// profile's caps; the request is valid.
+pub(crate) fn plan_with(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+    tilt_caps: Option<&TiltCaps>,
+) -> Result<Plan> {
+    let stage = path_stage(robot, request, scale, tilt_caps)?;
+    plan_from_stage(robot, request, settings, scale, tilt_caps, stage)
+}
+
+/// The rest of [`plan_with`] after its [`PathStage`]: reachability, the
+/// stream and its verification.
+pub(crate) fn plan_from_stage(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+    tilt_caps: Option<&TiltCaps>,
+    stage: PathStage,
+) -> Result<Plan> {
+    let chain = robot.working_chain();
+    let PathStage {
+        start,
+        start_frame,
+        limit_settings,
+        balance,
+        first_horizontal,
+        payload_direction,
+        base_to_payload,
+        path,
+    } = stage;
+    let limit_report = request
+        .payload
+        .limits(payload_direction, &limit_settings)
+        .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, Some(1)))?;
+    let solution = path.segments()[0].solution.clone();
+    let caps = path.segments()[0].limits;
+
+    // Every point must be reachable: IK from the start, point by point
+    // (typed error naming the segment, exit 3).
+    let mut ik = InverseKinematics::new(chain, IkSettings::default())?;
+    let mut seed = start.clone();
+    let mut q_goal = vec![0.0; chain.dof()];
+    for (i, point) in path.points()[1..].iter().enumerate() {
+        let mut goal = start_frame;
+        goal.translation = *point;
+        ik.solve(chain, &goal.to_isometry(), &seed, &mut q_goal)
+            .map_err(|source| WaiterError::Unreachable {
+                segment: i + 1,
+                source,
+            })?;
+        seed.copy_from_slice(&q_goal);
+    }
+
+    let period = 1.0 / settings.rate;
+    let duration = path.duration();
+    if duration > MAX_STREAM_DURATION {
+        return Err(WaiterError::TooLong {
+            duration,
+            limit: MAX_STREAM_DURATION,
+        });
+    }
+    let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
+    let time_scale = duration / (steps as f64 * period);
+    // The payload's x axis in the tray frame: the first segment seen from
+    // the tray, turned by the payload's yaw.
+    let along_tray = start_frame.rotation.transpose() * first_horizontal;
+    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
+    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
+    let tilt_reference = match (tilt_caps, request.tilt) {
+        (Some(_), Some(asked)) => {
+            let mass = balance
+                .mass_distribution()
+                .ok_or_else(|| WaiterError::InvalidArgument {
+                    name: "payload",
+                    value: request.payload.name().into(),
+                    reason: "a tilting tray needs the payload's parts (its centre of mass and \
+                             inertia) for the rotation terms"
+                        .into(),
+                })?;
+            let c = mass.centre_of_mass;
+            Some(TiltReference {
+                start_rotation: start_frame.rotation,
+                centre_of_mass: in_tray * Vector3::new(c[0], c[1], c[2]),
+                gravity: limit_settings.gravity,
+                max_tilt: asked.max_tilt,
+                compensation: tilt_caps.map_or(1.0, |t| t.compensation),
+            })
+        }
+        _ => None,
+    };
+    let reference = Reference {
+        start: start_frame,
+        path: &path,
+        time_scale,
+        period,
+        steps,
+        tilt: tilt_reference,
+    };
+    let (positions, velocities) = generate(chain, &start, &reference, settings)?;
+    // The rocking block: along the move for a straight one (its
+    // acceleration keeps that direction); for a path, whose acceleration
+    // turns, one block per edge normal of the support region (up to sign),
+    // fed the acceleration's component along it: the region's usage is the
+    // largest of those components over their critical values.
+    let directions: Vec<[f64; 2]> = if path.segments().len() == 1 {
+        vec![payload_direction]
+    } else {
+        // the edge normals up to sign, by angle in [0, pi) (n log n: a
+        // round footprint has thousands)
+        let mut unique: Vec<(f64, [f64; 2])> = balance
+            .region()
+            .lines()
+            .iter()
+            .map(|line| {
+                let n = line.normal;
+                let n = if n[1] < 0.0 || n[1] == 0.0 && n[0] < 0.0 {
+                    [-n[0], -n[1]]
+                } else {
+                    n
+                };
+                (n[1].atan2(n[0]), n)
+            })
+            .collect();
+        unique.sort_by(|a, b| a.0.total_cmp(&b.0));
+        unique.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+        // a round footprint has thousands of edges: rock a spread of them
+        // (the balance condition has judged every direction at every tick)
+        let step = unique.len().div_ceil(MAX_ROCKING_BLOCKS).max(1);
+        unique.into_iter().step_by(step).map(|(_, n)| n).collect()
+    };
+    let blocks = directions
+        .iter()
+        .map(|&d| {
+            // the same direction in the base frame (payload -> base is the
+            // transpose of base_to_payload)
+            let r = &base_to_payload;
+            let axis = [
+                r[0][0] * d[0] + r[1][0] * d[1],
+                r[0][1] * d[0] + r[1][1] * d[1],
+            ];
+            let axis = if path.segments().len() == 1 {
+                let u = path.segments()[0].direction;
+                let h = u.x.hypot(u.y);
+                [u.x / h, u.y / h]
+            } else {
+                axis
+            };
+            Ok((
+                request
+                    .payload
+                    .rocking_block(d, limit_settings.gravity)
+                    .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, None))?,
+                axis,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let rocking = RockingSettings {
+        gravity: limit_settings.gravity,
+        friction: request.payload.friction(),
+        ..RockingSettings::default()
+    };
+    let payload_check = PayloadCheck {
+        balance: &balance,
+        in_tray,
+        bound: (limit_settings.margin * (1.0 + settings.verify.acceleration_tolerance)).min(1.0),
+        gravity: limit_settings.gravity,
+        blocks: &blocks,
+        rocking: &rocking,
+    };
+    let tilt_reference = reference.tilt;
+    let verification = verify(
+        chain,
+        &start,
+        &velocities,
+        &reference,
+        &payload_check,
+        &settings.verify,
+    )
+    .map_err(|mut failure| {
+        // name the segment moving at the failing tick
+        if path.segments().len() > 1 {
+            failure.segment = Some(path.segment_at(reference.time(failure.tick)) + 1);
+        }
+        WaiterError::Verification(failure)
+    })?;
+    Ok(Plan {
+        joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
+        limit_report,
+        limits: caps,
+        solution,
+        path,
+        time_scale,
+        period,
+        positions,
+        velocities,
+        verification,
+        fit_scale: scale,
+        base_to_payload: Matrix3::from_row_slice(&[
+            base_to_payload[0][0],
+            base_to_payload[0][1],
+            base_to_payload[0][2],
+            base_to_payload[1][0],
+            base_to_payload[1][1],
+            base_to_payload[1][2],
+            base_to_payload[2][0],
+            base_to_payload[2][1],
+            base_to_payload[2][2],
+        ]),
+        balance,
+        margin: limit_settings.margin,
+        velocity_cap: request.velocity * scale,
+        jerk_cap: tilt_caps.map_or(request.jerk * scale, |t| t.jerk),
+        tilt: None,
+        tilt_declined: None,
+        tilt_reference,
+        start_rotation: start_frame.rotation,
+        in_tray,
+        redundancy: settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
+    })
+}
+
+/// The start configuration (the request's, else the robot's default: the
+/// ready pose for the Panda, the middle of the joint ranges for a custom
+/// chain) and the tray frame there, checked: the right length, finite,
+/// strictly inside the joint limits and the tray level within
+/// [`PlanRequest::max_start_tilt`]. Each refusal is invalid input naming
+/// `start`, and says when the start was the default one.
+///
+/// # Errors
+/// [`WaiterError::InvalidArgument`] naming `start`; kinematics errors for
+/// a start of the wrong length.
+pub fn start_of(robot: &Robot, request: &PlanRequest) -> Result<(Vec<f64>, Frame)> {
+    let chain = robot.working_chain();
+    let (start, given) = match &request.start {
+        Some(s) => (s.clone(), true),
+        None => (robot.default_configuration(), false),
+    };
+    let which = if given {
+        String::new()
+    } else if robot.is_panda() {
+        "the default start (the ready pose): ".to_string()
+    } else {
+        "the default start (the middle of every joint's range): ".to_string()
+    };
+    let hint = if given {
+        ""
+    } else {
+        "; give a start configuration"
+    };
+    // Typed errors for a bad start (length, NaN) before anything else, and
+    // a start on or beyond a position limit is refused as the robot would.
+    if start.len() != chain.dof() {
+        return Err(WaiterError::InvalidArgument {
+            name: "start",
+            value: format!("{} numbers", start.len()),
+            reason: format!(
+                "the chain has {} joints: give one position each (rad)",
+                chain.dof()
+            ),
+        });
+    }
+    for (i, (q, joint)) in start.iter().zip(chain.joints()).enumerate() {
+        let l = joint.limits;
+        if !(*q > l.lower && *q < l.upper) {
+            return Err(WaiterError::InvalidArgument {
+                name: "start",
+                value: format!("{which}q{} = {}", i + 1, crate::error::short(*q)),
+                reason: format!(
+                    "must be strictly inside joint {} `{}`'s limits [{}, {}] rad{hint}",
+                    i + 1,
+                    joint.name,
+                    crate::error::short(l.lower),
+                    crate::error::short(l.upper)
+                ),
+            });
+        }
+    }
+    let start_frame = chain.tip_frame(&start)?;
+    // The tray must start level (its normal along world +z) unless a tilt
+    // was asked for: "level" is not "as at the start pose".
+    let normal = start_frame.rotation.column(2);
+    let tilt = normal.x.hypot(normal.y).atan2(normal.z);
+    if tilt.is_nan() || tilt > request.max_start_tilt {
+        return Err(WaiterError::InvalidArgument {
+            name: "start",
+            value: format!("{which}a tray {} degrees off level", degrees(tilt)),
+            reason: format!(
+                "the tray must start level within {} degrees (max_start_tilt {} rad){hint}",
+                degrees(request.max_start_tilt),
+                crate::error::short(request.max_start_tilt)
+            ),
+        });
+    }
+    Ok((start, start_frame))
+}
+
+/// An angle (rad) in degrees for a message: three decimals, or three
+/// significant digits below a thousandth of a degree.
+fn degrees(angle: f64) -> String {
+    let d = angle.to_degrees();
+    if d.abs() >= 1e-3 || d == 0.0 {
+        format!("{d:.3}")
+    } else {
+        format!("{d:.3e}")
+    }
+}
+
+/// Closed-loop resolved rate along the reference, integrated as the robot
+/// integrates (`q[k+1] = q[k] + dq[k] * period`). Command 0 and the two
+/// after the profile ends are zero (the stream starts and ends at rest);
+/// the reference starts moving at tick 1 ([`Reference`]).
+fn generate(
+    chain: &Chain,
+    start: &[f64],
+    reference: &Reference,
+    settings: &PlanSettings,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let n = chain.dof();
+    let ticks = reference.steps + 3;
+    let mut positions = vec![0.0; ticks * n];
+    let mut velocities = vec![0.0; ticks * n];
+    let mut rate = resolved_rate(
+        chain,
+        settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
+        settings.resolved_rate,
+    )?;
+    let mut q = start.to_vec();
+    let mut dq = vec![0.0; n];
+    // the pose ahead of each tick is the next tick's own: computed once
+    let mut ahead = reference.pose(1);
+    for k in 0..ticks {
+        positions[k * n..(k + 1) * n].copy_from_slice(&q);
+        if k == 0 || k > reference.steps {
+            dq.fill(0.0);
+        } else {
+            let tip: Frame = chain.tip_frame(&q)?;
+            let (now, turned) = ahead;
+            ahead = reference.pose(k + 1);
+            let (next, turned_next) = ahead;
+            let feed_forward = (next - now) / reference.period;
+            let linear = feed_forward + (now - tip.translation) * settings.position_gain;
+            let mut angular = waiter_kinematics::orientation_error(&turned, &tip.rotation)
+                * settings.orientation_gain;
+            if reference.tilt.is_some() {
+                // the rotation from this tick's orientation to the next's,
+                // as the position's feed-forward (world frame)
+                angular += waiter_kinematics::rotation_log(&(turned_next * turned.transpose()))
+                    / reference.period;
+            }
+            let twist = Vector6::new(
+                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+            );
+            rate.step(chain, &q, &twist, start, &mut dq)?;
+        }
+        velocities[k * n..(k + 1) * n].copy_from_slice(&dq);
+        for (qi, dqi) in q.iter_mut().zip(&dq) {
+            *qi += dqi * reference.period;
+        }
+    }
+    Ok((positions, velocities))
+}
+
+/// A level plan of a valid request at `scale` (the robot's limits known:
+/// [`crate::plan::plan_scaled`] checks them).
+///
+/// # Errors
+/// As [`crate::plan::plan_scaled`].
+pub(crate) fn plan_level(
+    robot: &Robot,
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    scale: f64,
+) -> Result<Plan> {
+    request.validate()?;
+    settings.validate()?;
+    plan_with(robot, request, settings, scale, None)
+}
