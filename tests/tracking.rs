@@ -284,3 +284,39 @@ fn a_tracker_refuses_bad_input() {
     };
     assert!(simulate(&robot, &plan, &bad, true).is_err());
 }
+
+/// A stop or re-target starts at the next tick: a stale or future time is
+/// refused (it used to drive the tray back to the start, or on to the end).
+/// And a repeated measurement, answered with the braking command, does not
+/// lock the tracker: the next tick's line is accepted.
+#[test]
+fn maneuvers_at_the_next_tick_and_no_lockout_after_a_repeated_line() {
+    let (robot, plan) = default_plan();
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    let mut dq = vec![0.0; 7];
+    for k in 0..=800 {
+        tracker.step(k as f64 * DT, &q, &mut dq).unwrap();
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    }
+    for t in [-5.0, 0.1, 0.5, 1e9] {
+        let e = tracker.stop(t).unwrap_err().to_string();
+        assert!(e.contains("next tick"), "{t}: {e}");
+        let e = tracker
+            .retarget(t, plan.path.points()[1].into())
+            .unwrap_err();
+        assert!(e.to_string().contains("next tick"), "{t}: {e}");
+    }
+    // the same tick again: refused, braking answered
+    let t = 800.0 * DT;
+    assert!(tracker.step(t, &q, &mut dq).is_err());
+    tracker.brake(&mut dq).unwrap();
+    q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    // the next tick is accepted, and so are the ones after
+    for k in 801..900 {
+        tracker.step(k as f64 * DT, &q, &mut dq).unwrap();
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    }
+    // a stop at the next tick is accepted
+    assert!(tracker.stop(900.0 * DT).is_ok());
+}

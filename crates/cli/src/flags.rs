@@ -14,6 +14,7 @@ pub fn flag(field: &str) -> String {
         "task_points" => "the task file's points".into(),
         "profile_duration" => "--distance/--velocity".into(),
         "samples" => "--rate".into(),
+        "target" => "--to".into(),
         other => format!("--{}", other.replace('_', "-")),
     }
 }

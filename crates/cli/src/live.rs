@@ -201,7 +201,7 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     }
     if let Some(m) = closed.maneuver {
         outln!(
-            "{}             at {:.3} s: {:.3} s, {:.4} m, ends {} off",
+            "{:16} at {:.3} s: {:.3} s, {:.4} m, ends {} off",
             m.kind,
             m.start_time,
             m.duration,
@@ -225,8 +225,10 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
 /// target (the open loop has no feedback: its final error is reported,
 /// not judged).
 fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopReport) -> Result<()> {
-    for report in [open, closed] {
-        if !report.payload.stable {
+    let lost: Vec<String> = [open, closed]
+        .into_iter()
+        .filter(|r| !r.payload.stable)
+        .map(|report| {
             let how = match report.payload.lifts_off_at_s {
                 Some(at) => format!("lifts off at {at:.3} s"),
                 None => format!(
@@ -238,11 +240,11 @@ fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopRep
                         .map_or(String::new(), |s| format!(", sliding usage {s:.3}"))
                 ),
             };
-            return Err(WaiterError::Unsafe(format!(
-                "{} loop: the payload {how}",
-                report.mode
-            )));
-        }
+            format!("{} loop: the payload {how}", report.mode)
+        })
+        .collect();
+    if !lost.is_empty() {
+        return Err(WaiterError::Unsafe(lost.join("; ")));
     }
     let off = closed.final_reference_error_m;
     if !closed.done || off > waiter::track::DONE_TOLERANCE {

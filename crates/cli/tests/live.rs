@@ -76,7 +76,11 @@ fn simulate_refuses_bad_options_with_exit_2() {
             vec!["--retarget-at", "1", "--to", "0.05,0.3"],
             "off the line",
         ),
-        (vec!["--stop-at", "inf"], "event time"),
+        (vec!["--stop-at", "inf"], "--stop-at is inf"),
+        (
+            vec!["--retarget-at", "99", "--to", "0,0.3"],
+            "--retarget-at is 99",
+        ),
     ] {
         let mut all = vec!["simulate"];
         all.extend(&args);

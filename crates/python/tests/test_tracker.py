@@ -71,7 +71,7 @@ def test_implausible_measurements_are_value_errors_and_brake_answers(plan):
         dq = tracker.step(k * plan.period, q)
         q += dq * plan.period
     t = 800 * plan.period
-    with pytest.raises(ValueError, match="after the last measurement"):
+    with pytest.raises(ValueError, match="after the last good measurement"):
         tracker.step(t - 0.3, q)
     with pytest.raises(ValueError, match="outside joint 1"):
         tracker.step(t, [1e300, *q[1:]])
@@ -107,3 +107,19 @@ def test_stop_and_retarget(plan):
 def test_only_a_plan_is_tracked():
     with pytest.raises(TypeError, match="waiter.Plan"):
         waiter.Tracker({"move": [0, 0.4]})
+
+
+def test_a_stop_at_a_stale_or_future_time_is_refused(plan):
+    tracker = waiter.Tracker(plan)
+    q = plan.q[0].copy()
+    for k in range(801):
+        q += tracker.step(k * plan.period, q) * plan.period
+    for t in (-5, 0.1, 0.5, 1e9):
+        with pytest.raises(ValueError, match="next tick"):
+            tracker.stop(t)
+    # the same tick again, braked, then the next one: no lockout
+    with pytest.raises(ValueError):
+        tracker.step(800 * plan.period, q)
+    q += tracker.brake() * plan.period
+    q += tracker.step(801 * plan.period, q) * plan.period
+    assert tracker.stop(802 * plan.period)["duration"] > 0.1

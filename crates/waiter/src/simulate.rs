@@ -130,15 +130,12 @@ impl SimulationSettings {
             }
         }
         if let Some(e) = self.event {
-            let at = match e {
-                Event::Stop { at } | Event::Retarget { at, .. } => at,
+            let (name, at) = match e {
+                Event::Stop { at } => ("stop_at", at),
+                Event::Retarget { at, .. } => ("retarget_at", at),
             };
             if !(at.is_finite() && at >= 0.0 && at <= end) {
-                return bad(
-                    "event time",
-                    format!("{at:?}"),
-                    "must be within the run (s)",
-                );
+                return bad(name, format!("{at:?}"), "must be within the run (s)");
             }
         }
         self.tracker.validate()
@@ -174,8 +171,9 @@ pub struct LoopReport {
     pub final_path_error_m: f64,
     /// The distance from the path when the bump hit (m).
     pub path_error_at_push_m: Option<f64>,
-    /// How long after the bump the tray was back within 1 mm of its path
-    /// (s), if it was.
+    /// How long after the bump the tray was first back within 1 mm of its
+    /// path (s), if it was (a bump that leaves it within 1 mm: 0). Where
+    /// it went after that is `max_path_error_after_recovery_m`.
     pub back_within_1mm_after_s: Option<f64>,
     /// The largest distance from the path from 0.2 s after the bump on (m).
     pub max_path_error_after_recovery_m: Option<f64>,
@@ -313,8 +311,8 @@ pub fn simulate(
                 None => {}
             }
             if let Some((_, m)) = &maneuver {
-                ticks =
-                    ticks.max(((m.start_time + m.duration) / dt).ceil() as usize + settle_ticks);
+                ticks = ticks
+                    .max(((m.start_time + m.duration) / dt).ceil() as usize + 2 + settle_ticks);
             }
         }
         let tip = chain.tip_frame(&q)?;
@@ -433,6 +431,13 @@ pub fn simulate(
             &in_tray,
             plan.balance.region().gravity(),
             |k, state| {
+                // the poses either side of the bump are judged within
+                // their side: the side's edge pose has no neighbour there
+                // (its state would be a tray at rest, tilted as it was)
+                let edge = (k == 0 && from > 0) || (from + k + 1 == to && to < ticks);
+                if edge {
+                    return Ok(());
+                }
                 payload.min_normal_load = payload.min_normal_load.min(state.contact_force[2]);
                 if state.contact_force[2] > 0.0 {
                     payload.max_tipping_usage = payload.max_tipping_usage.max(state.tipping_usage);

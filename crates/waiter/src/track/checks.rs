@@ -6,10 +6,41 @@ use nalgebra::Vector6;
 use waiter_kinematics::orientation_error;
 
 use super::reference::{self, Reference};
-use super::{check_time, Tracker, RATE_LIMIT_SHARE, REACH_TOLERANCE, REPLAY_STRIDE};
+use super::{check_time, round_ms, Tracker, RATE_LIMIT_SHARE, REACH_TOLERANCE, REPLAY_STRIDE};
 use crate::error::{Result, WaiterError};
 
 impl Tracker<'_> {
+    /// Refuse a time that does not advance by about a period from the last
+    /// good measurement, or is more than [`TrackerSettings::max_time_step`]
+    /// after the last tick answered (the braking commands since count as
+    /// ticks: a bridge may send lines again after a run of bad ones).
+    ///
+    /// [`TrackerSettings::max_time_step`]: super::TrackerSettings::max_time_step
+    pub(super) fn check_tick(&self, t: f64) -> Result<()> {
+        check_time(t)?;
+        let Some(last) = self.last_time else {
+            return Ok(());
+        };
+        let dt = self.plan.period;
+        let gap = t - last;
+        let answered = last + self.braked as f64 * dt;
+        if !(gap >= 0.5 * dt && t - answered <= self.settings.max_time_step) {
+            return Err(WaiterError::InvalidArgument {
+                name: "t",
+                value: crate::error::short(t),
+                reason: format!(
+                    "{} s after the last good measurement ({} s): must advance by about one \
+                     period ({} s), at most {} s after the last tick answered",
+                    round_ms(gap),
+                    round_ms(last),
+                    crate::error::short(dt),
+                    crate::error::short(self.settings.max_time_step)
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Refuse a measurement that cannot be the arm's: a time that does not
     /// advance by about a period, joints outside their limits (beyond
     /// [`TrackerSettings::joint_tolerance`]) or far from where the last
@@ -24,23 +55,8 @@ impl Tracker<'_> {
                 reason: format!("the robot has {n} joints"),
             });
         }
-        let dt = self.plan.period;
+        self.check_tick(t)?;
         let gap = self.last_time.map(|last| t - last);
-        if let Some(gap) = gap {
-            if !(gap >= 0.5 * dt && gap <= self.settings.max_time_step) {
-                return Err(WaiterError::InvalidArgument {
-                    name: "t",
-                    value: crate::error::short(t),
-                    reason: format!(
-                        "{} s after the last measurement: must advance by about one period \
-                         ({} s), at most {} s",
-                        crate::error::short(gap),
-                        crate::error::short(dt),
-                        crate::error::short(self.settings.max_time_step)
-                    ),
-                });
-            }
-        }
         let tolerance = self.settings.joint_tolerance;
         for (i, (joint, &x)) in self.chain.joints().iter().zip(q).enumerate() {
             let l = joint.limits;
@@ -138,7 +154,8 @@ impl Tracker<'_> {
                 let v = self.scratch[i];
                 if v.abs() > RATE_LIMIT_SHARE * l.velocity {
                     return Err(format!(
-                        "joint {} would move at {:.3} rad/s at {:.3} s (limit {})",
+                        "joint {} would move at {:.3} rad/s at {:.3} s (the tracker keeps to 95% \
+                         of its limit {})",
                         i + 1,
                         v,
                         t - from,

@@ -410,10 +410,10 @@ impl Tracker<'_> {
         }
         let rotation = self.last_rotation;
         let (filtered, _) = self.filter(&rotation, None, dq)?;
+        self.braked += 1;
         if !self.stopping {
-            self.stop(last_time + dt)?;
+            self.stop(last_time + self.braked as f64 * dt)?;
         }
-        self.last_time = Some(last_time + dt);
         Ok(filtered)
     }
 }

@@ -66,11 +66,15 @@
 //!   estimated from the measured motion, a bump's step cut to
 //!   [`LEAD_STEP`]: a bump of a few milliradians looks like a lag for a
 //!   tick.
-//! - Inside a blended corner the plan's own motion uses most of the bound:
-//!   a 0.02 rad bump there is corrected in up to 0.86 s; an arm lagging by
-//!   0.03 s moves the tray through the corner at up to 1.05 of the static
-//!   limit, in open loop and in closed loop alike (the commands are within
-//!   the bound; their lagged execution is not).
+//! - Inside a blended corner the plan's own motion uses most of the bound.
+//!   A 0.02 rad bump there is corrected in up to 1.03 s. An arm lagging by
+//!   0.01 s can take a bumped tray through the corner at up to 1.07 of the
+//!   static limit, as the open loop does: the commands are within the
+//!   bound, their lagged execution is not.
+//! - Right after a bump, the joints' jerk limits can leave no admissible
+//!   command for a tick or two. The filter then reports `admitted: false`.
+//! - A stop or re-target starts at the next tick: its `t` must be within a
+//!   period before, or `max_time_step` after, the last measurement.
 //! - Inside a blended corner, a stop keeps the motion's direction and drops
 //!   the turning part of the reference acceleration at once.
 //! - A new target off the current line of motion is refused (a blend from
@@ -280,6 +284,8 @@ pub struct Tracker<'a> {
     probe_q: Vec<f64>,
     /// How far the commands lead the measured joints (rad).
     lead: Vec<f64>,
+    /// Braking commands answered since the last good measurement.
+    braked: usize,
     reference: Reference,
     /// The reference is a stop.
     stopping: bool,
@@ -346,6 +352,7 @@ impl<'a> Tracker<'a> {
             delta: vec![0.0; n],
             probe_q: vec![0.0; n],
             lead: vec![0.0; n],
+            braked: 0,
             rest,
             reference: Reference::Plan,
             stopping: false,
@@ -464,6 +471,7 @@ impl<'a> Tracker<'a> {
             * tip.rotation;
         self.last_q.copy_from_slice(q);
         self.last_time = Some(t);
+        self.braked = 0;
         self.last_rotation = executed;
         let reference = self.reference_at(t);
         let dt = self.plan.period;
@@ -582,7 +590,7 @@ impl<'a> Tracker<'a> {
     /// # Errors
     /// [`WaiterError::InvalidArgument`] for a non-finite time.
     pub fn stop(&mut self, t: f64) -> Result<Maneuver> {
-        check_time(t)?;
+        self.check_maneuver_time(t)?;
         let now = self.reference_at(t).level;
         let speed = now.velocity.norm();
         let direction = if speed > 0.0 {
@@ -614,7 +622,7 @@ impl<'a> Tracker<'a> {
     /// [`WaiterError::InvalidArgument`] for a non-finite time or target, or
     /// a target more than [`LINE_TOLERANCE`] off the line of motion.
     pub fn retarget(&mut self, t: f64, target: [f64; 3]) -> Result<Maneuver> {
-        check_time(t)?;
+        self.check_maneuver_time(t)?;
         if target.iter().any(|x| !x.is_finite() || x.abs() > 1e3) {
             return Err(WaiterError::InvalidArgument {
                 name: "target",
@@ -674,6 +682,34 @@ impl<'a> Tracker<'a> {
         Ok(maneuver)
     }
 
+    /// A stop or re-target starts at the next tick: `t` within a period
+    /// before or [`TrackerSettings::max_time_step`] after the last good
+    /// measurement (and the braking ticks since); before any measurement,
+    /// any time from 0 to the end of the plan.
+    fn check_maneuver_time(&self, t: f64) -> Result<()> {
+        check_time(t)?;
+        let dt = self.plan.period;
+        let (from, to) = match self.last_time {
+            Some(last) => (
+                last - dt,
+                last + self.braked as f64 * dt + self.settings.max_time_step,
+            ),
+            None => (0.0, self.plan.duration()),
+        };
+        if t < from || t > to {
+            return Err(WaiterError::InvalidArgument {
+                name: "t",
+                value: crate::error::short(t),
+                reason: format!(
+                    "a stop or re-target starts at the next tick: t must be in [{}, {}] s",
+                    round_ms(from),
+                    round_ms(to)
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// The limits of a line maneuver along `u` from `start`: the payload's
     /// at the plan's margin (never below the start's own acceleration), the
     /// plan's caps (never below the start's speed).
@@ -721,6 +757,11 @@ impl<'a> Tracker<'a> {
             limits,
         }
     }
+}
+
+/// `t` (s) to the millisecond, for messages.
+fn round_ms(t: f64) -> String {
+    format!("{:.3}", t)
 }
 
 fn check_time(t: f64) -> Result<()> {
