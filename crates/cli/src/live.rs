@@ -310,7 +310,8 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
         .and_then(Value::as_array)
         .ok_or("missing \"q\" (an array of joint positions, rad)")?
         .iter()
-        .map(|v| number(v, "q[i]"))
+        .enumerate()
+        .map(|(i, v)| number(v, &format!("q[{i}]")))
         .collect::<std::result::Result<Vec<f64>, String>>()?;
     if q.len() != dof {
         return Err(format!("q has {} values, the robot {dof} joints", q.len()));
@@ -326,7 +327,8 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
                 .as_array()
                 .ok_or("target must be [dx, dy] or [dx, dy, dz] (m)")?
                 .iter()
-                .map(|x| number(x, "target[i]"))
+                .enumerate()
+                .map(|(i, x)| number(x, &format!("target[{i}]")))
                 .collect::<std::result::Result<Vec<f64>, String>>()?;
             Some(point(&values, "target").map_err(|e| e.to_string())?)
         }
