@@ -120,6 +120,7 @@ impl SimulateArgs {
 /// # Errors
 /// Every [`WaiterError`] of planning and simulation.
 pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
+    refuse_unused(&args.plan, "simulate", true)?;
     let settings = args.settings()?;
     let (robot, plan) = planned(&args.plan)?;
     if let Some(p) = settings.push.filter(|p| p.joint >= plan.dof()) {
@@ -257,6 +258,36 @@ fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopRep
     Ok(())
 }
 
+/// `waiter plan`'s output options mean nothing to `simulate` and `track`
+/// (no stream is written; `track` answers on standard output): refused,
+/// not ignored.
+fn refuse_unused(plan: &PlanArgs, command: &str, json: bool) -> Result<()> {
+    let unused = if plan.out.is_some() {
+        Some("--out")
+    } else if plan.format != "csv" {
+        Some("--format")
+    } else if plan.json && !json {
+        Some("--json")
+    } else {
+        None
+    };
+    match unused {
+        Some(flag) => Err(WaiterError::InvalidArgument {
+            name: flag,
+            value: "given".into(),
+            reason: format!(
+                "`waiter {command}` writes no stream file{}: drop {flag}",
+                if json {
+                    ""
+                } else {
+                    " and answers each line on standard output"
+                }
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
 /// When a bumped loop was back within 1 mm of its path.
 fn back(report: &waiter::simulate::LoopReport) -> String {
     match (report.path_error_at_push_m, report.back_within_1mm_after_s) {
@@ -347,6 +378,7 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
 /// input or output fails. A bad line is answered with an error line, and
 /// the stream goes on.
 pub fn run_track(args: &TrackArgs) -> Result<()> {
+    refuse_unused(&args.plan, "track", false)?;
     let (robot, plan) = planned(&args.plan)?;
     let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default())?;
     let start = plan.path.points()[0];
@@ -364,6 +396,7 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
         action: "write",
         source,
     };
+    let mut moving = false;
     for (number, line) in stdin.lock().lines().enumerate() {
         let line = line.map_err(|source| WaiterError::Io {
             path: "standard input".into(),
@@ -378,8 +411,16 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
             Ok(request) => answer(&mut tracker, &request, start, &mut dq)
                 .unwrap_or_else(|e| braking(&mut tracker, e.to_string(), number + 1, &mut dq)),
         };
+        moving = dq.iter().any(|v| *v != 0.0);
         writeln!(out, "{answer}").map_err(io)?;
         out.flush().map_err(io)?;
+    }
+    if moving {
+        // the bridge stopped asking while the arm was being commanded
+        eprintln!(
+            "waiter track: standard input ended while the last command was moving the arm \
+             (the last dq was not zero)"
+        );
     }
     Ok(())
 }

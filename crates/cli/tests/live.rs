@@ -77,6 +77,8 @@ fn simulate_refuses_bad_options_with_exit_2() {
             "off the line",
         ),
         (vec!["--stop-at", "inf"], "--stop-at is inf"),
+        (vec!["--out", "x.csv"], "--out is given"),
+        (vec!["--format", "jsonl"], "--format is given"),
         (
             vec!["--retarget-at", "99", "--to", "0,0.3"],
             "--retarget-at is 99",
@@ -154,6 +156,54 @@ fn track_answers_every_line_follows_the_plan_and_survives_bad_lines() {
     // the line numbers count the blank one
     assert_eq!(answers[rows.len() + 1]["line"], rows.len() as u64 + 3);
     assert_eq!(answers.last().unwrap()["done"], true);
+}
+
+/// `track` refuses `waiter plan`'s output options (it writes no file and
+/// answers on standard output), and says so when its input ends while the
+/// arm moves.
+#[test]
+fn track_refuses_output_options_and_warns_when_input_ends_mid_motion() {
+    for flag in [
+        vec!["--out", "x.csv"],
+        vec!["--json"],
+        vec!["--format", "jsonl"],
+    ] {
+        let mut args = vec!["track"];
+        args.extend(&flag);
+        let out = waiter(&args);
+        assert_eq!(out.status.code(), Some(2), "{flag:?}");
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("is given"),
+            "{flag:?}"
+        );
+    }
+    let rows = planned_rows();
+    let input: String = rows
+        .iter()
+        .take(900)
+        .map(|(t, q, _)| serde_json::json!({"t": t, "q": q}).to_string() + "\n")
+        .collect();
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_waiter"))
+        .arg("track")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("ended while the last command was moving"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
