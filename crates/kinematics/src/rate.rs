@@ -272,12 +272,18 @@ impl ResolvedRate {
         for (i, column) in j.column_iter().enumerate() {
             rhs -= column * dq[i];
         }
-        let y = self.normal.solve_factored(&rhs);
-        for (i, column) in j.column_iter().enumerate() {
+        self.add_pseudo_inverse(&rhs, dq);
+        Ok(())
+    }
+
+    /// `dq += J+ twist` (the damped, weighted pseudo-inverse of the last
+    /// linearisation); `dq` has a value per joint.
+    fn add_pseudo_inverse(&self, twist: &Vector6<f64>, dq: &mut [f64]) {
+        let y = self.normal.solve_factored(twist);
+        for (i, column) in self.jacobian.column_iter().enumerate() {
             let w = self.inverse_weights.as_ref().map_or(1.0, |w| w[i]);
             dq[i] += w * column.dot(&y);
         }
-        Ok(())
     }
 }
 
@@ -300,11 +306,8 @@ impl ResolvedRate {
                 found: dq.len(),
             });
         }
-        let y = self.normal.solve_factored(twist);
-        for (i, column) in self.jacobian.column_iter().enumerate() {
-            let w = self.inverse_weights.as_ref().map_or(1.0, |w| w[i]);
-            dq[i] = w * column.dot(&y);
-        }
+        dq.fill(0.0);
+        self.add_pseudo_inverse(twist, dq);
         Ok(())
     }
 
@@ -355,7 +358,17 @@ impl ResolvedRate {
     /// [`KinematicsError::Dimension`] / [`KinematicsError::InvalidInput`]
     /// for a bad `dq`.
     pub fn velocity_product(&self, dq: &[f64]) -> Result<Vector6<f64>> {
-        let tip_velocity = self.twist(dq)?.fixed_rows::<3>(0).into_owned();
+        Ok(self.twist_and_velocity_product(dq)?.1)
+    }
+
+    /// [`Self::twist`] and [`Self::velocity_product`] of the same `dq`, the
+    /// twist computed once. Does not allocate.
+    ///
+    /// # Errors
+    /// As [`Self::twist`].
+    pub fn twist_and_velocity_product(&self, dq: &[f64]) -> Result<(Vector6<f64>, Vector6<f64>)> {
+        let twist = self.twist(dq)?;
+        let tip_velocity = twist.fixed_rows::<3>(0).into_owned();
         let mut omega = Vector3::zeros(); // of the link before joint i
         let mut origin_velocity = Vector3::zeros(); // of joint i's origin
         let mut previous = Vector3::zeros(); // joint i-1's origin
@@ -381,8 +394,11 @@ impl ResolvedRate {
             }
             previous = o;
         }
-        Ok(Vector6::new(
-            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+        Ok((
+            twist,
+            Vector6::new(
+                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+            ),
         ))
     }
 }

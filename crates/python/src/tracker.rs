@@ -108,10 +108,7 @@ impl Tracker {
     fn stop<'py>(&mut self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
         let t = convert::number("t", t)?;
         let m = self.tracker.stop(t).map_err(to_py)?;
-        to_python(
-            py,
-            &serde_json::json!({"duration": m.duration, "distance": m.distance}),
-        )
+        maneuver(py, &m)
     }
 
     /// Re-target at `t` (s) to rest at `point` (2 or 3 numbers, m, from the
@@ -134,10 +131,7 @@ impl Tracker {
             start.z + relative[2],
         ];
         let m = self.tracker.retarget(t, target).map_err(to_py)?;
-        to_python(
-            py,
-            &serde_json::json!({"duration": m.duration, "distance": m.distance}),
-        )
+        maneuver(py, &m)
     }
 
     /// The reference has ended and the tray is within 1 mm of its end.
@@ -173,4 +167,12 @@ impl Tracker {
             if self.done { "True" } else { "False" }
         )
     }
+}
+
+/// A stop or re-target as the dict `{"duration": s, "distance": m}`.
+fn maneuver<'py>(py: Python<'py>, m: &waiter::track::Maneuver) -> PyResult<Bound<'py, PyAny>> {
+    to_python(
+        py,
+        &serde_json::json!({"duration": m.duration, "distance": m.distance}),
+    )
 }

@@ -99,6 +99,16 @@ const SHRINK: [f64; 12] = [
     0.0,
 ];
 
+/// The velocity, acceleration and jerk a joint's commands are held to:
+/// [`RATE_LIMIT_SHARE`] of its limits.
+fn held_to(l: &waiter_kinematics::JointLimits) -> (f64, f64, f64) {
+    (
+        RATE_LIMIT_SHARE * l.velocity,
+        RATE_LIMIT_SHARE * l.acceleration,
+        RATE_LIMIT_SHARE * l.jerk,
+    )
+}
+
 /// A lower and an upper bound on the segment parameter `s`.
 #[derive(Clone, Copy, Debug)]
 struct Interval {
@@ -170,8 +180,7 @@ impl Tracker<'_> {
     ) -> Result<(Filtered, Vector6<f64>)> {
         let dt = self.plan.period;
         let n = dq.len();
-        let bias = self.rate.velocity_product(&self.last_command)?;
-        let before = self.rate.twist(&self.last_command)?;
+        let (before, bias) = self.rate.twist_and_velocity_product(&self.last_command)?;
         // the reference command: the reference's acceleration
         match target {
             Some((a, al)) => {
@@ -247,11 +256,7 @@ impl Tracker<'_> {
         let mut allowed = Interval { lo: 0.0, hi: 1.0 };
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
-            let (v_max, a_max, j_max) = (
-                RATE_LIMIT_SHARE * l.velocity,
-                RATE_LIMIT_SHARE * l.acceleration,
-                RATE_LIMIT_SHARE * l.jerk,
-            );
+            let (v_max, a_max, j_max) = held_to(&l);
             let (x, d) = (self.scratch[i], self.delta[i]);
             let p = self.last_command[i];
             let ra = self.last_rate[i];
@@ -356,11 +361,7 @@ impl Tracker<'_> {
         let dt = self.plan.period;
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
-            let (v_max, a_max, j_max) = (
-                RATE_LIMIT_SHARE * l.velocity,
-                RATE_LIMIT_SHARE * l.acceleration,
-                RATE_LIMIT_SHARE * l.jerk,
-            );
+            let (v_max, a_max, j_max) = held_to(&l);
             let previous = self.last_command[i];
             let rate = ((dq[i] - previous) / dt)
                 .clamp(
