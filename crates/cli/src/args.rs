@@ -416,11 +416,12 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                 }
                 if let Some(declined) = &plan.tilt_declined {
                     outln!(
-                        "tilt        not used: the level tray is faster ({:.4} s of profile; tilting within the cap {} rad takes at least {:.4} s; {} plans tried, {} candidates ruled out by their lower bound)",
+                        "tilt        not used: the level tray is faster ({:.4} s of profile; tilting within the cap {} rad takes at least {:.4} s; {} plans streamed, {} screened, {} ruled out by their lower bound)",
                         declined.level_duration,
                         waiter::error::short(declined.max_tilt_cap),
                         declined.tilted_duration,
                         declined.evaluations,
+                        declined.screened,
                         declined.pruned
                     );
                     if declined.search_cut {
@@ -436,18 +437,19 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                         tilt.max_rad,
                         tilt.max_tilt_cap,
                         100.0 * tilt.compensation,
-                        tilt.level_duration.map_or("cannot be planned".to_string(), |d| format!(
+                        tilt.level_duration.map_or("does not verify at these caps (--fit fits it)".to_string(), |d| format!(
                             "{d:.3} s ({:.3}x)",
                             plan.duration() / d
                         ))
                     );
                     outln!(
-                        "profile     order {}, jerk {:.3} m/s^3, snap {:.4} m/s^4, crackle {:.4} m/s^5 ({} plans tried)",
+                        "profile     order {}, jerk {:.3} m/s^3, snap {:.4} m/s^4, crackle {:.4} m/s^5 ({} plans streamed, {} screened)",
                         plan.solution.profile.order(),
                         tilt.jerk,
                         tilt.snap,
                         tilt.crackle,
-                        tilt.evaluations
+                        tilt.evaluations,
+                        tilt.screened
                     );
                     if tilt.search_cut {
                         outln!(

@@ -311,6 +311,33 @@ impl ResolvedRate {
         Ok(())
     }
 
+    /// The damped pseudo-inverse `J+` of the last [`Self::linearize`] as a
+    /// matrix, row by row into `out` (`dof x 6`): `dq = J+ twist` is
+    /// [`Self::pseudo_inverse`]'s answer for every twist at once. Does not
+    /// allocate.
+    ///
+    /// # Errors
+    /// [`KinematicsError::Dimension`] for an `out` that is not `dof * 6`
+    /// long.
+    pub fn pseudo_inverse_matrix(&self, out: &mut [f64]) -> Result<()> {
+        let n = self.jacobian.ncols();
+        if out.len() != n * 6 {
+            return Err(KinematicsError::Dimension {
+                what: "pseudo-inverse entries",
+                expected: n * 6,
+                found: out.len(),
+            });
+        }
+        let inverse = self.normal.inverse_factored();
+        for (i, column) in self.jacobian.column_iter().enumerate() {
+            let w = self.inverse_weights.as_ref().map_or(1.0, |w| w[i]);
+            // row i of W J^T N^-1: w_i (column i of J)^T N^-1 (N symmetric)
+            let row = inverse * column * w;
+            out[i * 6..i * 6 + 6].copy_from_slice(row.as_slice());
+        }
+        Ok(())
+    }
+
     /// The tip twist `J dq` (linear then angular, base frame) of the joint
     /// velocities `dq` at the last [`Self::linearize`]. Does not allocate.
     ///

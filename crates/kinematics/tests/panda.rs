@@ -233,6 +233,25 @@ fn velocity_product_against_differences() {
             if n >= 6 && !damped {
                 assert!((rate.twist(&back).unwrap() - twist).norm() < 1e-9 * (1.0 + twist.norm()));
             }
+            // the pseudo-inverse as a matrix gives the same joint velocities
+            // (damped or not, weighted or not)
+            let weighted = ResolvedRate::with_scales(
+                chain,
+                ResolvedRateSettings::default(),
+                &(0..n).map(|i| 0.5 + 0.25 * i as f64).collect::<Vec<_>>(),
+            )
+            .unwrap();
+            for mut r in [rate.clone(), weighted] {
+                r.linearize(chain, &q).unwrap();
+                let mut matrix = vec![0.0; n * 6];
+                r.pseudo_inverse_matrix(&mut matrix).unwrap();
+                r.pseudo_inverse(&twist, &mut back).unwrap();
+                for (i, b) in back.iter().enumerate() {
+                    let row: f64 = (0..6).map(|a| matrix[i * 6 + a] * twist[a]).sum();
+                    assert!((row - b).abs() < 1e-9 * (1.0 + b.abs()), "joint {i}: {row} {b}");
+                }
+                assert!(r.pseudo_inverse_matrix(&mut matrix[1..]).is_err());
+            }
         }
     }
 }

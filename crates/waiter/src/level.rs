@@ -13,6 +13,7 @@ use crate::path::{plan_path, PathLimits, TrayPath};
 use crate::request::*;
 use crate::robot::Robot;
 use crate::tilt::TiltReference;
+use crate::tilt_screen::{Linearization, Progress};
 use crate::verify::{verify, PayloadCheck, Reference};
 
 /// The first stage of a plan: the start (checked), the payload's balance
@@ -120,7 +121,7 @@ pub(crate) fn plan_with(
     tilt_caps: Option<&TiltCaps>,
 ) -> Result<Plan> {
     let stage = path_stage(robot, request, scale, tilt_caps)?;
-    plan_from_stage(robot, request, settings, scale, tilt_caps, stage)
+    plan_from_stage(robot, request, settings, scale, tilt_caps, stage, None)
 }
 
 /// The rest of [`plan_with`] after its [`PathStage`]: reachability, the
@@ -132,6 +133,7 @@ pub(crate) fn plan_from_stage(
     scale: f64,
     tilt_caps: Option<&TiltCaps>,
     stage: PathStage,
+    record: Option<&mut Linearization>,
 ) -> Result<Plan> {
     let chain = robot.working_chain();
     let PathStage {
@@ -167,52 +169,9 @@ pub(crate) fn plan_from_stage(
         seed.copy_from_slice(&q_goal);
     }
 
-    let period = 1.0 / settings.rate;
-    let duration = path.duration();
-    if duration > MAX_STREAM_DURATION {
-        return Err(WaiterError::TooLong {
-            duration,
-            limit: MAX_STREAM_DURATION,
-        });
-    }
-    let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
-    let time_scale = duration / (steps as f64 * period);
-    // The payload's x axis in the tray frame: the first segment seen from
-    // the tray, turned by the payload's yaw.
-    let along_tray = start_frame.rotation.transpose() * first_horizontal;
-    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
-    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
-    let tilt_reference = match (tilt_caps, request.tilt) {
-        (Some(_), Some(asked)) => {
-            let mass = balance
-                .mass_distribution()
-                .ok_or_else(|| WaiterError::InvalidArgument {
-                    name: "payload",
-                    value: request.payload.name().into(),
-                    reason: "a tilting tray needs the payload's parts (its centre of mass and \
-                             inertia) for the rotation terms"
-                        .into(),
-                })?;
-            let c = mass.centre_of_mass;
-            Some(TiltReference {
-                start_rotation: start_frame.rotation,
-                centre_of_mass: in_tray * Vector3::new(c[0], c[1], c[2]),
-                gravity: limit_settings.gravity,
-                max_tilt: asked.max_tilt,
-                compensation: tilt_caps.map_or(1.0, |t| t.compensation),
-            })
-        }
-        _ => None,
-    };
-    let reference = Reference {
-        start: start_frame,
-        path: &path,
-        time_scale,
-        period,
-        steps,
-        tilt: tilt_reference,
-    };
-    let (positions, velocities) = generate(chain, &start, &reference, settings)?;
+    let (reference, in_tray) =
+        stream_reference(request, settings, tilt_caps, &start_frame, &balance, &limit_settings, &first_horizontal, &path)?;
+    let (positions, velocities) = generate(chain, &start, &reference, settings, record)?;
     // The rocking block: along the move for a straight one (its
     // acceleration keeps that direction); for a path, whose acceleration
     // turns, one block per edge normal of the support region (up to sign),
@@ -299,6 +258,7 @@ pub(crate) fn plan_from_stage(
         }
         WaiterError::Verification(failure)
     })?;
+    let (time_scale, period) = (reference.time_scale, reference.period);
     Ok(Plan {
         joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
         limit_report,
@@ -333,6 +293,67 @@ pub(crate) fn plan_from_stage(
         in_tray,
         redundancy: settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
     })
+}
+
+/// The reference a candidate's stream follows (its ticks, time scale and
+/// tilt) and the payload's axes in the tray frame.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn stream_reference<'a>(
+    request: &PlanRequest,
+    settings: &PlanSettings,
+    tilt_caps: Option<&TiltCaps>,
+    start_frame: &Frame,
+    balance: &BalanceCondition,
+    limit_settings: &LimitSettings,
+    first_horizontal: &Vector3<f64>,
+    path: &'a TrayPath,
+) -> Result<(Reference<'a>, Matrix3<f64>)> {
+    let period = 1.0 / settings.rate;
+    let duration = path.duration();
+    if duration > MAX_STREAM_DURATION {
+        return Err(WaiterError::TooLong {
+            duration,
+            limit: MAX_STREAM_DURATION,
+        });
+    }
+    let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
+    let time_scale = duration / (steps as f64 * period);
+    // The payload's x axis in the tray frame: the first segment seen from
+    // the tray, turned by the payload's yaw.
+    let along_tray = start_frame.rotation.transpose() * first_horizontal;
+    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
+    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
+    let tilt_reference = match (tilt_caps, request.tilt) {
+        (Some(_), Some(asked)) => {
+            let mass = balance
+                .mass_distribution()
+                .ok_or_else(|| WaiterError::InvalidArgument {
+                    name: "payload",
+                    value: request.payload.name().into(),
+                    reason: "a tilting tray needs the payload's parts (its centre of mass and \
+                             inertia) for the rotation terms"
+                        .into(),
+                })?;
+            let c = mass.centre_of_mass;
+            Some(TiltReference {
+                start_rotation: start_frame.rotation,
+                centre_of_mass: in_tray * Vector3::new(c[0], c[1], c[2]),
+                gravity: limit_settings.gravity,
+                max_tilt: asked.max_tilt,
+                compensation: tilt_caps.map_or(1.0, |t| t.compensation),
+            })
+        }
+        _ => None,
+    };
+    let reference = Reference {
+        start: *start_frame,
+        path: path,
+        time_scale,
+        period,
+        steps,
+        tilt: tilt_reference,
+    };
+    Ok((reference, in_tray))
 }
 
 /// The start configuration (the request's, else the robot's default: the
@@ -425,11 +446,12 @@ fn degrees(angle: f64) -> String {
 /// integrates (`q[k+1] = q[k] + dq[k] * period`). Command 0 and the two
 /// after the profile ends are zero (the stream starts and ends at rest);
 /// the reference starts moving at tick 1 ([`Reference`]).
-fn generate(
+pub(crate) fn generate(
     chain: &Chain,
     start: &[f64],
     reference: &Reference,
     settings: &PlanSettings,
+    mut record: Option<&mut Linearization>,
 ) -> Result<(Vec<f64>, Vec<f64>)> {
     let n = chain.dof();
     let ticks = reference.steps + 3;
@@ -444,6 +466,7 @@ fn generate(
     let mut dq = vec![0.0; n];
     // the pose ahead of each tick is the next tick's own: computed once
     let mut ahead = reference.pose(1);
+    let mut progress = Progress::new(reference);
     for k in 0..ticks {
         positions[k * n..(k + 1) * n].copy_from_slice(&q);
         if k == 0 || k > reference.steps {
@@ -467,6 +490,9 @@ fn generate(
                 linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
             );
             rate.step(chain, &q, &twist, start, &mut dq)?;
+            if let Some(record) = record.as_deref_mut() {
+                record.push(progress.at(reference, k), &rate, &twist, &dq)?;
+            }
         }
         velocities[k * n..(k + 1) * n].copy_from_slice(&dq);
         for (qi, dqi) in q.iter_mut().zip(&dq) {

@@ -88,7 +88,43 @@ pub fn plan_fit(
     if request.tilt.is_some() {
         // the tilting search already finds the fastest caps that verify
         progress(1.0);
-        return plan_scaled(robot, request, settings, 1.0);
+        let tilted = plan_scaled(robot, request, settings, 1.0)?;
+        let Some(report) = tilted.tilt.clone() else {
+            return Ok(tilted); // the level plan at full caps won
+        };
+        if report.level_duration.is_some() {
+            return Ok(tilted);
+        }
+        // The level tray does not verify at full caps: its fitted plan is
+        // the one to beat, so that --tilt is never slower than without.
+        let level_request = PlanRequest {
+            tilt: None,
+            order: 3,
+            ..request.clone()
+        };
+        return match plan_fit(robot, &level_request, settings, progress) {
+            Ok(mut level) if level.duration() < tilted.duration() => {
+                level.tilt_declined = Some(crate::tilt::TiltDeclined {
+                    max_tilt_cap: report.max_tilt_cap,
+                    level_duration: level.path.duration(),
+                    tilted_duration: tilted.path.duration(),
+                    evaluations: report.evaluations,
+                    screened: report.screened,
+                    pruned: report.pruned,
+                    search_ticks: report.search_ticks,
+                    search_cut: report.search_cut,
+                });
+                Ok(level)
+            }
+            Ok(level) => {
+                let mut tilted = tilted;
+                if let Some(report) = tilted.tilt.as_mut() {
+                    report.level_duration = Some(level.duration());
+                }
+                Ok(tilted)
+            }
+            Err(_) => Ok(tilted),
+        };
     }
     let mut last = None;
     let mut smallest = 1.0;

@@ -156,6 +156,10 @@ pub fn partial_normal(
     gravity: f64,
     compensation: f64,
 ) -> Vector3<f64> {
+    if compensation == 1.0 {
+        // the full angle: the load's own direction (no trigonometry)
+        return compensating_normal(acceleration, gravity);
+    }
     let horizontal = acceleration.x.hypot(acceleration.y);
     let vertical = gravity + acceleration.z;
     let phi = horizontal.atan2(vertical);
@@ -249,9 +253,16 @@ pub struct TiltReport {
     pub max_tilt_cap: f64,
     /// The largest tilt of the replayed tray from level (rad).
     pub max_rad: f64,
-    /// The same request planned with a level tray (s); `None` when it
-    /// could not be planned.
+    /// The same request with a level tray at the same caps: its stream's
+    /// duration (s). The level plan is streamed and verified only when the
+    /// tilting one is not faster than its path; `None` when that plan does
+    /// not verify (or its path cannot be planned): the level tray then
+    /// needs lower caps, and [`crate::plan::plan_fit`] gives the fitted
+    /// level plan's duration here (and returns that plan when it is
+    /// faster).
     pub level_duration: Option<f64>,
+    /// Candidates ruled out by their lower bound without a screen.
+    pub pruned: usize,
     /// The share of the load's angle the tray tilts by (1 = full
     /// compensation).
     pub compensation: f64,
@@ -269,9 +280,12 @@ pub struct TiltReport {
     /// The joint limit closest to its limit (velocity, acceleration or
     /// jerk as the robot differentiates the commands).
     pub joint_binding: Binding,
-    /// Plans tried by the search.
+    /// Candidates streamed and verified by the search.
     pub evaluations: usize,
-    /// Ticks streamed and verified by the search.
+    /// Candidates screened on the arm's linearization along a streamed one
+    /// (no stream: [`crate::tilt_search`]).
+    pub screened: usize,
+    /// Ticks streamed or screened by the search.
     pub search_ticks: usize,
     /// The search stopped at [`TILT_SEARCH_TICKS`] before it had tried
     /// every candidate it would have.
@@ -290,8 +304,10 @@ pub struct TiltDeclined {
     /// verified one's, or where none was verified, the lower bound that
     /// ruled them out.
     pub tilted_duration: f64,
-    /// Full plans tried by the search.
+    /// Candidates streamed and verified by the search.
     pub evaluations: usize,
+    /// Candidates screened on the arm's linearization.
+    pub screened: usize,
     /// Candidates ruled out by their lower bound without a plan.
     pub pruned: usize,
     /// Ticks streamed and verified by the search.
