@@ -5,7 +5,7 @@
 //! one closed-loop Tracker tick (issue 23: with its safety filter) <= 2 us
 //! beside the open-loop tick and a
 //! `k`-crate Jacobian + pseudo-inverse, a safe stop planned in <= 10 us;
-//! issue 15: the tilting plan's search, no target).
+//! issue 15 / 25: the tilting plan's search in <= 5x the level plan).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -214,9 +214,12 @@ fn bench_plan(c: &mut Criterion) {
     );
 }
 
-/// Issue 15: a tilting plan is a search (compensation, jerk, snap,
-/// crackle), each candidate planned, streamed and verified; the figure
-/// printed is the time per candidate beside the default (level) plan's.
+/// Issue 15 / 25: a tilting plan is a search (compensation, jerk, snap,
+/// crackle) whose candidates are screened on the arm's linearization along
+/// a streamed one, and only the winner streamed and verified. Target (issue
+/// 25): the tilted default move at V = 1, J = 30 in at most 5x the default
+/// (level) plan's time in the same run (stretch 2x), at most 1.108 s long;
+/// every tilt cap answered quickly (the extremes of `(0, pi/4]` beside it).
 fn bench_tilt(c: &mut Criterion) {
     let robot = Robot::panda().expect("compiled-in Panda");
     let settings = PlanSettings::default();
@@ -228,24 +231,45 @@ fn bench_tilt(c: &mut Criterion) {
         tilt: Some(waiter::tilt::Tilt::default()),
         ..level.clone()
     };
+    let capped = |max_tilt: f64| PlanRequest {
+        tilt: Some(waiter::tilt::Tilt {
+            max_tilt,
+            ..waiter::tilt::Tilt::default()
+        }),
+        ..request.clone()
+    };
+    c.bench_function("plan/default move (level), beside the tilted one", |b| {
+        b.iter(|| black_box(plan(&robot, black_box(&level), &settings).ok()))
+    });
     c.bench_function(
-        "plan/tilted default move, V 1, J 30 (the search: every candidate planned, streamed, verified)",
+        "plan/tilted default move, V 1, J 30 (candidates screened, the winner streamed and verified)",
         |b| b.iter(|| black_box(plan(&robot, black_box(&request), &settings).ok())),
     );
-    let start = Instant::now();
+    for max_tilt in [1e-6, 0.05, std::f64::consts::FRAC_PI_4] {
+        let r = capped(max_tilt);
+        c.bench_function(
+            &format!("plan/tilted default move, --max-tilt {max_tilt:.6}"),
+            |b| b.iter(|| black_box(plan(&robot, black_box(&r), &settings).ok())),
+        );
+    }
+    let rounds = 20;
+    let time = |r: &PlanRequest| {
+        let start = Instant::now();
+        for _ in 0..rounds {
+            black_box(plan(&robot, r, &settings).ok());
+        }
+        start.elapsed().as_secs_f64() / rounds as f64
+    };
+    let (tilted_time, level_time) = (time(&request), time(&level));
     let tilted = plan(&robot, &request, &settings).expect("tilted plan");
-    let whole = start.elapsed().as_secs_f64();
     let report = tilted.tilt.as_ref().expect("a tilt report");
-    let start = Instant::now();
-    black_box(plan(&robot, &level, &settings).ok());
-    let single = start.elapsed().as_secs_f64();
     println!(
-        "tilted plan: {:.0} ms for {} candidates, {:.2} ms each ({:.2}x the default level plan's {:.2} ms); {:.3} s against {:.3} s level",
-        whole * 1e3,
+        "tilted plan: {:.2} ms, {:.2}x the default level plan's {:.2} ms (target <= 5x, stretch 2x); {} streamed, {} screened; {:.3} s against {:.3} s level (target <= 1.108 s)",
+        tilted_time * 1e3,
+        tilted_time / level_time,
+        level_time * 1e3,
         report.evaluations,
-        whole * 1e3 / report.evaluations as f64,
-        whole / report.evaluations as f64 / single,
-        single * 1e3,
+        report.screened,
         tilted.duration(),
         report.level_duration.unwrap_or(f64::NAN)
     );

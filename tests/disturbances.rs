@@ -55,9 +55,14 @@ fn plans() -> &'static [(&'static str, Plan)] {
             ),
             (
                 "tilted",
+                // planned for the closed loop, as `waiter simulate --tilt`
+                // plans it: the search leaves the tracker room
                 planned(PlanRequest {
                     order: 5,
-                    tilt: Some(Tilt::default()),
+                    tilt: Some(Tilt {
+                        joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+                        ..Tilt::default()
+                    }),
                     ..default
                 }),
             ),

@@ -66,9 +66,42 @@ fn level_duration(name: &str, jerk: f64) -> f64 {
         .duration()
 }
 
+/// The durations (s) the grid search gave before issue 25 (every candidate
+/// planned, streamed and verified; 211 plans for the default move at J =
+/// 30): the screened search must be as fast or faster on every case.
+/// Streams last whole ticks, so the comparison is exact.
+const GRID_SEARCH: GridDurations = GridDurations {
+    plywood_30: 1.108,
+    plywood_9: 1.215,
+    flute_9: 1.201,
+    via_path: 1.408,
+    directions: [0.955, 1.003, 0.905, 0.911, 1.041, 1.046],
+};
+
+struct GridDurations {
+    plywood_30: f64,
+    plywood_9: f64,
+    flute_9: f64,
+    via_path: f64,
+    directions: [f64; 6],
+}
+
+/// `duration` no longer than the grid search's `grid` (to a tick's
+/// rounding).
+fn no_slower_than_the_grid(what: &str, duration: f64, grid: f64) {
+    assert!(
+        duration <= grid + 1e-9,
+        "{what}: {duration} s against the grid search's {grid} s"
+    );
+}
+
 #[test]
 fn the_tilted_default_move_takes_at_most_065x_and_075x_of_the_level_plan() {
-    for (jerk, plan, bound) in [(30.0, plywood_30(), 0.65), (9.0, plywood_9(), 0.75)] {
+    for (jerk, plan, bound, grid) in [
+        (30.0, plywood_30(), 0.65, GRID_SEARCH.plywood_30),
+        (9.0, plywood_9(), 0.75, GRID_SEARCH.plywood_9),
+    ] {
+        no_slower_than_the_grid(&format!("plywood, J = {jerk}"), plan.duration(), grid);
         let level = level_duration("plywood-block", jerk);
         let report = plan.tilt.as_ref().unwrap();
         // the report's level duration is the level plan's
@@ -76,7 +109,8 @@ fn the_tilted_default_move_takes_at_most_065x_and_075x_of_the_level_plan() {
         let ratio = plan.duration() / level;
         eprintln!(
             "J = {jerk}: tilted {:.3} s, level {level:.3} s, ratio {ratio:.3}; {:?}; compensation \
-             {}, jerk {}, snap {:.1}, crackle {:.0}, tilt {:.4} rad, {} plans",
+             {}, jerk {}, snap {:.1}, crackle {:.0}, tilt {:.4} rad, {} plans streamed, {} \
+             screened",
             plan.duration(),
             report.binding,
             report.compensation,
@@ -84,7 +118,14 @@ fn the_tilted_default_move_takes_at_most_065x_and_075x_of_the_level_plan() {
             report.snap,
             report.crackle,
             report.max_rad,
-            report.evaluations
+            report.evaluations,
+            report.screened
+        );
+        // a handful of full plans: the rest screened
+        assert!(report.evaluations <= 4, "{report:?}");
+        assert!(
+            report.screened >= 10 && report.screened <= 120,
+            "{report:?}"
         );
         assert!(ratio <= bound, "J = {jerk}: {ratio}");
         // verified with every joint inside its limits (and the search's
@@ -129,6 +170,7 @@ fn a_tall_glass_is_carried_tilted_and_verified() {
         "{} against {level}",
         plan.duration()
     );
+    no_slower_than_the_grid("flute, J = 9", plan.duration(), GRID_SEARCH.flute_9);
     assert!(
         report.binding.constraint.starts_with("joint") || report.binding.constraint == "jerk cap"
     );
@@ -337,6 +379,7 @@ fn a_tilted_path_through_a_via_point_verifies() {
         "{} against {level}",
         plan.duration()
     );
+    no_slower_than_the_grid("via path", plan.duration(), GRID_SEARCH.via_path);
     assert_eq!(plan.path.segments().len(), 2);
     assert!(plan.verification.via_deviation_m[0] <= 0.03 + 5e-4);
     // the blend overlaps the segments
@@ -449,5 +492,64 @@ fn tilted_moves_in_every_direction_verify_and_lean_into_the_acceleration() {
             report.binding.constraint,
             report.binding.usage
         );
+        no_slower_than_the_grid(
+            &format!("case {case}"),
+            plan.duration(),
+            GRID_SEARCH.directions[case],
+        );
     }
+}
+
+/// Issue 25: `--tilt` is never slower than not tilting. The stock tall
+/// glass at J = 9 is faster level (its level plan is returned); at J = 30
+/// the level tray does not verify at full caps, and the fitted level plan
+/// is the one to beat.
+#[test]
+fn a_tilting_request_is_never_slower_than_the_level_plan() {
+    let settings = PlanSettings::default();
+    for jerk in [9.0, 30.0] {
+        let tilted_request = request("tall-glass", jerk);
+        let level_request = PlanRequest {
+            tilt: None,
+            order: 3,
+            ..tilted_request.clone()
+        };
+        let level = waiter::plan::plan_fit(robot(), &level_request, &settings, |_| {}).unwrap();
+        let tilted = waiter::plan::plan_fit(robot(), &tilted_request, &settings, |_| {}).unwrap();
+        eprintln!(
+            "tall glass, J = {jerk}: --tilt {:.3} s ({}), level {:.3} s (fit scale {:.3})",
+            tilted.duration(),
+            if tilted.tilt_declined.is_some() {
+                "the level plan"
+            } else {
+                "tilted"
+            },
+            level.duration(),
+            level.fit_scale
+        );
+        assert!(
+            tilted.duration() <= level.duration() + 1e-9,
+            "J = {jerk}: {} against {}",
+            tilted.duration(),
+            level.duration()
+        );
+        match (&tilted.tilt, &tilted.tilt_declined) {
+            (Some(report), None) => {
+                // the level tray's duration is the fitted one's when it
+                // needed fitting
+                assert_eq!(report.level_duration, Some(level.duration()), "J = {jerk}");
+            }
+            (None, Some(declined)) => {
+                assert_eq!(tilted.duration(), level.duration(), "J = {jerk}");
+                assert!(declined.tilted_duration >= declined.level_duration);
+            }
+            other => panic!("J = {jerk}: {other:?}"),
+        }
+    }
+    // at J = 30 the level tray needs fitting, and plain `plan` says so
+    let report = plan(robot(), &request("tall-glass", 30.0), &settings)
+        .unwrap()
+        .tilt
+        .unwrap();
+    assert_eq!(report.level_duration, None);
 }

@@ -285,6 +285,7 @@ impl PlanArgs {
                 snap: self.snap,
                 crackle: self.crackle,
                 compensation: self.compensation,
+                ..waiter::tilt::Tilt::default()
             }),
         })
     }
@@ -316,8 +317,21 @@ pub fn error_json(error: &WaiterError) -> Value {
 /// # Errors
 /// Every [`WaiterError`] of planning.
 pub fn planned(args: &PlanArgs) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
+    planned_with(args, |_| {})
+}
+
+/// [`planned`], the request adjusted by `adjust` first (`track` and
+/// `simulate` leave a tilting plan's search room for the tracker).
+///
+/// # Errors
+/// Every [`WaiterError`] of planning.
+pub fn planned_with(
+    args: &PlanArgs,
+    adjust: impl FnOnce(&mut PlanRequest),
+) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
     let robot = args.robot.robot()?;
-    let request = args.request()?;
+    let mut request = args.request()?;
+    adjust(&mut request);
     let settings = PlanSettings::default();
     let plan = if args.fit {
         let bar = progress_bar(

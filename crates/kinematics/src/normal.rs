@@ -65,7 +65,9 @@ impl DampedNormal {
     /// The inverse of the factored damped normal matrix (zeros when it
     /// could not be factored, as [`Self::solve_factored`] answers).
     pub(crate) fn inverse_factored(&self) -> Matrix6<f64> {
-        self.factor.as_ref().map_or_else(Matrix6::zeros, |l| l.inverse())
+        self.factor
+            .as_ref()
+            .map_or_else(Matrix6::zeros, |l| l.inverse())
     }
 
     fn damped_factor(normal: &Matrix6<f64>, damping: f64) -> Option<Cholesky<f64, U6>> {

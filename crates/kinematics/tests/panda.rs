@@ -248,7 +248,10 @@ fn velocity_product_against_differences() {
                 r.pseudo_inverse(&twist, &mut back).unwrap();
                 for (i, b) in back.iter().enumerate() {
                     let row: f64 = (0..6).map(|a| matrix[i * 6 + a] * twist[a]).sum();
-                    assert!((row - b).abs() < 1e-9 * (1.0 + b.abs()), "joint {i}: {row} {b}");
+                    assert!(
+                        (row - b).abs() < 1e-9 * (1.0 + b.abs()),
+                        "joint {i}: {row} {b}"
+                    );
                 }
                 assert!(r.pseudo_inverse_matrix(&mut matrix[1..]).is_err());
             }

@@ -146,10 +146,7 @@ pub(crate) fn plan_from_stage(
         base_to_payload,
         path,
     } = stage;
-    let limit_report = request
-        .payload
-        .limits(payload_direction, &limit_settings)
-        .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, Some(1)))?;
+    let limit_report = limit_report(request, payload_direction, &limit_settings)?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -169,8 +166,16 @@ pub(crate) fn plan_from_stage(
         seed.copy_from_slice(&q_goal);
     }
 
-    let (reference, in_tray) =
-        stream_reference(request, settings, tilt_caps, &start_frame, &balance, &limit_settings, &first_horizontal, &path)?;
+    let (reference, in_tray) = stream_reference(
+        request,
+        settings,
+        tilt_caps,
+        &start_frame,
+        &balance,
+        &limit_settings,
+        &first_horizontal,
+        &path,
+    )?;
     let (positions, velocities) = generate(chain, &start, &reference, settings, record)?;
     // The rocking block: along the move for a straight one (its
     // acceleration keeps that direction); for a path, whose acceleration
@@ -295,6 +300,19 @@ pub(crate) fn plan_from_stage(
     })
 }
 
+/// The payload's limits along the move's first direction (the summary's
+/// report); a payload known along one axis refuses a move off it here.
+pub(crate) fn limit_report(
+    request: &PlanRequest,
+    direction: [f64; 2],
+    settings: &LimitSettings,
+) -> Result<waiter_stability::LimitReport> {
+    request
+        .payload
+        .limits(direction, settings)
+        .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, Some(1)))
+}
+
 /// The reference a candidate's stream follows (its ticks, time scale and
 /// tilt) and the payload's axes in the tray frame.
 #[allow(clippy::too_many_arguments)]
@@ -347,7 +365,7 @@ pub(crate) fn stream_reference<'a>(
     };
     let reference = Reference {
         start: *start_frame,
-        path: path,
+        path,
         time_scale,
         period,
         steps,
@@ -480,18 +498,31 @@ pub(crate) fn generate(
             let linear = feed_forward + (now - tip.translation) * settings.position_gain;
             let mut angular = waiter_kinematics::orientation_error(&turned, &tip.rotation)
                 * settings.orientation_gain;
-            if reference.tilt.is_some() {
-                // the rotation from this tick's orientation to the next's,
-                // as the position's feed-forward (world frame)
-                angular += waiter_kinematics::rotation_log(&(turned_next * turned.transpose()))
-                    / reference.period;
-            }
+            // the rotation from this tick's orientation to the next's, as
+            // the position's feed-forward (world frame)
+            let turning = if reference.tilt.is_some() {
+                waiter_kinematics::rotation_log(&(turned_next * turned.transpose()))
+                    / reference.period
+            } else {
+                Vector3::zeros()
+            };
+            angular += turning;
             let twist = Vector6::new(
                 linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
             );
             rate.step(chain, &q, &twist, start, &mut dq)?;
             if let Some(record) = record.as_deref_mut() {
-                record.push(progress.at(reference, k), &rate, &twist, &dq)?;
+                // the feed-forward alone: the feedback stays in the base's
+                // null-space term, so the base predicts itself exactly
+                let feed = Vector6::new(
+                    feed_forward.x,
+                    feed_forward.y,
+                    feed_forward.z,
+                    turning.x,
+                    turning.y,
+                    turning.z,
+                );
+                record.push(progress.at(reference, k), &rate, &feed, &dq)?;
             }
         }
         velocities[k * n..(k + 1) * n].copy_from_slice(&dq);

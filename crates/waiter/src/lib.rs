@@ -57,6 +57,7 @@ pub mod stream;
 pub mod summary;
 pub mod task;
 pub mod tilt;
+pub(crate) mod tilt_candidates;
 pub(crate) mod tilt_screen;
 pub mod tilt_search;
 pub mod track;

@@ -12,7 +12,7 @@ pub const PLYWOOD_BLOCK: &str = include_str!("../../../robots/payloads/plywood-b
 /// Load a payload file, or the compiled-in plywood block for `None`.
 ///
 /// # Errors
-/// [`WaiterError::Io`], [`WaiterError::Stability`] naming the field.
+/// [`crate::error::WaiterError::Io`], [`crate::error::WaiterError::Stability`] naming the field.
 pub fn load_payload(path: Option<&std::path::Path>) -> Result<Payload> {
     match path {
         None => Ok(Payload::from_json(PLYWOOD_BLOCK)?),
@@ -23,7 +23,7 @@ pub fn load_payload(path: Option<&std::path::Path>) -> Result<Payload> {
 /// The limits of `payload` along `direction` (payload frame) with `margin`.
 ///
 /// # Errors
-/// [`WaiterError::Stability`].
+/// [`crate::error::WaiterError::Stability`].
 pub fn limits(payload: &Payload, direction: [f64; 2], margin: Option<f64>) -> Result<LimitReport> {
     let mut settings = LimitSettings::default();
     if let Some(m) = margin {

@@ -26,7 +26,7 @@
 //!
 //! The acceleration is capped by the tilt cap, `|a_h| <= tan(max_tilt) (g +
 //! a_z)`; within it the load is compensated in full. What binds then is the
-//! arm: [`plan_tilted`] searches the jerk, snap and crackle of the profile
+//! arm: [`crate::tilt_search::plan_tilted`] searches the jerk, snap and crackle of the profile
 //! within the user's caps for the shortest plan that verifies, and reports
 //! the constraint that stopped it.
 //!
@@ -35,10 +35,12 @@
 //!   (up to the cap), even where the payload would tolerate part of the
 //!   load on a level tray.
 //! - The redundancy resolution weights the joints by their acceleration
-//!   limits ([`Redundancy::LimitWeighted`]); it is not optimised for the
+//!   limits ([`crate::request::Redundancy::LimitWeighted`]); it is not optimised for the
 //!   tilt (joint 5 binds in the default move).
-//! - The search is over three caps on a grid with bisection; it finds the
-//!   shortest verified plan of that family, not a proven optimum.
+//! - The search is over three caps by line searches on candidates screened
+//!   on a linearization of the arm ([`crate::tilt_search`]); it finds the
+//!   shortest verified plan of that family it reaches, not a proven
+//!   optimum.
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
@@ -77,6 +79,11 @@ pub struct Tilt {
     /// The share of the load's angle the tray tilts by, `(0, 1]`; `None`:
     /// the planner's choice among [`COMPENSATIONS`].
     pub compensation: Option<f64>,
+    /// The share of every joint velocity, acceleration and jerk limit the
+    /// search may use, `(0, 1]`. Default [`JOINT_USAGE_TARGET`] (0.97) for a
+    /// stream played as planned; a plan for the closed loop takes
+    /// [`TRACKED_JOINT_SHARE`], leaving the tracker room to correct.
+    pub joint_share: f64,
 }
 
 impl Default for Tilt {
@@ -86,6 +93,7 @@ impl Default for Tilt {
             snap: None,
             crackle: None,
             compensation: None,
+            joint_share: JOINT_USAGE_TARGET,
         }
     }
 }
@@ -112,6 +120,16 @@ impl Tilt {
                         .into(),
                 });
             }
+        }
+        if !(self.joint_share > MIN_JOINT_SHARE && self.joint_share <= 1.0) {
+            return Err(WaiterError::InvalidArgument {
+                name: "joint_share",
+                value: crate::error::short(self.joint_share),
+                reason: format!(
+                    "must be in ({MIN_JOINT_SHARE}, 1]: the share of every joint limit the \
+                     tilting search may use"
+                ),
+            });
         }
         for (name, value) in [("snap", self.snap), ("crackle", self.crackle)] {
             if let Some(v) = value {
@@ -334,9 +352,16 @@ pub struct Binding {
 /// commands; the last 3% are kept against that.
 pub const JOINT_USAGE_TARGET: f64 = 0.97;
 
-/// Bisections of the crackle (on a log scale) in the search: to within
-/// `2^(1/2^3)` (9%) of the largest that verifies.
-pub const TILT_BISECTIONS: usize = 3;
+/// The share of every joint limit a tilting plan for the closed loop may
+/// use: 0.9. The tracker's safety filter keeps its commands within 95% of
+/// the limits; a reference already at 97% would leave it nothing to correct
+/// a disturbance with.
+pub const TRACKED_JOINT_SHARE: f64 = 0.9;
+
+/// The smallest joint share accepted (exclusive): 0.1. Below it the
+/// search's candidates crawl (a share of 1e-3 makes every candidate a
+/// thousand times longer) and the level tray answers anyway.
+pub const MIN_JOINT_SHARE: f64 = 0.1;
 
 /// The jerks the search tries, as shares of the jerk cap, largest first:
 /// a lower jerk lowers the tray's tilt rate (`~ j / g`) and frees joint
@@ -346,7 +371,7 @@ pub const JERK_SHARES: [f64; 6] = [1.0, 0.8, 0.6, 0.45, 0.3, 0.2];
 /// The compensations the search tries, full first: a tray that tilts by
 /// less than the load's angle turns less (less joint load from the
 /// rotation) and leaves the payload the rest, within its
-/// [`residual_angle`].
+/// [`crate::tilt_search::residual_angle`].
 pub const COMPENSATIONS: [f64; 5] = [1.0, 0.8, 0.6, 0.4, 0.2];
 
 /// The share of the payload's own tolerance (the margin's level-tray

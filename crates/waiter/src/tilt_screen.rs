@@ -60,7 +60,8 @@ impl Linearization {
     }
 
     /// Record a tick: at distance `progress` the rate, linearized at the
-    /// tick's configuration, turned `twist` into the command `dq`.
+    /// tick's configuration, made the command `dq` of the feed-forward
+    /// twist `twist` (and the stream's feedback, which stays in `n`).
     pub fn push(
         &mut self,
         progress: f64,
@@ -72,10 +73,10 @@ impl Linearization {
         let start = self.maps.len();
         self.maps.resize(start + n * 7, 0.0);
         rate.pseudo_inverse_matrix(&mut self.maps[start..start + n * 6])?;
-        for i in 0..n {
-            let row = &self.maps[start + i * 6..start + i * 6 + 6];
-            let predicted: f64 = row.iter().zip(twist.iter()).map(|(p, v)| p * v).sum();
-            self.maps[start + n * 6 + i] = dq[i] - predicted;
+        let (rows, null) = self.maps[start..].split_at_mut(n * 6);
+        for ((row, out), v) in rows.chunks_exact(6).zip(null.iter_mut()).zip(dq) {
+            let predicted: f64 = row.iter().zip(twist.iter()).map(|(p, t)| p * t).sum();
+            *out = v - predicted;
         }
         self.progress.push(progress);
         Ok(())
@@ -230,10 +231,10 @@ impl UsageMeter {
     fn usage(&self) -> JointUsage {
         let mut out = JointUsage::none();
         for (i, most) in self.most.iter().enumerate() {
-            for q in 0..3 {
-                out.by_quantity[q] = out.by_quantity[q].max(most[q]);
-                if most[q] > out.usage {
-                    out.usage = most[q];
+            for (q, &u) in most.iter().enumerate() {
+                out.by_quantity[q] = out.by_quantity[q].max(u);
+                if u > out.usage {
+                    out.usage = u;
                     out.joint = i;
                     out.quantity = q;
                 }
@@ -368,93 +369,75 @@ pub(crate) fn screen(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::request::{PlanRequest, PlanSettings, Redundancy, TiltCaps};
-    use crate::robot::Robot;
+    use nalgebra::Rotation3;
 
-    fn caps(k: f64, j: f64, s: f64, c: f64, max_tilt: f64, residual: f64) -> TiltCaps {
-        TiltCaps {
-            compensation: k,
-            load_angle: crate::tilt_search::load_angle(max_tilt, k, residual),
-            jerk: j,
-            higher: [s, c],
+    #[test]
+    fn the_turn_series_agrees_with_the_rotation_logarithm() {
+        let axis = Vector3::new(0.3, -0.7, 0.2).normalize();
+        let start = *Rotation3::from_euler_angles(0.2, -0.1, 0.4).matrix();
+        for angle in [1e-9, 1e-6, 1e-3, 5e-3, 0.0099, 0.02, 0.5] {
+            let turn =
+                *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle).matrix();
+            let now = (Vector3::zeros(), start);
+            let next = (Vector3::new(1e-3, 0.0, 0.0), turn * start);
+            let twist = feed_forward(&now, &next, 1e-3, true);
+            let exact = waiter_kinematics::rotation_log(&turn) / 1e-3;
+            let angular = Vector3::new(twist[3], twist[4], twist[5]);
+            assert!(
+                // (the product of the two orientations rounds at 1e-16)
+                (angular - exact).norm() <= 1e-12 * exact.norm() + 1e-12,
+                "{angle}: {angular} against {exact}"
+            );
+            assert!((twist[0] - 1.0).abs() < 1e-12);
         }
+        // a level tray: no turn
+        let level = feed_forward(
+            &(Vector3::zeros(), start),
+            &(Vector3::x(), start),
+            0.5,
+            false,
+        );
+        assert_eq!(level, Vector6::new(2.0, 0.0, 0.0, 0.0, 0.0, 0.0));
     }
 
     #[test]
-    #[ignore]
-    fn screen_accuracy_experiment() {
-        let robot = Robot::panda().unwrap();
-        let chain = robot.working_chain();
-        let limits: Vec<_> = chain.joints().iter().map(|j| j.limits).collect();
-        let request = PlanRequest {
-            velocity: 1.0,
-            jerk: 30.0,
-            order: 5,
-            tilt: Some(crate::tilt::Tilt::default()),
-            ..PlanRequest::paper_default().unwrap()
+    fn the_usage_is_the_robots_differences_over_the_limits() {
+        let limit = JointLimits {
+            lower: -1.0,
+            upper: 1.0,
+            velocity: 2.0,
+            acceleration: 10.0,
+            jerk: 1000.0,
         };
-        let settings = PlanSettings {
-            redundancy: Some(Redundancy::LimitWeighted),
-            ..PlanSettings::default()
-        };
-        let residual = crate::tilt_search::residual_angle(&request).unwrap();
-        let stream = |c: &TiltCaps, record: Option<&mut Linearization>| {
-            let stage = crate::level::path_stage(&robot, &request, 1.0, Some(c)).unwrap();
-            let (reference, _) = crate::level::stream_reference(
-                &request,
-                &settings,
-                Some(c),
-                &stage.start_frame,
-                &stage.balance,
-                &stage.limit_settings,
-                &stage.first_horizontal,
-                &stage.path,
-            )
-            .unwrap();
-            let (_, v) =
-                crate::level::generate(chain, &stage.start, &reference, &settings, record).unwrap();
-            v
-        };
-        let base_caps = caps(1.0, 18.0, 139.538, 82328.6, 0.35, residual);
-        let mut base = Linearization::new(7);
-        let t0 = std::time::Instant::now();
-        let v = stream(&base_caps, Some(&mut base));
-        eprintln!("base stream {:?}", t0.elapsed());
-        eprintln!("base usage {:?}", stream_usage(&v, &limits, 1e-3));
-        for k in [1.0, 0.8] {
-            for j in [30.0, 24.0, 18.0, 13.5] {
-                for s in [100.0, 139.5, 180.0, 250.0] {
-                    for c in [2000.0, 10000.0, 45000.0, 82000.0, 120000.0] {
-                        let cc = caps(k, j, s, c, 0.35, residual);
-                        let t0 = std::time::Instant::now();
-                        let stage = crate::level::path_stage(&robot, &request, 1.0, Some(&cc));
-                        let Ok(stage) = stage else { continue };
-                        let t_stage = t0.elapsed();
-                        let (reference, _) = crate::level::stream_reference(
-                            &request,
-                            &settings,
-                            Some(&cc),
-                            &stage.start_frame,
-                            &stage.balance,
-                            &stage.limit_settings,
-                            &stage.first_horizontal,
-                            &stage.path,
-                        )
-                        .unwrap();
-                        let t1 = std::time::Instant::now();
-                        let predicted = screen(&base, &reference, &limits, f64::INFINITY);
-                        let t_screen = t1.elapsed();
-                        let real = stream_usage(&stream(&cc, None), &limits, 1e-3);
-                        eprintln!(
-                            "k={k} j={j} s={s} c={c} T={:.4} pred {:.4} ({},{}) real {:.4} ({},{}) err {:+.4}  stage {:?} screen {:?}",
-                            stage.path.duration(),
-                            predicted.usage, predicted.joint + 1, predicted.quantity,
-                            real.usage, real.joint + 1, real.quantity,
-                            predicted.usage - real.usage, t_stage, t_screen
-                        );
-                    }
-                }
-            }
-        }
+        let limits = [
+            limit,
+            JointLimits {
+                velocity: 1.0,
+                ..limit
+            },
+        ];
+        let period = 0.01;
+        // joint 0: 0, 0.05, 0.15 -> accelerations 5, 10; jerks 500, 500
+        // joint 1: 0, 0.9, 0.9 -> velocity 0.9 of 1, acceleration 90, jerk 9000
+        let commands = [0.0, 0.0, 0.05, 0.9, 0.15, 0.9];
+        let usage = stream_usage(&commands, &limits, period);
+        assert!((usage.by_quantity[0] - 0.9).abs() < 1e-12);
+        assert!((usage.by_quantity[1] - 9.0).abs() < 1e-9);
+        assert!((usage.by_quantity[2] - 9.0).abs() < 1e-9);
+        assert_eq!((usage.joint, usage.quantity), (1, 1));
+        assert!((usage.usage - 9.0).abs() < 1e-9);
+        assert!((usage.motion() - 9.0).abs() < 1e-9);
+        let only_first = stream_usage(&[0.0, 0.05, 0.15], &limits[..1], period);
+        assert!(
+            (only_first.by_quantity[1] - 1.0).abs() < 1e-12,
+            "{only_first:?}"
+        );
+        assert!(
+            (only_first.by_quantity[2] - 0.5).abs() < 1e-9,
+            "{only_first:?}"
+        );
+        // a command that is not a number is over every limit
+        let nan = stream_usage(&[0.0, f64::NAN, 0.0], &limits[..1], period);
+        assert_eq!(nan.usage, f64::INFINITY);
     }
 }

@@ -39,7 +39,7 @@
 //! (`waiter_mintime::to_rest`, Ruckig's state-to-state optimum). Both are
 //! closed-form and allocation-free, like every tick.
 //!
-//! Every command then passes the safety filter ([`filter`]): the tray
+//! Every command then passes the safety filter (its `filter` module): the tray
 //! motion it makes from the measured joints, as the robot differentiates
 //! commands, is judged by the payload's 3D balance condition (the tray's
 //! measured orientation, its rotation) and every joint's limits before it
