@@ -5,7 +5,7 @@
 
 use clarabel::algebra::CscMatrix;
 use faer::linalg::solvers::Solve;
-use faer::{Mat, Side};
+use faer::{Mat, MatRef, Side};
 
 use super::Evaluation;
 
@@ -14,32 +14,21 @@ use super::Evaluation;
 /// convergence (it does not on the optimizer's small, finite matrices), the
 /// diagonal and the unit vectors stand in: the convexification then raises
 /// the diagonal, which keeps the quadratic model convex.
-pub(super) fn symmetric_eigen(a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let n = a.len();
-    let m = Mat::from_fn(n, n, |i, j| a[i][j]);
-    match m.self_adjoint_eigen(Side::Lower) {
+pub(super) fn symmetric_eigen(a: MatRef<'_, f64>) -> (Vec<f64>, Mat<f64>) {
+    let n = a.nrows();
+    match a.self_adjoint_eigen(Side::Lower) {
         Ok(evd) => {
-            let (s, u) = (evd.S(), evd.U());
-            (
-                (0..n).map(|i| s[i]).collect(),
-                (0..n)
-                    .map(|i| (0..n).map(|j| u[(i, j)]).collect())
-                    .collect(),
-            )
+            let s = evd.S();
+            ((0..n).map(|i| s[i]).collect(), evd.U().to_owned())
         }
-        Err(_) => (
-            (0..n).map(|i| a[i][i]).collect(),
-            (0..n)
-                .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-                .collect(),
-        ),
+        Err(_) => ((0..n).map(|i| a[(i, i)]).collect(), Mat::identity(n, n)),
     }
 }
 
 /// The least-norm Newton step on the variables `free` for `c + J d = 0`:
 /// `d_F = J_F' w` with `(J_F J_F') w = -c`; `None` when that is singular.
 pub(super) fn minimal_norm_step(e: &Evaluation, free: &[usize], n: usize) -> Option<Vec<f64>> {
-    least_norm_step(&e.jacobian, &e.constraints, free, n)
+    least_norm_step(e.jacobian.as_ref(), &e.constraints, free, n)
 }
 
 /// A diagonal entry of `R` at most this fraction of the largest entry of
@@ -54,7 +43,7 @@ const RANK_DEFICIENT: f64 = 1e-9;
 /// square). `None` when `J_F` has fewer columns than rows or is
 /// rank-deficient.
 pub(super) fn least_norm_step(
-    jacobian: &[Vec<f64>],
+    jacobian: MatRef<'_, f64>,
     constraints: &[f64],
     free: &[usize],
     n: usize,
@@ -63,9 +52,9 @@ pub(super) fn least_norm_step(
     if free.len() < m {
         return None;
     }
-    let transposed = Mat::from_fn(free.len(), m, |r, c| jacobian[c][free[r]]);
+    let transposed = Mat::from_fn(free.len(), m, |r, c| jacobian[(c, free[r])]);
     let scale = (0..m)
-        .flat_map(|c| free.iter().map(move |&i| jacobian[c][i].abs()))
+        .flat_map(|c| free.iter().map(move |&i| jacobian[(c, i)].abs()))
         .fold(0.0f64, f64::max)
         .max(f64::MIN_POSITIVE);
     let qr = transposed.qr();
@@ -95,15 +84,13 @@ const SINGULAR_PIVOT: f64 = 1e-18;
 /// Solves `a x = b` in place by faer's LU with partial pivoting; false (and
 /// `b` untouched) when `a` is numerically singular: a pivot of `U` at most
 /// [`SINGULAR_PIVOT`] times the largest entry of `a`.
-pub(super) fn solve_dense(a: &[Vec<f64>], b: &mut [f64]) -> bool {
+pub(super) fn solve_dense(a: MatRef<'_, f64>, b: &mut [f64]) -> bool {
     let n = b.len();
-    let scale = a
-        .iter()
-        .flatten()
-        .fold(0.0f64, |m, v| m.max(v.abs()))
+    let scale = (0..n)
+        .flat_map(|i| (0..n).map(move |j| a[(i, j)].abs()))
+        .fold(0.0f64, f64::max)
         .max(f64::MIN_POSITIVE);
-    let m = Mat::from_fn(n, n, |i, j| a[i][j]);
-    let lu = m.partial_piv_lu();
+    let lu = a.partial_piv_lu();
     let u = lu.U();
     if (0..n).any(|i| {
         let pivot = u[(i, i)].abs();
@@ -151,9 +138,9 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// The gradient of the Lagrangian's smooth part, `g + J' lambda`.
 pub(super) fn lagrangian_gradient(e: &Evaluation, lambda: &[f64]) -> Vec<f64> {
     let mut out = e.gradient.clone();
-    for (row, &l) in e.jacobian.iter().zip(lambda) {
-        for (o, r) in out.iter_mut().zip(row) {
-            *o += l * r;
+    for (k, &l) in lambda.iter().enumerate() {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o += l * e.jacobian[(k, i)];
         }
     }
     out

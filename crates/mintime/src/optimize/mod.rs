@@ -10,6 +10,7 @@ mod polish;
 mod problem;
 mod qp;
 
+use faer::Mat;
 use linalg::*;
 
 use waiter_scurve::{FreeDurations, SecondOrder, MAX_FREE_DURATIONS};
@@ -215,7 +216,8 @@ struct Evaluation {
     objective: f64,
     gradient: Vec<f64>,
     constraints: Vec<f64>,
-    jacobian: Vec<Vec<f64>>,
+    /// The constraints' gradients, a row each (constraints x variables).
+    jacobian: Mat<f64>,
     /// Each constraint's Hessian with respect to the scaled durations.
     curvature: Vec<[[f64; MAX_FREE_DURATIONS]; MAX_FREE_DURATIONS]>,
 }
@@ -345,8 +347,8 @@ fn solve_from(
     // The first model is the objective's own Hessian plus the identity; then
     // the Lagrangian's exact Hessian at the last QP's multipliers.
     let mut b = problem.objective_hessian();
-    for (i, row) in b.iter_mut().enumerate() {
-        row[i] += 1.0;
+    for i in 0..b.nrows() {
+        b[(i, i)] += 1.0;
     }
     let mut radius = QP_RADIUS;
     for iteration in 1..=settings.max_iterations {
@@ -481,23 +483,17 @@ mod tests {
     #[test]
     fn symmetric_eigen_reconstructs_the_matrix() {
         let n = 9;
-        let a: Vec<Vec<f64>> = (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| {
-                        let (i, j) = (i.min(j) as f64, i.max(j) as f64);
-                        (1.0 + i * 0.7 - j * 0.3).sin() * 10f64.powf(i - 4.0)
-                    })
-                    .collect()
-            })
-            .collect();
-        let (values, v) = symmetric_eigen(a.clone());
+        let a = Mat::from_fn(n, n, |i, j| {
+            let (i, j) = (i.min(j) as f64, i.max(j) as f64);
+            (1.0 + i * 0.7 - j * 0.3).sin() * 10f64.powf(i - 4.0)
+        });
+        let (values, v) = symmetric_eigen(a.as_ref());
         let scale = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for i in 0..n {
             for j in 0..n {
-                let back: f64 = (0..n).map(|k| v[i][k] * values[k] * v[j][k]).sum();
-                assert!((back - a[i][j]).abs() <= 1e-12 * scale, "A[{i}][{j}]");
-                let dot: f64 = (0..n).map(|k| v[k][i] * v[k][j]).sum();
+                let back: f64 = (0..n).map(|k| v[(i, k)] * values[k] * v[(j, k)]).sum();
+                assert!((back - a[(i, j)]).abs() <= 1e-12 * scale, "A[{i}][{j}]");
+                let dot: f64 = (0..n).map(|k| v[(k, i)] * v[(k, j)]).sum();
                 let identity = if i == j { 1.0 } else { 0.0 };
                 assert!((dot - identity).abs() <= 1e-12, "V'V[{i}][{j}]");
             }
@@ -540,33 +536,28 @@ mod tests {
             vec![-1.0; e.constraints.len()],
         ] {
             let w = problem.model_hessian(&e, &lambda);
-            let block: Vec<Vec<f64>> = (0..d).map(|i| w[i][..d].to_vec()).collect();
-            let (values, _) = symmetric_eigen(block);
+            let (values, _) = symmetric_eigen(w.as_ref().submatrix(0, 0, d, d));
             let largest = values.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             assert!(values.iter().all(|&v| v >= -1e-12 * largest), "{values:?}");
             // the exact Hessian, where it is positive definite, is kept
-            let mut exact = vec![vec![0.0; d]; d];
-            for i in 0..d {
-                for j in 0..d {
-                    exact[i][j] = e
-                        .curvature
-                        .iter()
-                        .zip(&lambda)
-                        .map(|(h, l)| l * h[i][j])
-                        .sum();
-                }
-            }
-            let (exact_values, _) = symmetric_eigen(exact.clone());
+            let exact = Mat::from_fn(d, d, |i, j| {
+                e.curvature
+                    .iter()
+                    .zip(&lambda)
+                    .map(|(h, l)| l * h[i][j])
+                    .sum::<f64>()
+            });
+            let (exact_values, _) = symmetric_eigen(exact.as_ref());
             if exact_values.iter().all(|&v| v > CURVATURE_FLOOR * largest) {
                 for i in 0..d {
                     for j in 0..d {
-                        assert!((w[i][j] - exact[i][j]).abs() <= 1e-10 * largest);
+                        assert!((w[(i, j)] - exact[(i, j)]).abs() <= 1e-10 * largest);
                     }
                 }
             }
             // peaks and the cruise velocity enter the constraints linearly
             for i in d..n {
-                assert!(w[i].iter().all(|&x| x == 0.0));
+                assert!((0..n).all(|j| w[(i, j)] == 0.0));
             }
         }
     }

@@ -203,32 +203,26 @@ impl Problem<'_> {
         let free: Vec<usize> = (0..y.len())
             .filter(|&i| !at_lower(i) && !at_upper(i))
             .collect();
-        let normal: Vec<Vec<f64>> = (0..m)
-            .map(|r| {
-                (0..m)
-                    .map(|c| {
-                        let v: f64 = free
-                            .iter()
-                            .map(|&i| e.jacobian[r][i] * e.jacobian[c][i])
-                            .sum();
-                        if r == c {
-                            v + 1e-14
-                        } else {
-                            v
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+        let normal = Mat::from_fn(m, m, |r, c| {
+            let v: f64 = free
+                .iter()
+                .map(|&i| e.jacobian[(r, i)] * e.jacobian[(c, i)])
+                .sum();
+            if r == c {
+                v + 1e-14
+            } else {
+                v
+            }
+        });
         let mut lambda: Vec<f64> = (0..m)
             .map(|r| {
                 -free
                     .iter()
-                    .map(|&i| e.jacobian[r][i] * e.gradient[i])
+                    .map(|&i| e.jacobian[(r, i)] * e.gradient[i])
                     .sum::<f64>()
             })
             .collect();
-        if !solve_dense(&normal, &mut lambda) {
+        if !solve_dense(normal.as_ref(), &mut lambda) {
             return false;
         }
         let scale = max_abs(&e.gradient).max(1.0);

@@ -85,20 +85,20 @@ impl<'a> Problem<'a> {
         let n = l.len();
         let d = l.durations();
         let mut constraints = Vec::with_capacity(l.constraints());
-        let mut jacobian = Vec::with_capacity(l.constraints());
+        let mut jacobian = Mat::<f64>::zeros(l.constraints(), n);
         let mut curvature = Vec::with_capacity(l.constraints());
         // One constraint `(quantity - z[var]) / norm`, its gradient and
         // Hessian with respect to the scaled variables (the quantities
         // depend on the durations only; every duration has the time scale).
         let mut push = |quantity: &SecondOrder, var: Option<usize>, norm: f64| {
             let mut value = quantity.value;
-            let mut row = vec![0.0; n];
+            let k = constraints.len();
             for i in 0..d {
-                row[i] = quantity.gradient[i] * self.scale[i] / norm;
+                jacobian[(k, i)] = quantity.gradient[i] * self.scale[i] / norm;
             }
             if let Some(v) = var {
                 value -= z[v];
-                row[v] -= self.scale[v] / norm;
+                jacobian[(k, v)] -= self.scale[v] / norm;
             }
             let mut h = [[0.0; MAX_FREE_DURATIONS]; MAX_FREE_DURATIONS];
             for i in 0..d {
@@ -107,7 +107,6 @@ impl<'a> Problem<'a> {
                 }
             }
             constraints.push(value / norm);
-            jacobian.push(row);
             curvature.push(h);
         };
         // layers 1..order-1 (index layer - 1) exist for every order >= 2
@@ -135,6 +134,8 @@ impl<'a> Problem<'a> {
         let mut position = q.final_position;
         position.value -= self.request.distance;
         push(&position, None, self.request.distance);
+        // (a row of the Jacobian per constraint: the layout counts them)
+        debug_assert_eq!(constraints.len(), jacobian.nrows());
 
         let (objective, gradient) = match self.objective {
             Objective::TotalDuration => {

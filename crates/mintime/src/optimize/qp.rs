@@ -25,7 +25,7 @@ impl Problem<'_> {
     pub(super) fn subproblem(
         &self,
         y: &[f64],
-        b: &[Vec<f64>],
+        b: &Mat<f64>,
         e: &Evaluation,
         radius: f64,
         iteration: usize,
@@ -44,7 +44,7 @@ impl Problem<'_> {
     pub(super) fn solve_qp(
         &self,
         y: &[f64],
-        b: &[Vec<f64>],
+        b: &Mat<f64>,
         e: &Evaluation,
         penalty: Option<f64>,
         radius: f64,
@@ -58,8 +58,8 @@ impl Problem<'_> {
         let mut p_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); width];
         for c in 0..n {
             for r in 0..=c {
-                if b[r][c] != 0.0 {
-                    p_cols[c].push((r, b[r][c]));
+                if b[(r, c)] != 0.0 {
+                    p_cols[c].push((r, b[(r, c)]));
                 }
             }
         }
@@ -69,10 +69,11 @@ impl Problem<'_> {
         let rows = m + 2 * n + slacks;
         let mut a_cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); width];
         let mut rhs = Vec::with_capacity(rows);
-        for (k, (row, &c)) in e.jacobian.iter().zip(&e.constraints).enumerate() {
-            for (i, &v) in row.iter().enumerate() {
+        for (k, &c) in e.constraints.iter().enumerate() {
+            for (i, column) in a_cols.iter_mut().enumerate().take(n) {
+                let v = e.jacobian[(k, i)];
                 if v != 0.0 {
-                    a_cols[i].push((k, v));
+                    column.push((k, v));
                 }
             }
             if penalty.is_some() {
@@ -159,7 +160,8 @@ impl Problem<'_> {
         let free: Vec<usize> = (0..full.len())
             .filter(|&i| full[i] > self.lower[i] && full[i] < self.upper[i])
             .collect();
-        let Some(dc) = least_norm_step(&e.jacobian, &e_full.constraints, &free, full.len()) else {
+        let Some(dc) = least_norm_step(e.jacobian.as_ref(), &e_full.constraints, &free, full.len())
+        else {
             return Ok(None);
         };
         let trial = self.step(full, &dc, 1.0);
@@ -169,10 +171,10 @@ impl Problem<'_> {
 
     /// The objective's own Hessian in the scaled variables (zero but for
     /// eq. 24, whose Hessian is diagonal and constant).
-    pub(super) fn objective_hessian(&self) -> Vec<Vec<f64>> {
+    pub(super) fn objective_hessian(&self) -> Mat<f64> {
         let l = &self.layout;
         let n = l.len();
-        let mut h = vec![vec![0.0; n]; n];
+        let mut h = Mat::zeros(n, n);
         if let Objective::TimeEffort { weight } = self.objective {
             for i in 0..n {
                 let curvature = if i < l.durations() {
@@ -182,7 +184,7 @@ impl Problem<'_> {
                 } else {
                     0.0
                 };
-                h[i][i] = curvature * self.scale[i] * self.scale[i] / self.objective_scale;
+                h[(i, i)] = curvature * self.scale[i] * self.scale[i] / self.objective_scale;
             }
         }
         h
@@ -193,28 +195,25 @@ impl Problem<'_> {
     /// only), with the eigenvalues of its duration block raised to
     /// [`CURVATURE_FLOOR`] times the largest magnitude so that the QP is
     /// convex, as Clarabel requires.
-    pub(super) fn model_hessian(&self, e: &Evaluation, lambda: &[f64]) -> Vec<Vec<f64>> {
+    pub(super) fn model_hessian(&self, e: &Evaluation, lambda: &[f64]) -> Mat<f64> {
         let d = self.layout.durations();
         let mut w = self.objective_hessian();
-        let mut block = vec![vec![0.0; d]; d];
-        for i in 0..d {
-            for j in 0..d {
-                block[i][j] = w[i][j]
-                    + e.curvature
-                        .iter()
-                        .zip(lambda)
-                        .map(|(h, l)| l * h[i][j])
-                        .sum::<f64>();
-            }
-        }
-        let (values, vectors) = symmetric_eigen(block);
+        let block = Mat::from_fn(d, d, |i, j| {
+            w[(i, j)]
+                + e.curvature
+                    .iter()
+                    .zip(lambda)
+                    .map(|(h, l)| l * h[i][j])
+                    .sum::<f64>()
+        });
+        let (values, vectors) = symmetric_eigen(block.as_ref());
         let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let floor = CURVATURE_FLOOR * largest.max(MIN_CURVATURE_SCALE);
         let raised: Vec<f64> = values.iter().map(|&v| v.max(floor)).collect();
         for i in 0..d {
             for j in 0..d {
-                w[i][j] = (0..d)
-                    .map(|k| vectors[i][k] * raised[k] * vectors[j][k])
+                w[(i, j)] = (0..d)
+                    .map(|k| vectors[(i, k)] * raised[k] * vectors[(j, k)])
                     .sum();
             }
         }
