@@ -150,22 +150,7 @@ pub(crate) fn plan_from_stage(
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
-    // Every point must be reachable: IK from the start, point by point
-    // (typed error naming the segment, exit 3).
-    let mut ik = InverseKinematics::new(chain, IkSettings::default())?;
-    let mut seed = start.clone();
-    let mut q_goal = vec![0.0; chain.dof()];
-    for (i, point) in path.points()[1..].iter().enumerate() {
-        let mut goal = start_frame;
-        goal.translation = *point;
-        ik.solve(chain, &goal.to_isometry(), &seed, &mut q_goal)
-            .map_err(|source| WaiterError::Unreachable {
-                segment: i + 1,
-                source,
-            })?;
-        seed.copy_from_slice(&q_goal);
-    }
-
+    check_reachable(chain, &start, &start_frame, &path)?;
     let (reference, in_tray) = stream_reference(
         request,
         settings,
@@ -177,63 +162,14 @@ pub(crate) fn plan_from_stage(
         &path,
     )?;
     let (positions, velocities) = generate(chain, &start, &reference, settings, record)?;
-    // The rocking block: along the move for a straight one (its
-    // acceleration keeps that direction); for a path, whose acceleration
-    // turns, one block per edge normal of the support region (up to sign),
-    // fed the acceleration's component along it: the region's usage is the
-    // largest of those components over their critical values.
-    let directions: Vec<[f64; 2]> = if path.segments().len() == 1 {
-        vec![payload_direction]
-    } else {
-        // the edge normals up to sign, by angle in [0, pi) (n log n: a
-        // round footprint has thousands)
-        let mut unique: Vec<(f64, [f64; 2])> = balance
-            .region()
-            .lines()
-            .iter()
-            .map(|line| {
-                let n = line.normal;
-                let n = if n[1] < 0.0 || n[1] == 0.0 && n[0] < 0.0 {
-                    [-n[0], -n[1]]
-                } else {
-                    n
-                };
-                (n[1].atan2(n[0]), n)
-            })
-            .collect();
-        unique.sort_by(|a, b| a.0.total_cmp(&b.0));
-        unique.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
-        // a round footprint has thousands of edges: rock a spread of them
-        // (the balance condition has judged every direction at every tick)
-        let step = unique.len().div_ceil(MAX_ROCKING_BLOCKS).max(1);
-        unique.into_iter().step_by(step).map(|(_, n)| n).collect()
-    };
-    let blocks = directions
-        .iter()
-        .map(|&d| {
-            // the same direction in the base frame (payload -> base is the
-            // transpose of base_to_payload)
-            let r = &base_to_payload;
-            let axis = [
-                r[0][0] * d[0] + r[1][0] * d[1],
-                r[0][1] * d[0] + r[1][1] * d[1],
-            ];
-            let axis = if path.segments().len() == 1 {
-                let u = path.segments()[0].direction;
-                let h = u.x.hypot(u.y);
-                [u.x / h, u.y / h]
-            } else {
-                axis
-            };
-            Ok((
-                request
-                    .payload
-                    .rocking_block(d, limit_settings.gravity)
-                    .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, None))?,
-                axis,
-            ))
-        })
-        .collect::<Result<Vec<_>>>()?;
+    let blocks = rocking_blocks(
+        request,
+        &balance,
+        &path,
+        payload_direction,
+        &base_to_payload,
+        limit_settings.gravity,
+    )?;
     let rocking = RockingSettings {
         gravity: limit_settings.gravity,
         friction: request.payload.friction(),
@@ -298,6 +234,105 @@ pub(crate) fn plan_from_stage(
         in_tray,
         redundancy: settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
     })
+}
+
+/// Every via point and the end must be reachable with the tray at its start
+/// orientation: IK from the start, point by point.
+///
+/// # Errors
+/// [`WaiterError::Unreachable`] naming the segment (exit 3).
+fn check_reachable(
+    chain: &Chain,
+    start: &[f64],
+    start_frame: &Frame,
+    path: &TrayPath,
+) -> Result<()> {
+    let mut ik = InverseKinematics::new(chain, IkSettings::default())?;
+    let mut seed = start.to_vec();
+    let mut q_goal = vec![0.0; chain.dof()];
+    for (i, point) in path.points()[1..].iter().enumerate() {
+        let mut goal = *start_frame;
+        goal.translation = *point;
+        ik.solve(chain, &goal.to_isometry(), &seed, &mut q_goal)
+            .map_err(|source| WaiterError::Unreachable {
+                segment: i + 1,
+                source,
+            })?;
+        seed.copy_from_slice(&q_goal);
+    }
+
+    Ok(())
+}
+
+/// The rocking blocks the verification replays, each with its axis (base
+/// frame): along the move for a straight one (its acceleration keeps that
+/// direction); for a path, whose acceleration turns, one block per edge
+/// normal of the support region (up to sign), fed the acceleration's
+/// component along it: the region's usage is the largest of those
+/// components over their critical values.
+///
+/// # Errors
+/// The payload's, naming it.
+fn rocking_blocks(
+    request: &PlanRequest,
+    balance: &BalanceCondition,
+    path: &TrayPath,
+    payload_direction: [f64; 2],
+    base_to_payload: &[[f64; 3]; 3],
+    gravity: f64,
+) -> Result<Vec<(waiter_stability::Block, [f64; 2])>> {
+    let directions: Vec<[f64; 2]> = if path.segments().len() == 1 {
+        vec![payload_direction]
+    } else {
+        // the edge normals up to sign, by angle in [0, pi) (n log n: a
+        // round footprint has thousands)
+        let mut unique: Vec<(f64, [f64; 2])> = balance
+            .region()
+            .lines()
+            .iter()
+            .map(|line| {
+                let n = line.normal;
+                let n = if n[1] < 0.0 || n[1] == 0.0 && n[0] < 0.0 {
+                    [-n[0], -n[1]]
+                } else {
+                    n
+                };
+                (n[1].atan2(n[0]), n)
+            })
+            .collect();
+        unique.sort_by(|a, b| a.0.total_cmp(&b.0));
+        unique.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
+        // a round footprint has thousands of edges: rock a spread of them
+        // (the balance condition has judged every direction at every tick)
+        let step = unique.len().div_ceil(MAX_ROCKING_BLOCKS).max(1);
+        unique.into_iter().step_by(step).map(|(_, n)| n).collect()
+    };
+    directions
+        .iter()
+        .map(|&d| {
+            // the same direction in the base frame (payload -> base is the
+            // transpose of base_to_payload)
+            let r = base_to_payload;
+            let axis = [
+                r[0][0] * d[0] + r[1][0] * d[1],
+                r[0][1] * d[0] + r[1][1] * d[1],
+            ];
+            let axis = if path.segments().len() == 1 {
+                let u = path.segments()[0].direction;
+                let h = u.x.hypot(u.y);
+                [u.x / h, u.y / h]
+            } else {
+                axis
+            };
+            Ok((
+                request
+                    .payload
+                    .rocking_block(d, gravity)
+                    .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, None))?,
+                axis,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()
 }
 
 /// The payload's limits along the move's first direction (the summary's
