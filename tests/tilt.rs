@@ -553,3 +553,71 @@ fn a_tilting_request_is_never_slower_than_the_level_plan() {
         .unwrap();
     assert_eq!(report.level_duration, None);
 }
+
+/// A new user's findings on the screened search (issue 25): requests whose
+/// level plan does not verify at full caps are searched, not refused; an
+/// unreachable move says so; a larger tilt cap is never slower; a long path
+/// is not declined for the search's budget.
+#[test]
+fn the_search_answers_where_the_level_tray_cannot() {
+    let settings = PlanSettings::default();
+    // straight up at V = 1, J = 30: the level tray exceeds a joint limit,
+    // and the tilting candidates, pruned against it at first, are searched
+    let up = PlanRequest {
+        points: vec![[0.0, 0.0, 0.2]],
+        ..request("plywood-block", 30.0)
+    };
+    let level_up = PlanRequest {
+        tilt: None,
+        order: 3,
+        ..up.clone()
+    };
+    assert!(matches!(
+        plan(robot(), &level_up, &settings),
+        Err(WaiterError::Verification(_))
+    ));
+    let tilted = plan(robot(), &up, &settings).unwrap();
+    let report = tilted.tilt.as_ref().unwrap();
+    assert_eq!(report.level_duration, None, "{report:?}");
+    // with --fit, the fitted level plan when it is faster
+    let fitted = waiter::plan::plan_fit(robot(), &up, &settings, |_| {}).unwrap();
+    assert!(fitted.duration() <= tilted.duration() + 1e-9);
+    // out of reach: the level plan's reason, exit 3
+    let far = PlanRequest {
+        points: vec![[1.5, 0.0, 0.0]],
+        ..request("plywood-block", 9.0)
+    };
+    match plan(robot(), &far, &settings) {
+        Err(e @ WaiterError::Unreachable { .. }) => assert_eq!(e.exit_code(), 3),
+        other => panic!("{:?}", other.map(|p| p.duration())),
+    }
+    // a larger tilt cap never makes the default move slower
+    let mut last = f64::INFINITY;
+    for max_tilt in [0.2, 0.26, 0.35, 0.45, 0.6, std::f64::consts::FRAC_PI_4] {
+        let r = PlanRequest {
+            tilt: Some(Tilt {
+                max_tilt,
+                ..Tilt::default()
+            }),
+            ..request("plywood-block", 30.0)
+        };
+        let d = plan(robot(), &r, &settings).unwrap().duration();
+        assert!(d <= last + 1e-9, "max_tilt {max_tilt}: {d} after {last}");
+        last = d;
+    }
+    // a 3 s path through two via points: screened past the budget's share of
+    // streamed ticks, its winner still streamed and verified
+    let long = PlanRequest {
+        points: vec![[0.0, 0.2, 0.0], [0.15, 0.25, 0.05], [0.2, 0.05, 0.05]],
+        velocity: 0.8,
+        ..request("plywood-block", 20.0)
+    };
+    let p = plan(robot(), &long, &settings).unwrap();
+    let report = p.tilt.as_ref().expect("tilted, not declined");
+    let level = report.level_duration.unwrap();
+    assert!(
+        p.duration() < 0.8 * level,
+        "{} against {level}",
+        p.duration()
+    );
+}

@@ -429,11 +429,21 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                     outln!("fit scale   {:.4}", plan.fit_scale);
                 }
                 if let Some(declined) = &plan.tilt_declined {
+                    let why = if !declined.tilted_duration.is_finite() {
+                        format!(
+                            "no tilting plan verifies within the cap {} rad",
+                            waiter::error::short(declined.max_tilt_cap)
+                        )
+                    } else {
+                        format!(
+                            "the level tray is faster ({:.4} s of profile; tilting within the cap {} rad takes at least {:.4} s)",
+                            declined.level_duration,
+                            waiter::error::short(declined.max_tilt_cap),
+                            declined.tilted_duration
+                        )
+                    };
                     outln!(
-                        "tilt        not used: the level tray is faster ({:.4} s of profile; tilting within the cap {} rad takes at least {:.4} s; {} plans streamed, {} screened, {} ruled out by their lower bound)",
-                        declined.level_duration,
-                        waiter::error::short(declined.max_tilt_cap),
-                        declined.tilted_duration,
+                        "tilt        not used: {why}; {} plans streamed, {} screened, {} ruled out by their lower bound",
                         declined.evaluations,
                         declined.screened,
                         declined.pruned

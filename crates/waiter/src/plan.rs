@@ -88,7 +88,34 @@ pub fn plan_fit(
     if request.tilt.is_some() {
         // the tilting search already finds the fastest caps that verify
         progress(1.0);
-        let tilted = plan_scaled(robot, request, settings, 1.0)?;
+        let level_request = PlanRequest {
+            tilt: None,
+            order: 3,
+            ..request.clone()
+        };
+        let tilted = match plan_scaled(robot, request, settings, 1.0) {
+            Ok(tilted) => tilted,
+            // neither a tilting nor the level plan verifies at full caps:
+            // the fitted level plan, if there is one
+            Err(failure) if failure.exit_code() == crate::error::EXIT_INFEASIBLE => {
+                let mut level =
+                    plan_fit(robot, &level_request, settings, progress).map_err(|_| failure)?;
+                if let Some(tilt) = request.tilt {
+                    level.tilt_declined = Some(crate::tilt::TiltDeclined {
+                        max_tilt_cap: tilt.max_tilt,
+                        level_duration: level.path.duration(),
+                        tilted_duration: f64::INFINITY,
+                        evaluations: 0,
+                        screened: 0,
+                        pruned: 0,
+                        search_ticks: 0,
+                        search_cut: false,
+                    });
+                }
+                return Ok(level);
+            }
+            Err(other) => return Err(other),
+        };
         let Some(report) = tilted.tilt.clone() else {
             return Ok(tilted); // the level plan at full caps won
         };
@@ -97,11 +124,6 @@ pub fn plan_fit(
         }
         // The level tray does not verify at full caps: its fitted plan is
         // the one to beat, so that --tilt is never slower than without.
-        let level_request = PlanRequest {
-            tilt: None,
-            order: 3,
-            ..request.clone()
-        };
         return match plan_fit(robot, &level_request, settings, progress) {
             Ok(mut level) if level.duration() < tilted.duration() => {
                 level.tilt_declined = Some(crate::tilt::TiltDeclined {

@@ -218,11 +218,20 @@ impl PlanRequest {
                     ),
                 });
             }
-            if self.method != Method::MinimumTime || self.effort_weight.is_some() {
+            if self.method != Method::MinimumTime {
                 return Err(WaiterError::InvalidArgument {
                     name: "method",
                     value: self.method.name().into(),
                     reason: "a tilting plan is minimum time against the robot's limits".into(),
+                });
+            }
+            if let Some(weight) = self.effort_weight {
+                return Err(WaiterError::InvalidArgument {
+                    name: "effort_weight",
+                    value: crate::error::short(weight),
+                    reason: "a tilting plan is minimum time against the robot's limits: it \
+                             weighs no effort"
+                        .into(),
                 });
             }
         }

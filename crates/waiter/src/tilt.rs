@@ -320,7 +320,9 @@ pub struct TiltDeclined {
     pub level_duration: f64,
     /// The shortest a tilting plan could be (s, profile time): the best
     /// verified one's, or where none was verified, the lower bound that
-    /// ruled them out.
+    /// ruled them out; infinite (`null` in JSON) when no tilting plan
+    /// verifies at all ([`crate::plan::plan_fit`] then fits the level
+    /// plan).
     pub tilted_duration: f64,
     /// Candidates streamed and verified by the search.
     pub evaluations: usize,
@@ -381,9 +383,11 @@ pub const COMPENSATIONS: [f64; 5] = [1.0, 0.8, 0.6, 0.4, 0.2];
 pub const PAYLOAD_SHARE: f64 = 0.5;
 
 /// The most ticks the tilting search streams and verifies over all its
-/// candidates: 400,000 (the default move at J = 30 takes about 240,000;
-/// a few tenths of a second). A search that would need more keeps the
-/// best plan found so far, and says so; so that every request answers
-/// within a second or two, whatever its caps (a snap of 1e-7 m/s^4 makes
-/// every candidate minutes long).
+/// candidates: 400,000, a screened tick counting an eighth (the default
+/// move at J = 30 takes about 7,000). The screens and bases may use three
+/// quarters of it; the rest is kept to stream and verify the best
+/// candidate. A search that would need more keeps the best plan found so
+/// far, and says so (`search_cut`); so that every request answers within a
+/// second or two, whatever its caps (a snap of 1e-7 m/s^4 makes every
+/// candidate minutes long).
 pub const TILT_SEARCH_TICKS: usize = 400_000;

@@ -62,6 +62,31 @@ pub(crate) fn joint_binding(plan: &Plan) -> Binding {
     }
     best
 }
+/// Turns of the crackle and snap line searches at one jerk: 3.
+const CAP_ROUNDS: usize = 3;
+
+/// What a candidate's ticks cost against [`TILT_SEARCH_TICKS`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Charge {
+    /// Screened: [`SCREEN_TICKS_PER_STREAMED`] ticks count as one.
+    Screen,
+    /// Streamed as a base.
+    Stream,
+    /// Streamed and verified as the search's answer: from the whole
+    /// budget, [`SEARCH_SHARE`] of it being the search's.
+    Verify,
+}
+
+/// The share of [`TILT_SEARCH_TICKS`] the search's screens and bases may
+/// use: 0.75. The rest is kept to stream and verify what they found, so a
+/// search that spends its share still verifies its best candidate.
+const SEARCH_SHARE: f64 = 0.75;
+
+/// Screened ticks that cost one streamed tick against the budget: 8 (a
+/// screened tick is a pose and a product, a streamed one a kinematics, a
+/// factorisation and its verification).
+const SCREEN_TICKS_PER_STREAMED: f64 = 8.0;
+
 /// One candidate screened on the linearization: its caps, its path's
 /// duration (s) and its predicted joint usage.
 #[derive(Clone, Copy, Debug)]
@@ -88,8 +113,6 @@ enum Held {
     Motion,
     /// Jerk: what the crackle moves.
     Jerk,
-    /// Velocity, acceleration and jerk.
-    All,
 }
 
 impl Held {
@@ -97,7 +120,6 @@ impl Held {
         match self {
             Held::Motion => u.motion(),
             Held::Jerk => u.by_quantity[2],
-            Held::All => u.usage,
         }
     }
 }
@@ -170,10 +192,21 @@ impl<'a> Search<'a> {
 
     /// The path stage of `caps`; `None` when no profile meets them or the
     /// candidate does not fit in what is left of [`TILT_SEARCH_TICKS`].
-    fn stage(&mut self, caps: &TiltCaps) -> Result<Option<crate::level::PathStage>> {
-        if self.exhausted {
+    fn stage(
+        &mut self,
+        caps: &TiltCaps,
+        charge: Charge,
+    ) -> Result<Option<crate::level::PathStage>> {
+        if self.exhausted && charge != Charge::Verify {
             return Ok(None);
         }
+        // the search may use its share of the budget; the rest is kept for
+        // streaming and verifying what it found
+        let budget = TILT_SEARCH_TICKS as f64
+            * match charge {
+                Charge::Verify => 1.0,
+                Charge::Screen | Charge::Stream => SEARCH_SHARE,
+            };
         let stage = match crate::level::path_stage(self.robot, self.request, self.scale, Some(caps))
         {
             Ok(stage) => stage,
@@ -181,11 +214,16 @@ impl<'a> Search<'a> {
             Err(other) => return Err(other),
         };
         let ticks = (stage.path.duration() * self.settings.rate).ceil();
-        if !(ticks.is_finite() && self.ticks as f64 + ticks <= TILT_SEARCH_TICKS as f64) {
+        // a screened tick costs a fraction of a streamed one
+        let cost = match charge {
+            Charge::Screen => (ticks / SCREEN_TICKS_PER_STREAMED).ceil(),
+            Charge::Stream | Charge::Verify => ticks,
+        };
+        if !(cost.is_finite() && self.ticks as f64 + cost <= budget) {
             self.exhausted = true;
             return Ok(None);
         }
-        self.ticks += ticks as usize;
+        self.ticks += cost as usize;
         Ok(Some(stage))
     }
 
@@ -193,7 +231,7 @@ impl<'a> Search<'a> {
     /// along it as the new base: the plan when it verifies with every joint
     /// within the search's joint share ([`Tilt::joint_share`]).
     pub fn stream(&mut self, caps: &TiltCaps) -> Result<Option<Plan>> {
-        let Some(stage) = self.stage(caps)? else {
+        let Some(stage) = self.stage(caps, Charge::Verify)? else {
             return Ok(None);
         };
         self.evaluations += 1;
@@ -240,7 +278,7 @@ impl<'a> Search<'a> {
 
     /// Stream `caps` (not verified) as the new base.
     fn rebase(&mut self, caps: &TiltCaps) -> Result<()> {
-        let Some(stage) = self.stage(caps)? else {
+        let Some(stage) = self.stage(caps, Charge::Stream)? else {
             return Ok(());
         };
         let (reference, _) = crate::level::stream_reference(
@@ -283,7 +321,7 @@ impl<'a> Search<'a> {
         if let Some(found) = self.seen.iter().find(|s| s.caps == *caps) {
             return Ok(Some(*found));
         }
-        let Some(stage) = self.stage(caps)? else {
+        let Some(stage) = self.stage(caps, Charge::Screen)? else {
             return Ok(None);
         };
         self.screened += 1;
@@ -416,9 +454,11 @@ impl<'a> Search<'a> {
     /// compensation. Cold (no `warm` `[snap, crackle]`): the snap with the
     /// crackle tied to it (the snap reached in one tick, [`Held::Motion`]),
     /// from the default growth `J^2 / A`; the base is streamed again there
-    /// when it is far from it ([`REBASE_RATIO`]). Then the crackle at that
-    /// snap ([`Held::Jerk`]) and the snap again at that crackle
-    /// ([`Held::All`]); warm, the snap at the warm crackle first.
+    /// when it is far from it ([`REBASE_RATIO`]); warm, the snap at the warm
+    /// crackle. Then, in up to [`CAP_ROUNDS`] turns, the crackle at that
+    /// snap ([`Held::Jerk`]) and the snap at that crackle
+    /// ([`Held::Motion`]). The shortest candidate with every usage within
+    /// the share; `None` when there is none.
     pub fn best_at(
         &mut self,
         template: &TiltCaps,
@@ -452,24 +492,44 @@ impl<'a> Search<'a> {
             }
             Some([s, c]) => {
                 let at = |x: f64| with(x, c);
-                match self.largest(s.min(snap_cap), snap_cap, &at, Held::All)? {
+                match self.largest(s.min(snap_cap), snap_cap, &at, Held::Motion)? {
                     Some((snap, _)) => (snap, c),
                     None => return Ok(None),
                 }
             }
         };
-        let at_snap = |c: f64| with(snap, c);
-        let Some((crackle, mut best)) =
-            self.largest(crackle0, crackle_cap, &at_snap, Held::Jerk)?
-        else {
-            return Ok(None);
+        // Each cap held to what it moves: the crackle to the joints' jerk,
+        // the snap to their velocity and acceleration (a lower snap can
+        // raise the jerk's peak: the crackle's ramps then meet), in turns
+        // until the snap settles. A candidate counts with every usage
+        // within the share.
+        let target = self.target;
+        let within = move |c: &Screened| c.usage.usage <= target;
+        let mut best: Option<Screened> = None;
+        let keep = |found: Screened, best: &mut Option<Screened>| {
+            if within(&found) && best.is_none_or(|b| found.faster(&b)) {
+                *best = Some(found);
+            }
         };
-        let at_crackle = |s: f64| with(s, crackle);
-        if let Some((_, found)) = self.largest(snap, snap_cap, &at_crackle, Held::All)? {
-            if found.faster(&best) || best.usage.usage > self.target {
-                best = found;
+        let (mut snap, mut crackle) = (snap, crackle0);
+        for _ in 0..CAP_ROUNDS {
+            let at_snap = |c: f64| with(snap, c);
+            let Some((c, found)) = self.largest(crackle, crackle_cap, &at_snap, Held::Jerk)? else {
+                break;
+            };
+            crackle = c;
+            keep(found, &mut best);
+            let at_crackle = |s: f64| with(s, crackle);
+            let Some((s, found)) = self.largest(snap, snap_cap, &at_crackle, Held::Motion)? else {
+                break;
+            };
+            keep(found, &mut best);
+            let settled = (s / snap - 1.0).abs() < LINE_TOLERANCE && within(&found);
+            snap = s;
+            if settled {
+                break;
             }
         }
-        Ok((best.usage.usage <= self.target).then_some(best))
+        Ok(best)
     }
 }

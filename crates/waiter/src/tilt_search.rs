@@ -76,6 +76,10 @@ fn binding(plan: &Plan, request: &PlanRequest, jerk_cap: f64) -> Binding {
     best
 }
 
+/// What one run of the search found: the verified winner (its caps and
+/// plan), the candidates pruned by their bound, the smallest bound seen.
+type Outcome = (Option<(TiltCaps, Plan)>, usize, f64);
+
 /// `plan` is shorter than `than` by more than [`DURATION_GAIN`].
 fn faster(plan: &Plan, than: &Plan) -> bool {
     plan.path.duration() < than.path.duration() * (1.0 - DURATION_GAIN)
@@ -205,147 +209,176 @@ pub fn plan_tilted(
             .map(|s| s.duration())
             .fold(0.0, f64::max))
     };
-    let mut pruned = 0;
-    let mut bounds_seen = f64::INFINITY;
-    let mut best: Option<Screened> = None;
-    let better = |here: &Screened, best: &Option<Screened>| best.is_none_or(|b| here.faster(&b));
-    let mut misses = 0;
-    let mut warm: Option<[f64; 2]> = None;
-    for &compensation in compensations {
-        let angle = load_angle(tilt.max_tilt, compensation, residual);
-        let acceleration = gravity * angle.tan();
-        let mut best_here: Option<Screened> = None;
-        for share in JERK_SHARES {
-            // the time to beat: the level plan's, or the best tilted one's
-            let to_beat = best.map_or(level_time, |b| b.duration.min(level_time));
-            let bound = match lower_bound(compensation, angle, jerk_cap * share) {
-                Ok(bound) => bound,
-                // caps no profile meets (a payload the angle cannot move)
-                Err(e) if e.exit_code() == crate::error::EXIT_INVALID => return Err(e),
-                Err(_) => f64::INFINITY,
-            };
-            bounds_seen = bounds_seen.min(bound);
-            if bound >= to_beat * (1.0 - DURATION_GAIN) {
-                // a lower jerk only lengthens the bound
-                pruned +=
-                    JERK_SHARES.len() - JERK_SHARES.iter().position(|&s| s == share).unwrap_or(0);
-                break;
-            }
-            let template = TiltCaps {
-                compensation,
-                load_angle: angle,
-                jerk: jerk_cap * share,
-                higher: [0.0; 2],
-            };
-            // walked on while no slower: a jerk that does not bind gives the
-            // same path, and a lower one may free the joints
-            match search.best_at(&template, acceleration, &tilt, warm)? {
-                Some(here) if better(&here, &best_here) => {
-                    warm = Some(here.caps.higher);
-                    best_here = Some(here);
+    // The search, against `level_time` (candidates whose bound cannot beat
+    // it are not searched): the verified winner, the candidates pruned and
+    // the smallest bound seen.
+    let run = |search: &mut Search, level_time: f64| -> Result<Outcome> {
+        let mut pruned = 0;
+        let mut bounds_seen = f64::INFINITY;
+        let mut best: Option<Screened> = None;
+        let better =
+            |here: &Screened, best: &Option<Screened>| best.is_none_or(|b| here.faster(&b));
+        let mut misses = 0;
+        let mut warm: Option<[f64; 2]> = None;
+        for &compensation in compensations {
+            let angle = load_angle(tilt.max_tilt, compensation, residual);
+            let acceleration = gravity * angle.tan();
+            let mut best_here: Option<Screened> = None;
+            for share in JERK_SHARES {
+                // the time to beat: the level plan's, or the best tilted one's
+                let to_beat = best.map_or(level_time, |b| b.duration.min(level_time));
+                let bound = match lower_bound(compensation, angle, jerk_cap * share) {
+                    Ok(bound) => bound,
+                    // caps no profile meets (a payload the angle cannot move)
+                    Err(e) if e.exit_code() == crate::error::EXIT_INVALID => return Err(e),
+                    Err(_) => f64::INFINITY,
+                };
+                bounds_seen = bounds_seen.min(bound);
+                if bound >= to_beat * (1.0 - DURATION_GAIN) {
+                    // a lower jerk only lengthens the bound
+                    pruned += JERK_SHARES.len()
+                        - JERK_SHARES.iter().position(|&s| s == share).unwrap_or(0);
+                    break;
                 }
-                Some(here)
-                    if best_here
-                        .is_some_and(|b| here.duration <= b.duration * (1.0 + DURATION_GAIN)) => {}
+                let template = TiltCaps {
+                    compensation,
+                    load_angle: angle,
+                    jerk: jerk_cap * share,
+                    higher: [0.0; 2],
+                };
+                // walked on while no slower: a jerk that does not bind gives the
+                // same path, and a lower one may free the joints
+                match search.best_at(&template, acceleration, &tilt, warm)? {
+                    Some(here) if better(&here, &best_here) => {
+                        warm = Some(here.caps.higher);
+                        best_here = Some(here);
+                    }
+                    Some(here)
+                        if best_here.is_some_and(|b| {
+                            here.duration <= b.duration * (1.0 + DURATION_GAIN)
+                        }) => {}
+                    _ => {
+                        if best_here.is_some() {
+                            break;
+                        }
+                    }
+                }
+            }
+            match best_here {
+                Some(here) if better(&here, &best) => {
+                    best = Some(here);
+                    misses = 0;
+                }
                 _ => {
-                    if best_here.is_some() {
+                    misses += 1;
+                    if misses == 2 && best.is_some() {
                         break;
                     }
                 }
             }
         }
-        match best_here {
-            Some(here) if better(&here, &best) => {
-                best = Some(here);
-                misses = 0;
+        // The shortest screened candidate, streamed and verified in full; when
+        // the stream's joints differ from the prediction, screened again about
+        // it (it is now the base), and when something else fails (the payload,
+        // the tilt), its caps lowered.
+        let mut verified: Option<(TiltCaps, Plan)> = None;
+        let mut candidate = best;
+        for _ in 0..VERIFY_ROUNDS {
+            let Some(tried) = candidate else { break };
+            if tried.duration >= level_time * (1.0 - DURATION_GAIN) {
+                break; // the level tray is faster: nothing to verify
             }
-            _ => {
-                misses += 1;
-                if misses == 2 && best.is_some() {
-                    break;
+            let template = TiltCaps {
+                higher: [0.0; 2],
+                ..tried.caps
+            };
+            let acceleration = gravity * tried.caps.load_angle.tan();
+            candidate = match search.stream(&tried.caps)? {
+                Some(plan) => {
+                    let slack = search.target - joint_binding(&plan).usage;
+                    let improved = verified.as_ref().is_none_or(|(_, v)| faster(&plan, v));
+                    if improved {
+                        verified = Some((tried.caps, plan));
+                    }
+                    if !improved || slack < VERIFIED_SLACK {
+                        break;
+                    }
+                    // verified with room left: screened again about it
+                    search
+                        .best_at(&template, acceleration, &tilt, Some(tried.caps.higher))?
+                        .filter(|found| found.faster(&tried))
                 }
-            }
-        }
-    }
-    // The shortest screened candidate, streamed and verified in full; when
-    // the stream's joints differ from the prediction, screened again about
-    // it (it is now the base), and when something else fails (the payload,
-    // the tilt), its caps lowered.
-    let mut verified: Option<(TiltCaps, Plan)> = None;
-    let mut candidate = best;
-    for _ in 0..VERIFY_ROUNDS {
-        let Some(tried) = candidate else { break };
-        let template = TiltCaps {
-            higher: [0.0; 2],
-            ..tried.caps
-        };
-        let acceleration = gravity * tried.caps.load_angle.tan();
-        candidate = match search.stream(&tried.caps)? {
-            Some(plan) => {
-                let slack = search.target - joint_binding(&plan).usage;
-                let improved = verified.as_ref().is_none_or(|(_, v)| faster(&plan, v));
-                if improved {
-                    verified = Some((tried.caps, plan));
-                }
-                if !improved || slack < VERIFIED_SLACK {
-                    break;
-                }
-                // verified with room left: screened again about it
-                search
-                    .best_at(&template, acceleration, &tilt, Some(tried.caps.higher))?
-                    .filter(|found| found.faster(&tried))
-            }
-            None => {
-                let joints = matches!(&search.last_failure,
-                    Some(WaiterError::Verification(f)) if f.check.starts_with("joint"));
-                let again = if joints {
-                    search.best_at(&template, acceleration, &tilt, Some(tried.caps.higher))?
-                } else {
-                    None
-                };
-                match again {
-                    Some(found) if found.caps != tried.caps => Some(found),
-                    _ => {
-                        let lowered = TiltCaps {
-                            higher: tried.caps.higher.map(|h| h * LOWERED),
-                            ..tried.caps
-                        };
-                        search.screen(&lowered)?
+                None => {
+                    let joints = matches!(&search.last_failure,
+                        Some(WaiterError::Verification(f)) if f.check.starts_with("joint"));
+                    let again = if joints {
+                        search.best_at(&template, acceleration, &tilt, Some(tried.caps.higher))?
+                    } else {
+                        None
+                    };
+                    match again {
+                        Some(found) if found.caps != tried.caps => Some(found),
+                        _ => {
+                            let lowered = TiltCaps {
+                                higher: tried.caps.higher.map(|h| h * LOWERED),
+                                ..tried.caps
+                            };
+                            search.screen(&lowered)?
+                        }
                     }
                 }
-            }
-        };
-    }
+            };
+        }
+        Ok((verified, pruned, bounds_seen))
+    };
+    let (mut verified, mut pruned, mut bounds_seen) = run(&mut search, level_time)?;
     let tilted_wins = verified
         .as_ref()
         .is_some_and(|(_, b)| b.path.duration() < level_time * (1.0 - DURATION_GAIN));
     // the level plan, streamed and verified only when it is the answer
     let mut level_verifies = level_time.is_finite();
+    let mut level_failure = None;
     if !tilted_wins {
-        let level = crate::level::plan_level(robot, &level_request, caller_settings, scale);
-        level_verifies = level.is_ok();
-        if let Ok(mut plan) = level {
-            plan.tilt_declined = Some(TiltDeclined {
-                max_tilt_cap: tilt.max_tilt,
-                level_duration: plan.path.duration(),
-                tilted_duration: verified
-                    .as_ref()
-                    .map_or(bounds_seen, |(_, b)| b.path.duration()),
-                evaluations: search.evaluations,
-                screened: search.screened,
-                pruned,
-                search_ticks: search.ticks,
-                search_cut: search.exhausted,
-            });
-            return Ok(plan);
+        match crate::level::plan_level(robot, &level_request, caller_settings, scale) {
+            Ok(mut plan) => {
+                plan.tilt_declined = Some(TiltDeclined {
+                    max_tilt_cap: tilt.max_tilt,
+                    level_duration: plan.path.duration(),
+                    tilted_duration: verified
+                        .as_ref()
+                        .map_or(bounds_seen, |(_, b)| b.path.duration()),
+                    evaluations: search.evaluations,
+                    screened: search.screened,
+                    pruned,
+                    search_ticks: search.ticks,
+                    search_cut: search.exhausted,
+                });
+                return Ok(plan);
+            }
+            Err(failure) => {
+                level_verifies = false;
+                if verified.is_none() && level_time.is_finite() {
+                    // The level tray does not verify at these caps, so it is
+                    // no time to beat: the candidates it pruned are searched.
+                    (verified, pruned, bounds_seen) = run(&mut search, f64::INFINITY)?;
+                }
+                level_failure = Some(failure);
+            }
         }
     }
     let Some((caps, mut plan)) = verified else {
-        return Err(search.last_failure.unwrap_or(WaiterError::InvalidArgument {
-            name: "tilt",
-            value: crate::error::short(tilt.max_tilt),
-            reason: "no tilting plan was tried".into(),
-        }));
+        // neither a tilting nor the level plan verifies: the level plan's
+        // failure says why (the move unreachable, the arm's limits)
+        return Err(level_failure.or(search.last_failure).unwrap_or(
+            WaiterError::InvalidArgument {
+                name: "max_tilt",
+                value: crate::error::short(tilt.max_tilt),
+                reason: format!(
+                    "no tilting plan could be tried (the smallest bound {} s)",
+                    crate::error::short(bounds_seen)
+                ),
+            },
+        ));
     };
     plan.tilt = Some(TiltReport {
         max_tilt_cap: tilt.max_tilt,
