@@ -317,22 +317,31 @@ pub fn error_json(error: &WaiterError) -> Value {
 /// # Errors
 /// Every [`WaiterError`] of planning.
 pub fn planned(args: &PlanArgs) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
-    planned_with(args, |_| {})
+    planned_with(args, false)
 }
 
-/// [`planned`], the request adjusted by `adjust` first (`track` and
-/// `simulate` leave a tilting plan's search room for the tracker).
+/// [`planned`], for the closed loop when `closed_loop` (`track` and
+/// `simulate`): the commands held within
+/// [`waiter::tilt::TRACKED_JOINT_SHARE`] of every joint limit (verified so,
+/// and fitted so with `--fit`), so that the tracker's filter, which keeps
+/// within 95%, has room to follow and correct.
 ///
 /// # Errors
 /// Every [`WaiterError`] of planning.
 pub fn planned_with(
     args: &PlanArgs,
-    adjust: impl FnOnce(&mut PlanRequest),
+    closed_loop: bool,
 ) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
     let robot = args.robot.robot()?;
     let mut request = args.request()?;
-    adjust(&mut request);
-    let settings = PlanSettings::default();
+    let mut settings = PlanSettings::default();
+    if closed_loop {
+        let share = waiter::tilt::TRACKED_JOINT_SHARE;
+        if let Some(tilt) = request.tilt.as_mut() {
+            tilt.joint_share = tilt.joint_share.min(share);
+        }
+        settings.verify.joint_share = share;
+    }
     let plan = if args.fit {
         let bar = progress_bar(
             (waiter::plan::fit_scales().count() + waiter::plan::FIT_BISECTIONS) as u64,

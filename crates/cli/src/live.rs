@@ -122,7 +122,7 @@ impl SimulateArgs {
 pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     refuse_unused(&args.plan, "simulate", true)?;
     let settings = args.settings()?;
-    let (robot, plan) = planned_with(&args.plan, for_the_closed_loop)?;
+    let (robot, plan) = planned_with(&args.plan, true)?;
     if let Some(p) = settings.push.filter(|p| p.joint >= plan.dof()) {
         return Err(WaiterError::InvalidArgument {
             name: "--push-joint",
@@ -379,7 +379,7 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
 /// the stream goes on.
 pub fn run_track(args: &TrackArgs) -> Result<()> {
     refuse_unused(&args.plan, "track", false)?;
-    let (robot, plan) = planned_with(&args.plan, for_the_closed_loop)?;
+    let (robot, plan) = planned_with(&args.plan, true)?;
     let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default())?;
     let start = plan.path.points()[0];
     eprintln!(
@@ -482,13 +482,4 @@ fn answer(
         }
     }
     Ok(value)
-}
-
-/// A tilting plan for the closed loop: its search keeps every joint within
-/// [`waiter::tilt::TRACKED_JOINT_SHARE`] of its limits, so that the
-/// tracker's filter (95%) has room to correct a disturbance.
-fn for_the_closed_loop(request: &mut waiter::plan::PlanRequest) {
-    if let Some(tilt) = request.tilt.as_mut() {
-        tilt.joint_share = tilt.joint_share.min(waiter::tilt::TRACKED_JOINT_SHARE);
-    }
 }

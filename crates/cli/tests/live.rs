@@ -506,3 +506,38 @@ fn simulate_exits_3_when_a_loop_loses_the_payload() {
     ]);
     assert_eq!(fine.status.code(), Some(0), "{fine:?}");
 }
+
+/// A plan for the closed loop is held within 90% of every joint limit
+/// (verified so, fitted so): a 0.4 m move whose fitted plan uses a joint's
+/// whole acceleration ran the tracker (95%) off its path by 410 mm and
+/// lost the payload.
+#[test]
+fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
+    let v = success_json(&["simulate", "--fit", "--move", "0.4,0", "--json"]);
+    let (open, closed) = (&v["open"], &v["closed"]);
+    let f = |x: &Value| x.as_f64().unwrap();
+    // the commands the plan streams: within 90% (the open loop plays them)
+    assert!(f(&open["joint_acceleration_usage"]) <= 0.9 + 1e-9, "{open}");
+    assert!(f(&open["joint_velocity_usage"]) <= 0.9 + 1e-9, "{open}");
+    // the tracker follows it: on its path, the payload within its bound,
+    // the commands within 95%
+    assert!(f(&closed["max_path_error_m"]) < 1e-3, "{closed}");
+    assert!(f(&closed["final_path_error_m"]) < 1e-3, "{closed}");
+    assert_eq!(closed["payload"]["stable"], true);
+    assert!(
+        f(&closed["payload"]["max_tipping_usage"]) <= 0.85,
+        "{closed}"
+    );
+    for usage in [
+        "joint_velocity_usage",
+        "joint_acceleration_usage",
+        "joint_jerk_usage",
+    ] {
+        assert!(f(&closed[usage]) <= 0.95 + 1e-9, "{usage}: {closed}");
+    }
+    // without --fit the move exceeds the share: refused, exit 3
+    let out = waiter(&["simulate", "--move", "0.4,0"]);
+    assert_eq!(out.status.code(), Some(3));
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(message.contains("joint acceleration"), "{message}");
+}

@@ -171,7 +171,10 @@ impl<'a> Search<'a> {
             request,
             settings,
             scale,
-            target: request.tilt.map_or(JOINT_USAGE_TARGET, |t| t.joint_share),
+            target: request
+                .tilt
+                .map_or(JOINT_USAGE_TARGET, |t| t.joint_share)
+                .min(settings.verify.joint_share),
             limits: robot
                 .working_chain()
                 .joints()

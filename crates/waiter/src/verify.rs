@@ -84,6 +84,12 @@ pub struct VerifySettings {
     pub orientation_tolerance: f64,
     /// Relative tolerance on the tray acceleration limits. Default 1%.
     pub acceleration_tolerance: f64,
+    /// The share of every joint velocity, acceleration and jerk limit the
+    /// commands are held to, `(0, 1]`. Default 1 (the limits themselves);
+    /// a plan for the closed loop takes
+    /// [`crate::tilt::TRACKED_JOINT_SHARE`], so that the tracker has room to
+    /// correct (the usage is still reported against the limits).
+    pub joint_share: f64,
 }
 
 impl VerifySettings {
@@ -99,6 +105,16 @@ impl VerifySettings {
         ] {
             crate::error::positive(name, value)?;
         }
+        if !(self.joint_share > crate::tilt::MIN_JOINT_SHARE && self.joint_share <= 1.0) {
+            return Err(crate::error::WaiterError::InvalidArgument {
+                name: "joint_share",
+                value: crate::error::short(self.joint_share),
+                reason: format!(
+                    "must be in ({}, 1]: the share of every joint limit the commands are held to",
+                    crate::tilt::MIN_JOINT_SHARE
+                ),
+            });
+        }
         Ok(())
     }
 }
@@ -109,6 +125,7 @@ impl Default for VerifySettings {
             position_tolerance: 5e-4,
             orientation_tolerance: 0.1f64.to_radians(),
             acceleration_tolerance: 0.01,
+            joint_share: 1.0,
         }
     }
 }
@@ -421,24 +438,31 @@ pub fn verify(
         let dq = &velocities[k * n..(k + 1) * n];
         for i in 0..n {
             let l = limits[i];
+            let share = settings.joint_share;
             let v = dq[i];
-            if !within(v.abs(), l.velocity) {
-                return Err(fail("joint velocity", Some(i), k, v.abs(), l.velocity));
+            if !within(v.abs(), share * l.velocity) {
+                return Err(fail(
+                    "joint velocity",
+                    Some(i),
+                    k,
+                    v.abs(),
+                    share * l.velocity,
+                ));
             }
             // The robot's backward differences at the period.
             let a = (v - previous_dq[i]) / dt;
-            if !within(a.abs(), l.acceleration) {
+            if !within(a.abs(), share * l.acceleration) {
                 return Err(fail(
                     "joint acceleration",
                     Some(i),
                     k,
                     a.abs(),
-                    l.acceleration,
+                    share * l.acceleration,
                 ));
             }
             let j = (a - previous_ddq[i]) / dt;
-            if !within(j.abs(), l.jerk) {
-                return Err(fail("joint jerk", Some(i), k, j.abs(), l.jerk));
+            if !within(j.abs(), share * l.jerk) {
+                return Err(fail("joint jerk", Some(i), k, j.abs(), share * l.jerk));
             }
             usage.velocity[i] = usage.velocity[i].max(v.abs() / l.velocity);
             usage.acceleration[i] = usage.acceleration[i].max(a.abs() / l.acceleration);
