@@ -293,6 +293,8 @@ fn back(report: &waiter::simulate::LoopReport) -> String {
     match (report.path_error_at_push_m, report.back_within_1mm_after_s) {
         (None, _) => "-".into(),
         (Some(_), None) => "never".into(),
+        // back, but not for good: say so (the row below says how far)
+        (Some(_), Some(_)) if report.final_path_error_m > 1e-3 => "then left".into(),
         (Some(_), Some(s)) => format!("{s:.3} s"),
     }
 }
