@@ -338,8 +338,23 @@ fn run_stability(args: &StabilityArgs) -> Result<()> {
             ),
             other => other,
         })?;
+    // an uncertain payload: the same at its nominal values, for the margin
+    // the uncertainty costs
+    let nominal = match payload.uncertainty() {
+        Some(_) => {
+            Some(waiter::stability::limits(&payload.nominal(), direction, args.margin)?.limits)
+        }
+        None => None,
+    };
     if args.json {
-        outln!("{}", waiter::stability::stability_json(&report));
+        let mut value = waiter::stability::stability_json(&report);
+        if let (Some(n), Some(map)) = (&nominal, value.as_object_mut()) {
+            map.insert(
+                "uncertainty".into(),
+                waiter::stability::robust_margin_json(&report.limits, n),
+            );
+        }
+        outln!("{value}");
     } else {
         outln!("payload            {}", payload.name());
         outln!(
@@ -363,6 +378,15 @@ fn run_stability(args: &StabilityArgs) -> Result<()> {
             report.limits.speed_up,
             report.limits.braking
         );
+        if let Some(n) = &nominal {
+            outln!(
+                "robust             for every parameter in the uncertainty box: {:.1}% and {:.1}% of the nominal {:.4} and {:.4} m/s^2",
+                100.0 * report.limits.speed_up / n.speed_up,
+                100.0 * report.limits.braking / n.braking,
+                n.speed_up,
+                n.braking
+            );
+        }
     }
     Ok(())
 }

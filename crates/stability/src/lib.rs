@@ -93,7 +93,7 @@ pub use limits::{
     AIR_DENSITY, DEFAULT_SAFETY_MARGIN, MIN_SAFETY_MARGIN,
 };
 pub use motion::TrayMotion;
-pub use payload::{Payload, MAX_FRICTION, MIN_FRICTION};
+pub use payload::{Payload, Uncertainty, MAX_FRICTION, MIN_FRICTION};
 pub use polygon::ConvexPolygon;
 pub use rocking::{
     simulate, simulate_observed, Block, Edge, RockingOutcome, RockingSample, RockingSettings,

@@ -21,6 +21,37 @@ struct PayloadFile {
     parts: Option<Vec<PartFile>>,
     #[serde(default)]
     footprint_length: Option<f64>,
+    #[serde(default)]
+    uncertainty: Option<UncertaintyFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UncertaintyFile {
+    #[serde(default)]
+    com: Option<[f64; 3]>,
+    #[serde(default)]
+    mass: Option<[f64; 2]>,
+    #[serde(default)]
+    friction: Option<[f64; 2]>,
+}
+
+/// What is not known exactly of a payload (issue 26): the verdicts hold for
+/// every parameter set in this box. Plain data; [`Payload::with_uncertainty`]
+/// checks it against the payload.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Uncertainty {
+    /// The largest offset of the centre of mass from its nominal place
+    /// along each payload axis (m): it may sit anywhere in `c +- com`.
+    /// Needs parts (the trials give tipping angles, not a centre of mass).
+    pub com: [f64; 3],
+    /// The mass range (kg), `0 < lo <= hi`, containing the parts' mass;
+    /// the drag's deceleration is judged at `lo`.
+    pub mass: Option<[f64; 2]>,
+    /// The friction range, within `[MIN_FRICTION, MAX_FRICTION]`,
+    /// containing the payload's friction if it gives one; sliding is
+    /// judged at `lo`.
+    pub friction: Option<[f64; 2]>,
 }
 
 #[derive(Deserialize)]
@@ -71,6 +102,7 @@ pub struct Payload {
     trials: Option<TippingTrials>,
     geometry: Option<Geometry>,
     footprint_length: Option<f64>,
+    uncertainty: Option<Uncertainty>,
 }
 
 impl Payload {
@@ -114,7 +146,125 @@ impl Payload {
             trials,
             geometry,
             footprint_length,
+            uncertainty: None,
         })
+    }
+
+    /// The same payload, known only within `uncertainty`: its support
+    /// region shrinks to what holds for every centre of mass in the box
+    /// (each edge's lever less the box's reach towards it, `|n_x| d_x + |n_y|
+    /// d_y`, over the height raised by `d_z`: `g (b - d) / (h + d_z)` in
+    /// closed form, the worst vertex), sliding is judged at the lowest
+    /// friction and the drag at the lowest mass.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidValue`] naming the field (`uncertainty.com`,
+    /// `uncertainty.mass`, `uncertainty.friction`): negative or not finite
+    /// offsets, a centre of mass that could reach the tray (`d_z >= h`),
+    /// an offset without parts, a range that is reversed, out of bounds or
+    /// misses the nominal value.
+    pub fn with_uncertainty(&self, uncertainty: Uncertainty) -> Result<Self> {
+        let [dx, dy, dz] = uncertainty.com;
+        for (name, d) in [
+            ("uncertainty.com", dx),
+            ("uncertainty.com", dy),
+            ("uncertainty.com", dz),
+        ] {
+            check(
+                name,
+                d,
+                (0.0..=MAX_LENGTH).contains(&d),
+                "in [0, 100] m (an offset each way)",
+            )?;
+        }
+        if uncertainty.com != [0.0; 3] {
+            match &self.geometry {
+                None => {
+                    return Err(StabilityError::InvalidValue {
+                        field: "uncertainty.com".into(),
+                        value: dx.max(dy).max(dz),
+                        requirement: "0 without parts (the trials give tipping angles, not a \
+                                      centre of mass to move)",
+                    })
+                }
+                Some(g) => {
+                    let h = g.centre_of_mass()[2];
+                    check(
+                        "uncertainty.com",
+                        dz,
+                        dz < h,
+                        "below the centre of mass's height (the z offset)",
+                    )?;
+                }
+            }
+        }
+        if let Some([lo, hi]) = uncertainty.mass {
+            check(
+                "uncertainty.mass",
+                lo,
+                lo > 0.0 && lo.is_finite(),
+                "a positive, finite lower mass (kg)",
+            )?;
+            check(
+                "uncertainty.mass",
+                hi,
+                hi >= lo && hi.is_finite(),
+                "at least the lower mass (kg)",
+            )?;
+            if let Some(g) = &self.geometry {
+                let m = g.mass();
+                check(
+                    "uncertainty.mass",
+                    m,
+                    (lo..=hi).contains(&m),
+                    "a range containing the parts' mass (kg)",
+                )?;
+            }
+        }
+        if let Some([lo, hi]) = uncertainty.friction {
+            check_friction(lo).map_err(|e| rename(e, "uncertainty.friction"))?;
+            check_friction(hi).map_err(|e| rename(e, "uncertainty.friction"))?;
+            check(
+                "uncertainty.friction",
+                hi,
+                hi >= lo,
+                "at least the lower friction",
+            )?;
+            if let Some(mu) = self.friction {
+                check(
+                    "uncertainty.friction",
+                    mu,
+                    (lo..=hi).contains(&mu),
+                    "a range containing the payload's friction",
+                )?;
+            }
+        }
+        Ok(Self {
+            uncertainty: Some(uncertainty),
+            ..self.clone()
+        })
+    }
+
+    /// What is not known exactly of the payload, if anything.
+    pub fn uncertainty(&self) -> Option<&Uncertainty> {
+        self.uncertainty.as_ref()
+    }
+
+    /// The payload as if it were known exactly (its nominal values).
+    pub fn nominal(&self) -> Self {
+        Self {
+            uncertainty: None,
+            ..self.clone()
+        }
+    }
+
+    /// The friction the verdicts use: the lowest of the uncertainty's
+    /// range, else the payload's.
+    fn judged_friction(&self) -> Option<f64> {
+        self.uncertainty
+            .and_then(|u| u.friction)
+            .map(|[lo, _]| lo)
+            .or(self.friction)
     }
 
     /// Parse the JSON schema of the crate README (unknown fields rejected).
@@ -165,13 +315,21 @@ impl Payload {
                     .collect::<Result<Vec<_>>>()
             })
             .transpose()?;
-        Self::new(
+        let payload = Self::new(
             &file.name,
             file.friction,
             file.tipping_trials,
             parts,
             file.footprint_length,
-        )
+        )?;
+        match file.uncertainty {
+            None => Ok(payload),
+            Some(u) => payload.with_uncertainty(Uncertainty {
+                com: u.com.unwrap_or([0.0; 3]),
+                mass: u.mass,
+                friction: u.friction,
+            }),
+        }
     }
 
     /// The payload's name.
@@ -179,9 +337,10 @@ impl Payload {
         &self.name
     }
 
-    /// Static friction coefficient, if known.
+    /// Static friction coefficient the verdicts use, if known: the lowest
+    /// of an uncertain payload's range.
     pub fn friction(&self) -> Option<f64> {
-        self.friction
+        self.judged_friction()
     }
 
     /// The same payload with friction coefficient `mu` between it and the
@@ -192,6 +351,14 @@ impl Payload {
     /// outside `[MIN_FRICTION, MAX_FRICTION]` or not finite.
     pub fn with_friction(&self, mu: f64) -> Result<Self> {
         check_friction(mu)?;
+        if let Some([lo, hi]) = self.uncertainty.and_then(|u| u.friction) {
+            check(
+                "friction",
+                mu,
+                (lo..=hi).contains(&mu),
+                "within the uncertainty's friction range",
+            )?;
+        }
         Ok(Self {
             friction: Some(mu),
             ..self.clone()
@@ -222,9 +389,12 @@ impl Payload {
         settings.validate()?;
         let gravity = settings.gravity;
         let mut lines = Vec::new();
+        let [dx, dy, dz] = self.uncertainty.map_or([0.0; 3], |u| u.com);
         if let Some(geometry) = &self.geometry {
             let c = geometry.centre_of_mass();
-            let h = c[2];
+            // the worst vertex of the centre of mass's box: raised by d_z,
+            // and towards each edge by the box's reach along its normal
+            let h = c[2] + dz;
             let vertices = geometry.footprint().vertices();
             let n = vertices.len();
             for i in 0..n {
@@ -237,7 +407,9 @@ impl Payload {
                 // Outward normal of a counter-clockwise edge, and the
                 // distance from the centre of mass's ground point to it.
                 let outward = [ey / length, -ex / length];
-                let lever = (outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1])).max(0.0);
+                let reach = outward[0].abs() * dx + outward[1].abs() * dy;
+                let lever =
+                    (outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1]) - reach).max(0.0);
                 // p = c - h sigma: the zero-moment point reaches this edge
                 // when (-outward) . sigma = lever / h.
                 lines.push(SupportLine {
@@ -271,7 +443,7 @@ impl Payload {
             centre_of_mass: g.centre_of_mass(),
             inertia_per_mass: g.inertia_per_mass(),
         });
-        BalanceCondition::new(region, self.friction, mass)
+        BalanceCondition::new(region, self.judged_friction(), mass)
     }
 
     /// The limits for a move along the horizontal `direction` (payload
@@ -298,13 +470,20 @@ impl Payload {
         let force = settings.drag.force()?;
         let drag_deceleration = if force > 0.0 {
             match &self.geometry {
-                Some(g) => force / g.mass(),
+                // the lightest the payload may be: the most drag per kg
+                Some(g) => {
+                    force
+                        / self
+                            .uncertainty
+                            .and_then(|u| u.mass)
+                            .map_or(g.mass(), |[lo, _]| lo)
+                }
                 None => return Err(StabilityError::MassUnknown { what: "drag" }),
             }
         } else {
             0.0
         };
-        let sliding_acceleration = self.friction.map(|mu| settings.gravity * mu);
+        let sliding_acceleration = self.judged_friction().map(|mu| settings.gravity * mu);
         let limits = TrayLimits {
             speed_up: combine(
                 speed_up.critical_acceleration,
@@ -376,12 +555,31 @@ impl Payload {
             });
         };
         let support = geometry.support(u)?;
+        // an uncertain centre of mass: the worst vertex of its box, raised
+        // and towards each edge by the box's reach along the move (the
+        // block's levers shrink as the support region's do)
+        let [dx, dy, dz] = self.uncertainty.map_or([0.0; 3], |u| u.com);
+        let reach = u[0].abs() * dx + u[1].abs() * dy;
         Ok(Block {
-            height: support.height,
-            rear: support.rear,
-            front: support.front,
+            height: support.height + dz,
+            rear: (support.rear - reach).max(0.0),
+            front: (support.front - reach).max(0.0),
             mass: geometry.mass(),
             inertia: geometry.rocking_inertia(u)?,
         })
+    }
+}
+
+/// `error` with its field renamed to `name`.
+fn rename(error: StabilityError, name: &'static str) -> StabilityError {
+    match error {
+        StabilityError::InvalidValue {
+            value, requirement, ..
+        } => StabilityError::InvalidValue {
+            field: name.to_string(),
+            value,
+            requirement,
+        },
+        other => other,
     }
 }

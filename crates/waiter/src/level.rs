@@ -147,6 +147,16 @@ pub(crate) fn plan_from_stage(
         path,
     } = stage;
     let limit_report = limit_report(request, payload_direction, &limit_settings)?;
+    let nominal_limits = match request.payload.uncertainty() {
+        Some(_) => Some(
+            request
+                .payload
+                .nominal()
+                .limits(payload_direction, &limit_settings)?
+                .limits,
+        ),
+        None => None,
+    };
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -203,6 +213,7 @@ pub(crate) fn plan_from_stage(
     Ok(Plan {
         joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
         limit_report,
+        nominal_limits,
         limits: caps,
         solution,
         path,

@@ -343,8 +343,13 @@ impl Default for PlanSettings {
 pub struct Plan {
     /// Joint names (the chain's).
     pub joint_names: Vec<String>,
-    /// The payload's limits along the first segment's horizontal direction.
+    /// The payload's limits along the first segment's horizontal direction
+    /// (robust: for every parameter set of an uncertain payload).
     pub limit_report: LimitReport,
+    /// An uncertain payload's limits along the same direction at its
+    /// nominal values, beside the robust ones of `limit_report`; `None` for
+    /// a payload known exactly.
+    pub nominal_limits: Option<TrayLimits>,
     /// The caps the first segment's profile used (payload limits or
     /// overrides along its 3D direction, times the fit scale).
     pub limits: TrayLimits,

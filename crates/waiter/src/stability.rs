@@ -1,7 +1,7 @@
 //! `waiter stability`: a payload's limits along a move direction.
 
 use serde_json::{json, Value};
-use waiter_stability::{LimitReport, LimitSettings, Payload};
+use waiter_stability::{LimitReport, LimitSettings, Payload, TrayLimits};
 
 use crate::error::Result;
 
@@ -30,6 +30,21 @@ pub fn limits(payload: &Payload, direction: [f64; 2], margin: Option<f64>) -> Re
         settings.margin = m;
     }
     Ok(payload.limits(direction, &settings)?)
+}
+
+/// An uncertain payload's robust margin: `{"nominal_limits": {speed_up,
+/// braking}, "robust_limits": {...}, "robust_share": {...}}`, the share
+/// being robust over nominal (1 = the uncertainty costs nothing).
+pub fn robust_margin_json(robust: &TrayLimits, nominal: &TrayLimits) -> Value {
+    let share = |r: f64, n: f64| if n > 0.0 { r / n } else { 1.0 };
+    json!({
+        "nominal_limits": {"speed_up": nominal.speed_up, "braking": nominal.braking},
+        "robust_limits": {"speed_up": robust.speed_up, "braking": robust.braking},
+        "robust_share": {
+            "speed_up": share(robust.speed_up, nominal.speed_up),
+            "braking": share(robust.braking, nominal.braking),
+        },
+    })
 }
 
 /// The `waiter stability --json` object.

@@ -90,6 +90,14 @@ pub fn plan_json(plan: &Plan) -> Value {
         "path": path_json(plan),
         "stop_and_go_duration": plan.path.stop_and_go_duration(),
     });
+    // an uncertain payload: what the uncertainty costs (the robust limits
+    // over the nominal ones, along the first segment)
+    if let (Some(nominal), Some(map)) = (&plan.nominal_limits, summary.as_object_mut()) {
+        map.insert(
+            "uncertainty".into(),
+            crate::stability::robust_margin_json(&plan.limit_report.limits, nominal),
+        );
+    }
     // a tilting plan: what its search found (the tilt, the caps it chose,
     // the binding constraint) and the level tray's duration
     if let (Some(tilt), Some(map)) = (&plan.tilt, summary.as_object_mut()) {
