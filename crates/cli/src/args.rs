@@ -223,10 +223,15 @@ impl PlanArgs {
         let payload = match self.friction.or(task.friction) {
             Some(mu) => payload
                 .with_friction(mu)
-                .map_err(|_| WaiterError::InvalidArgument {
+                .map_err(|e| WaiterError::InvalidArgument {
                     name: "friction",
                     value: waiter::error::short(mu),
-                    reason: "must be in [0, 10]".into(),
+                    reason: match e {
+                        waiter_stability::StabilityError::InvalidValue { requirement, .. } => {
+                            format!("must be {requirement}")
+                        }
+                        other => other.to_string(),
+                    },
                 })?,
             None => payload,
         };
