@@ -398,6 +398,16 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                     plan.limits.speed_up,
                     plan.limits.braking
                 );
+                if let Some(nominal) = &plan.nominal_limits {
+                    let robust = &plan.limit_report.limits;
+                    outln!(
+                        "robust      for every parameter in the payload's uncertainty: {:.1}% and {:.1}% of the nominal {:.4} and {:.4} m/s^2",
+                        100.0 * robust.speed_up / nominal.speed_up,
+                        100.0 * robust.braking / nominal.braking,
+                        nominal.speed_up,
+                        nominal.braking
+                    );
+                }
                 outln!(
                     "profile     {} {:.5} s",
                     plan.solution.method.name(),

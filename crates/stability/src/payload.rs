@@ -87,6 +87,9 @@ pub const MAX_FRICTION: f64 = 10.0;
 /// stretches a 0.4 m move to 15 s; at 0 nothing can be moved at all.
 pub const MIN_FRICTION: f64 = 1e-3;
 
+/// The largest mass an uncertain payload's range may reach (kg): 1e6.
+const MAX_MASS: f64 = 1e6;
+
 /// `mu` within `[MIN_FRICTION, MAX_FRICTION]`.
 fn check_friction(mu: f64) -> Result<f64> {
     let ok = (MIN_FRICTION..=MAX_FRICTION).contains(&mu);
@@ -188,13 +191,34 @@ impl Payload {
                     })
                 }
                 Some(g) => {
-                    let h = g.centre_of_mass()[2];
+                    let c = g.centre_of_mass();
                     check(
                         "uncertainty.com",
                         dz,
-                        dz < h,
+                        dz < c[2],
                         "below the centre of mass's height (the z offset)",
                     )?;
+                    // the box must stay inside the footprint: every edge
+                    // keeps a lever (else nothing can be moved towards it)
+                    let vertices = g.footprint().vertices();
+                    let n = vertices.len();
+                    for i in 0..n {
+                        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+                        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                        let length = ex.hypot(ey);
+                        if length == 0.0 {
+                            continue;
+                        }
+                        let outward = [ey / length, -ex / length];
+                        let lever = outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1]);
+                        let reach = outward[0].abs() * dx + outward[1].abs() * dy;
+                        check(
+                            "uncertainty.com",
+                            dx.max(dy),
+                            reach < lever,
+                            "a box inside the footprint (x and y offsets short of every edge)",
+                        )?;
+                    }
                 }
             }
         }
@@ -202,14 +226,14 @@ impl Payload {
             check(
                 "uncertainty.mass",
                 lo,
-                lo > 0.0 && lo.is_finite(),
-                "a positive, finite lower mass (kg)",
+                lo > 0.0 && lo <= MAX_MASS,
+                "positive and at most 1e6 kg (the range's lower end)",
             )?;
             check(
                 "uncertainty.mass",
                 hi,
-                hi >= lo && hi.is_finite(),
-                "at least the lower mass (kg)",
+                hi >= lo && hi <= MAX_MASS,
+                "at least the range's lower end and at most 1e6 kg",
             )?;
             if let Some(g) = &self.geometry {
                 let m = g.mass();

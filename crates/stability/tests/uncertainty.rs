@@ -129,6 +129,22 @@ fn what_cannot_be_judged_is_refused() {
             "uncertainty.com"
         );
     }
+    // the box must stay inside the footprint (half-length 0.05 m)
+    for com in [[0.05, 0.0, 0.0], [0.06, 0.0, 0.0], [0.0, 0.05, 0.0]] {
+        assert_eq!(
+            field(with(Uncertainty {
+                com,
+                ..Uncertainty::default()
+            })),
+            "uncertainty.com",
+            "{com:?}"
+        );
+    }
+    assert!(with(Uncertainty {
+        com: [0.049, 0.0, 0.0],
+        ..Uncertainty::default()
+    })
+    .is_ok());
     // the centre of mass may not reach the tray
     assert_eq!(
         field(with(Uncertainty {
@@ -137,7 +153,14 @@ fn what_cannot_be_judged_is_refused() {
         })),
         "uncertainty.com"
     );
-    for mass in [[0.0, 3.0], [2.5, 1.5], [2.1, 3.0], [f64::NAN, 3.0]] {
+    for mass in [
+        [0.0, 3.0],
+        [2.5, 1.5],
+        [2.1, 3.0],
+        [f64::NAN, 3.0],
+        [1.0, 1e300],
+        [1e300, 1e301],
+    ] {
         assert_eq!(
             field(with(Uncertainty {
                 mass: Some(mass),

@@ -110,7 +110,12 @@ pub fn plan_json(plan: &Plan) -> Value {
     if let (Some(declined), Some(map)) = (&plan.tilt_declined, summary.as_object_mut()) {
         let mut value = serde_json::to_value(declined).unwrap_or(Value::Null);
         if let Some(object) = value.as_object_mut() {
-            object.insert("declined".into(), json!("the level tray is faster"));
+            let why = if declined.tilted_duration.is_finite() {
+                "the level tray is faster"
+            } else {
+                "no tilting plan verifies"
+            };
+            object.insert("declined".into(), json!(why));
         }
         map.insert("tilt".into(), value);
     }

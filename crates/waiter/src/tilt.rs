@@ -320,9 +320,9 @@ pub struct TiltDeclined {
     pub level_duration: f64,
     /// The shortest a tilting plan could be (s, profile time): the best
     /// verified one's, or where none was verified, the lower bound that
-    /// ruled them out; infinite (`null` in JSON) when no tilting plan
-    /// verifies at all ([`crate::plan::plan_fit`] then fits the level
-    /// plan).
+    /// ruled them out; infinite (`null` in JSON) when candidates were
+    /// searched and none verified (or, from [`crate::plan::plan_fit`], when
+    /// no tilting plan verifies at all and the level plan is fitted).
     pub tilted_duration: f64,
     /// Candidates streamed and verified by the search.
     pub evaluations: usize,

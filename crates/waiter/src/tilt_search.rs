@@ -78,6 +78,8 @@ fn binding(plan: &Plan, request: &PlanRequest, jerk_cap: f64) -> Binding {
 
 /// What one run of the search found: the verified winner (its caps and
 /// plan), the candidates pruned by their bound, the smallest bound seen.
+/// (The smallest bound is the best screened candidate's duration where the
+/// search screened one: a tilting plan takes at least that long.)
 type Outcome = (Option<(TiltCaps, Plan)>, usize, f64);
 
 /// `plan` is shorter than `than` by more than [`DURATION_GAIN`].
@@ -329,7 +331,13 @@ pub fn plan_tilted(
                 }
             };
         }
-        Ok((verified, pruned, bounds_seen))
+        // no plan verified: the shortest a tilting one could be is the best
+        // screened candidate's, or the bounds' where none was screened
+        let shortest = match (&verified, best) {
+            (None, Some(b)) => bounds_seen.max(b.duration),
+            _ => bounds_seen,
+        };
+        Ok((verified, pruned, shortest))
     };
     let (mut verified, mut pruned, mut bounds_seen) = run(&mut search, level_time)?;
     let tilted_wins = verified
@@ -344,9 +352,14 @@ pub fn plan_tilted(
                 plan.tilt_declined = Some(TiltDeclined {
                     max_tilt_cap: tilt.max_tilt,
                     level_duration: plan.path.duration(),
-                    tilted_duration: verified
-                        .as_ref()
-                        .map_or(bounds_seen, |(_, b)| b.path.duration()),
+                    // the best verified one's; none verified: the bound or
+                    // the best screened candidate, where the level tray beat
+                    // it, else (one was faster, none verified) infinite
+                    tilted_duration: match &verified {
+                        Some((_, b)) => b.path.duration(),
+                        None if bounds_seen >= level_time * (1.0 - DURATION_GAIN) => bounds_seen,
+                        None => f64::INFINITY,
+                    },
                     evaluations: search.evaluations,
                     screened: search.screened,
                     pruned,
