@@ -131,8 +131,12 @@ struct ProfileArgs {
 #[derive(Args)]
 struct StabilityArgs {
     /// Payload JSON file (default: the compiled-in plywood block).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "tray")]
     payload: Option<PathBuf>,
+    /// Tray file (docs/cli.md): every object judged, the tightest limits
+    /// and the binding object; `--direction` is then in the tray frame.
+    #[arg(long)]
+    tray: Option<PathBuf>,
     /// Horizontal move direction X,Y in the payload frame.
     #[arg(long, value_parser = waiter_cli::args::parse_list, default_value = "1,0", allow_hyphen_values = true)]
     direction: waiter_cli::args::Numbers,
@@ -321,8 +325,11 @@ fn run_profile(args: &ProfileArgs) -> Result<()> {
 }
 
 fn run_stability(args: &StabilityArgs) -> Result<()> {
-    let payload = waiter::stability::load_payload(args.payload.as_deref())?;
     let direction = waiter_cli::args::fixed::<2>("--direction", &args.direction.0)?;
+    if let Some(path) = &args.tray {
+        return run_tray_stability(path, direction, args);
+    }
+    let payload = waiter::stability::load_payload(args.payload.as_deref())?;
     let report =
         waiter::stability::limits(&payload, direction, args.margin).map_err(|e| match e {
             WaiterError::Stability(waiter_stability::StabilityError::DirectionNotCovered {
@@ -387,6 +394,44 @@ fn run_stability(args: &StabilityArgs) -> Result<()> {
                 n.braking
             );
         }
+    }
+    Ok(())
+}
+
+/// `waiter stability --tray FILE`: every object's limits along the tray
+/// direction, the tightest and the objects that set them.
+fn run_tray_stability(
+    path: &std::path::Path,
+    direction: [f64; 2],
+    args: &StabilityArgs,
+) -> Result<()> {
+    let tray = waiter::tray::Tray::load(path)?;
+    let mut settings = waiter_stability::LimitSettings::default();
+    if let Some(m) = args.margin {
+        settings.margin = m;
+        settings.validate()?;
+    }
+    let report = tray.limits(direction, &settings)?;
+    if args.json {
+        outln!("{}", waiter::tray::tray_json(&report));
+    } else {
+        for o in &report.objects {
+            outln!(
+                "{:18} speed-up {:.4} m/s^2, braking {:.4} m/s^2 (along {:.3},{:.3} of its frame)",
+                o.name,
+                o.report.limits.speed_up,
+                o.report.limits.braking,
+                o.direction[0],
+                o.direction[1]
+            );
+        }
+        outln!(
+            "tray               speed-up {:.4} m/s^2 ({}), braking {:.4} m/s^2 ({})",
+            report.limits.speed_up,
+            report.binding_speed_up,
+            report.limits.braking,
+            report.binding_braking
+        );
     }
     Ok(())
 }

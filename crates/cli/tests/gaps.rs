@@ -718,3 +718,32 @@ fn the_tilting_search_answers_within_its_budget() {
         assert_eq!(tilt["declined"], "the level tray is faster", "{tilt}");
     }
 }
+
+/// `waiter stability --tray`: every object, the tightest, the binding one;
+/// a tray with `--payload` is refused.
+#[test]
+fn stability_judges_every_object_of_a_tray() {
+    let tray = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/trays/two-glasses-and-block.json"
+    );
+    let out = within(&["stability", "--tray", tray, "--json"], 30);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["objects"].as_array().unwrap().len(), 3);
+    assert_eq!(v["binding"]["speed_up"], "block");
+    let tightest = v["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["limits"]["speed_up"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(v["limits"]["speed_up"].as_f64().unwrap(), tightest);
+    let out = within(&["stability", "--tray", tray, "--direction", "0,1"], 30);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(flute)"));
+    refused(
+        &["stability", "--tray", tray, "--payload", tray],
+        2,
+        &["--payload"],
+    );
+}

@@ -61,4 +61,5 @@ pub(crate) mod tilt_candidates;
 pub(crate) mod tilt_screen;
 pub mod tilt_search;
 pub mod track;
+pub mod tray;
 pub mod verify;
