@@ -13,6 +13,17 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use waiter::plan::{plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
 
+/// The mean wall time of 20 plans of `request` (s), for the printed
+/// ratios beside criterion's figures.
+fn seconds_per_plan(robot: &Robot, request: &PlanRequest, settings: &PlanSettings) -> f64 {
+    let rounds = 20;
+    let start = Instant::now();
+    for _ in 0..rounds {
+        black_box(plan(robot, request, settings).ok());
+    }
+    start.elapsed().as_secs_f64() / rounds as f64
+}
+
 fn bench_plan(c: &mut Criterion) {
     let robot = Robot::panda().expect("compiled-in Panda");
     let request = PlanRequest::paper_default().expect("compiled-in payload");
@@ -184,14 +195,7 @@ fn bench_plan(c: &mut Criterion) {
         "plan/path with four via points (blends + 1 kHz resolved rate + verification)",
         |b| b.iter(|| black_box(plan(&robot, black_box(&path), &settings).ok())),
     );
-    let rounds = 20;
-    let time = |r: &PlanRequest| {
-        let start = Instant::now();
-        for _ in 0..rounds {
-            black_box(plan(&robot, r, &settings).ok());
-        }
-        start.elapsed().as_secs_f64() / rounds as f64
-    };
+    let time = |r: &PlanRequest| seconds_per_plan(&robot, r, &settings);
     let (single, four) = (time(&request), time(&path));
     println!(
         "path with four via points: {:.2} ms for a {:.3} s path (stop-and-go {:.3} s): {:.2}x the default move's {:.2} ms (target <= 15 ms)",
@@ -201,11 +205,7 @@ fn bench_plan(c: &mut Criterion) {
         four / single,
         single * 1e3
     );
-    let start = Instant::now();
-    for _ in 0..rounds {
-        black_box(plan(&robot, &request, &settings).ok());
-    }
-    let per_plan = start.elapsed().as_secs_f64() / rounds as f64;
+    let per_plan = seconds_per_plan(&robot, &request, &settings);
     println!(
         "default plan: {:.2} ms for a {:.3} s move: {:.0}x faster than real time (target <= 5 ms, >= 400x)",
         per_plan * 1e3,
@@ -252,14 +252,7 @@ fn bench_tilt(c: &mut Criterion) {
             |b| b.iter(|| black_box(plan(&robot, black_box(&r), &settings).ok())),
         );
     }
-    let rounds = 20;
-    let time = |r: &PlanRequest| {
-        let start = Instant::now();
-        for _ in 0..rounds {
-            black_box(plan(&robot, r, &settings).ok());
-        }
-        start.elapsed().as_secs_f64() / rounds as f64
-    };
+    let time = |r: &PlanRequest| seconds_per_plan(&robot, r, &settings);
     let (tilted_time, level_time) = (time(&request), time(&level));
     let tilted = plan(&robot, &request, &settings).expect("tilted plan");
     let report = tilted.tilt.as_ref().expect("a tilt report");

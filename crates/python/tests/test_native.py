@@ -232,12 +232,20 @@ def test_the_summary_is_computed_once():
 
 
 def test_ctrl_c_interrupts_a_long_plan():
-    # a tilting plan takes about 0.4 s; the interrupt comes after 50 ms
+    # a tilting plan through two via points, a 2 s path, takes about 0.5 s
+    # (the default move's takes 20 ms since its candidates are screened);
+    # the interrupt comes after 50 ms
     timer = threading.Timer(0.05, lambda: signal.raise_signal(signal.SIGINT))
     start = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        waiter.plan(tilt=True, velocity=1.0, jerk=30.0)
+        waiter.plan(
+            via=[[0.0, 0.2], [0.15, 0.25, 0.05]],
+            move=[0.2, 0.05, 0.05],
+            tilt=True,
+            velocity=0.8,
+            jerk=20.0,
+        )
     assert time.perf_counter() - start < 0.3
 
 

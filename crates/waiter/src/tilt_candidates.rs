@@ -279,12 +279,13 @@ impl<'a> Search<'a> {
         }
     }
 
-    /// Stream `caps` (not verified) as the new base.
-    fn rebase(&mut self, caps: &TiltCaps) -> Result<()> {
-        let Some(stage) = self.stage(caps, Charge::Stream)? else {
-            return Ok(());
-        };
-        let (reference, _) = crate::level::stream_reference(
+    /// The reference the stream of `caps` follows, from its path stage.
+    fn reference<'s>(
+        &self,
+        caps: &TiltCaps,
+        stage: &'s crate::level::PathStage,
+    ) -> Result<crate::verify::Reference<'s>> {
+        Ok(crate::level::stream_reference(
             self.request,
             self.settings,
             Some(caps),
@@ -293,7 +294,16 @@ impl<'a> Search<'a> {
             &stage.limit_settings,
             &stage.first_horizontal,
             &stage.path,
-        )?;
+        )?
+        .0)
+    }
+
+    /// Stream `caps` (not verified) as the new base.
+    fn rebase(&mut self, caps: &TiltCaps) -> Result<()> {
+        let Some(stage) = self.stage(caps, Charge::Stream)? else {
+            return Ok(());
+        };
+        let reference = self.reference(caps, &stage)?;
         let mut base = Linearization::new(self.limits.len());
         crate::level::generate(
             self.robot.working_chain(),
@@ -328,16 +338,7 @@ impl<'a> Search<'a> {
             return Ok(None);
         };
         self.screened += 1;
-        let (reference, _) = crate::level::stream_reference(
-            self.request,
-            self.settings,
-            Some(caps),
-            &stage.start_frame,
-            &stage.balance,
-            &stage.limit_settings,
-            &stage.first_horizontal,
-            &stage.path,
-        )?;
+        let reference = self.reference(caps, &stage)?;
         let base = self.base.as_ref().expect("a base");
         let usage = screen(base, &reference, &self.limits, SCREEN_STOP);
         let found = Screened {
