@@ -23,15 +23,24 @@
 //! # Limitations
 //! - Judged on a level tray without rotation: the rotation terms, which
 //!   differ from object to object, are not in these limits.
-//! - Stacks (`on`) are read and checked but not judged yet: a tray with
-//!   one is refused by [`Tray::limits`].
+//! - Stacks (`on`): an object on another is judged on its own footprint
+//!   with the friction between them (its entry's `friction`), and the one
+//!   below carries the stack above as one rigid body (its centre of mass
+//!   over the lower footprint's edges: the quasi-static load of the objects
+//!   above is their weight and inertial force at their centre of mass).
+//!   The upper footprint must lie on the lower's top face (the top of its
+//!   highest parts). A stack is quasi-static: no rocking of one object on
+//!   the other is simulated.
 //! - `waiter plan` does not take a tray yet; the mount is read and checked
 //!   only.
 
 use std::path::Path;
 
 use serde::Deserialize;
-use waiter_stability::{LimitReport, LimitSettings, Payload, TrayLimits};
+use waiter_stability::{
+    LimitReport, LimitSettings, LimitSource, Payload, Shape, StabilityError, SupportLine,
+    SupportRegion, TrayLimits,
+};
 
 use crate::error::{short, Result, WaiterError};
 
@@ -306,6 +315,29 @@ impl Tray {
                     .expect("checked above");
             }
         }
+        // an object stands on the top face of the one below
+        for o in &self.objects {
+            let Some(below) = &o.on else { continue };
+            let lower = self.object(below);
+            let (Some(upper_geometry), Some(lower_geometry)) =
+                (o.payload.geometry(), lower.payload.geometry())
+            else {
+                return Err(invalid(
+                    "tray",
+                    format!("`{}` on `{below}`", o.name),
+                    "a stack needs both objects' parts (the footprint above, the top face below)"
+                        .into(),
+                ));
+            };
+            let footprint = placed(upper_geometry.footprint().vertices(), o.position, o.yaw);
+            if !footprint.iter().all(|v| on_top(lower_geometry, *v)) {
+                return Err(invalid(
+                    "tray",
+                    format!("`{}` on `{below}`", o.name),
+                    format!("its footprint leaves `{below}`'s top face"),
+                ));
+            }
+        }
         // footprints on the same surface do not overlap
         if self.objects.len() > 1 {
             let mut shapes = Vec::with_capacity(self.objects.len());
@@ -338,39 +370,47 @@ impl Tray {
     /// The tray's limits along `direction` (tray frame) on a level tray
     /// without rotation: each object's own limits along the direction
     /// turned into its frame, the tightest over them, and the objects that
-    /// set them.
+    /// set them. An object carrying others is judged with the stack above
+    /// it as one body over its own footprint (see the module's
+    /// limitations).
     ///
     /// # Errors
-    /// [`WaiterError::InvalidArgument`] for a tray with a stack (not judged
-    /// yet), every error of the objects' limits (naming the object).
+    /// [`WaiterError::InvalidArgument`] naming the object for every error of
+    /// its limits.
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<TrayReport> {
-        if let Some(o) = self.objects.iter().find(|o| o.on.is_some()) {
-            return Err(invalid(
-                "tray",
-                format!("`{}` on `{}`", o.name, o.on.as_deref().unwrap_or_default()),
-                "stacked objects are read but not judged yet: put every object on the tray".into(),
-            ));
-        }
         let mut objects = Vec::with_capacity(self.objects.len());
         for o in &self.objects {
-            let (sin, cos) = o.yaw.sin_cos();
+            // the object's heading on the tray: its own, and those of the
+            // objects it stands on
+            let yaw = self.heading(o);
+            let (sin, cos) = yaw.sin_cos();
             // the tray direction in the object's frame (turned by -yaw)
             let d = [
                 cos * direction[0] + sin * direction[1],
                 -sin * direction[0] + cos * direction[1],
             ];
-            let report = o.payload.limits(d, settings).map_err(|e| {
-                invalid(
-                    "tray",
-                    format!(
-                        "`{}` along {}, {} of its frame",
-                        o.name,
-                        short(d[0]),
-                        short(d[1])
-                    ),
-                    e.to_string(),
+            let name = || {
+                format!(
+                    "`{}` along {}, {} of its frame",
+                    o.name,
+                    short(d[0]),
+                    short(d[1])
                 )
-            })?;
+            };
+            let report = if self
+                .objects
+                .iter()
+                .any(|u| u.on.as_deref() == Some(&o.name))
+            {
+                // carrying others: the stack above it tips as one body
+                // about its footprint's edges
+                self.stack_limits(o, d, settings)
+                    .map_err(|e| invalid("tray", name(), e.to_string()))?
+            } else {
+                o.payload
+                    .limits(d, settings)
+                    .map_err(|e| invalid("tray", name(), e.to_string()))?
+            };
             objects.push(ObjectLimits {
                 name: o.name.clone(),
                 direction: d,
@@ -395,6 +435,148 @@ impl Tray {
             objects,
         })
     }
+}
+
+impl Tray {
+    /// The object `name`.
+    fn object(&self, name: &str) -> &TrayObject {
+        self.objects
+            .iter()
+            .find(|o| o.name == name)
+            .expect("validated")
+    }
+
+    /// An object's heading on the tray (rad): its yaw and those below it.
+    fn heading(&self, o: &TrayObject) -> f64 {
+        let mut yaw = o.yaw;
+        let mut here = o;
+        while let Some(below) = &here.on {
+            here = self.object(below);
+            yaw += here.yaw;
+        }
+        yaw
+    }
+
+    /// The mass (kg) and centre of mass (in `o`'s frame, m) of `o` and
+    /// everything standing on it.
+    ///
+    /// # Errors
+    /// [`StabilityError::MassUnknown`] for an object without parts.
+    fn composite(&self, o: &TrayObject) -> std::result::Result<(f64, [f64; 3]), StabilityError> {
+        let geometry = o.payload.geometry().ok_or(StabilityError::MassUnknown {
+            what: "an object in a stack (its parts give its mass and centre of mass)",
+        })?;
+        let (mut mass, c) = (geometry.mass(), geometry.centre_of_mass());
+        let mut moment = [c[0] * mass, c[1] * mass, c[2] * mass];
+        let top = top_of(geometry);
+        for u in self
+            .objects
+            .iter()
+            .filter(|u| u.on.as_deref() == Some(&o.name))
+        {
+            let (m, cu) = self.composite(u)?;
+            let (sin, cos) = u.yaw.sin_cos();
+            let at = [
+                u.position[0] + cos * cu[0] - sin * cu[1],
+                u.position[1] + sin * cu[0] + cos * cu[1],
+                top + cu[2],
+            ];
+            for i in 0..3 {
+                moment[i] += m * at[i];
+            }
+            mass += m;
+        }
+        Ok((mass, [moment[0] / mass, moment[1] / mass, moment[2] / mass]))
+    }
+
+    /// The limits along `d` (in `o`'s frame) of `o` carrying the objects
+    /// on it: the stack's centre of mass over `o`'s footprint edges (the
+    /// quasi-static load of the objects above on `o`'s top is their weight
+    /// and inertial force at their centre of mass, so the stack tips as one
+    /// body), sliding at `o`'s friction.
+    fn stack_limits(
+        &self,
+        o: &TrayObject,
+        d: [f64; 2],
+        settings: &LimitSettings,
+    ) -> std::result::Result<LimitReport, StabilityError> {
+        let geometry = o.payload.geometry().ok_or(StabilityError::MassUnknown {
+            what: "an object carrying others (its footprint and mass)",
+        })?;
+        let (_, c) = self.composite(o)?;
+        let g = settings.gravity;
+        let vertices = geometry.footprint().vertices();
+        let n = vertices.len();
+        let mut lines = Vec::with_capacity(n);
+        for i in 0..n {
+            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            let length = ex.hypot(ey);
+            if length == 0.0 {
+                continue;
+            }
+            let outward = [ey / length, -ex / length];
+            let lever = (outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1])).max(0.0);
+            lines.push(SupportLine {
+                normal: [-outward[0], -outward[1]],
+                critical: g * lever / c[2],
+                source: LimitSource::Geometry,
+            });
+        }
+        let region = SupportRegion::new(lines, g)?;
+        let length = d[0].hypot(d[1]);
+        let u = [d[0] / length, d[1] / length];
+        let (speed_up, braking) = region.tipping_limits(u)?;
+        let sliding = o.payload.friction().map(|mu| g * mu);
+        let limit =
+            |tipping: f64| (settings.margin * sliding.map_or(tipping, |s| tipping.min(s))).max(0.0);
+        Ok(LimitReport {
+            limits: TrayLimits {
+                speed_up: limit(speed_up.critical_acceleration),
+                braking: limit(braking.critical_acceleration),
+            },
+            speed_up,
+            braking,
+            sliding_acceleration: sliding,
+            drag_deceleration: 0.0,
+            stability_index: Some(geometry.stability_index()),
+        })
+    }
+}
+
+/// `point` (payload frame, m) lies on the payload's top face: within a
+/// part whose top is the payload's top (to [`OVERLAP_TOLERANCE`]).
+fn on_top(geometry: &waiter_stability::Geometry, point: [f64; 2]) -> bool {
+    let top = top_of(geometry);
+    geometry.parts().iter().any(|p| {
+        let (dx, dy) = (point[0] - p.position[0], point[1] - p.position[1]);
+        match p.shape {
+            Shape::Box { size } => {
+                p.position[2] + 0.5 * size[2] >= top - OVERLAP_TOLERANCE
+                    && dx.abs() <= 0.5 * size[0] + OVERLAP_TOLERANCE
+                    && dy.abs() <= 0.5 * size[1] + OVERLAP_TOLERANCE
+            }
+            Shape::Cylinder { radius, height } => {
+                p.position[2] + 0.5 * height >= top - OVERLAP_TOLERANCE
+                    && dx.hypot(dy) <= radius + OVERLAP_TOLERANCE
+            }
+        }
+    })
+}
+
+/// The height of a payload's top (m): the highest part's top face.
+fn top_of(geometry: &waiter_stability::Geometry) -> f64 {
+    geometry
+        .parts()
+        .iter()
+        .map(|p| {
+            p.position[2]
+                + match p.shape {
+                    Shape::Box { size } => 0.5 * size[2],
+                    Shape::Cylinder { height, .. } => 0.5 * height,
+                }
+        })
+        .fold(0.0, f64::max)
 }
 
 /// A footprint's vertices turned by `yaw` and moved to `position`.

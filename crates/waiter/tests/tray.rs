@@ -126,6 +126,12 @@ fn the_shipped_tray_loads_and_names_its_binding_object() {
             .limits
             .speed_up
     );
+    // the cup on its saucer slides on it first (friction 0.3 between them)
+    let stack = Tray::load(&path.with_file_name("cup-on-saucer.json")).unwrap();
+    let settings = LimitSettings::default();
+    let report = stack.limits([1.0, 0.0], &settings).unwrap();
+    assert_eq!(report.binding_speed_up, "cup");
+    assert!((report.limits.speed_up - settings.margin * 0.3 * settings.gravity).abs() < 1e-12);
 }
 
 #[test]
@@ -164,16 +170,81 @@ fn malformed_trays_are_refused_naming_the_object() {
     }
     // touching footprints are fine: the block 0.036 m from the glass's centre
     assert!(tray(&format!(r#"{{"objects": [{glass}, {}]}}"#, block(0.0361))).is_ok());
-    // a stack is read, and refused where it is not judged yet
-    let stack = tray(
+    // a stack: the upper footprint must stand on the lower's top face
+    let off = tray(
         r#"{"objects": [{"name": "saucer", "payload": "box-with-weight.json", "position": [0, 0]},
-                        {"name": "cup", "payload": "tall-glass.json", "position": [0, 0], "on": "saucer"}]}"#,
+                        {"name": "cup", "payload": "tall-glass.json", "position": [0.5, 0], "on": "saucer"}]}"#,
+    );
+    assert!(
+        matches!(off, Err(WaiterError::InvalidArgument { ref reason, .. }) if reason.contains("top face")),
+        "{off:?}"
+    );
+}
+
+/// A cup on a saucer, in closed form: the cup on its own footprint with the
+/// friction between them; the saucer carrying the stack as one body, its
+/// centre of mass `(m_s h_s + m_c (t + h_c)) / (m_s + m_c)` high and offset
+/// by the cup's `m_c x_c / (m_s + m_c)`: `g (b -+ x) / h` to 1e-9.
+#[test]
+fn a_cup_on_a_saucer_gives_the_closed_form_limits() {
+    let dir = std::env::temp_dir().join(format!("waiter-tray-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // the saucer: 0.04 x 0.04 x 0.02 m, 0.3 kg, no friction given (tipping
+    // binds); the cup: 0.03 x 0.03 x 0.1 m, 0.2 kg
+    std::fs::write(
+        dir.join("saucer.json"),
+        r#"{"name": "saucer", "parts": [{"box": {"size": [0.04, 0.04, 0.02]}, "mass": 0.3, "position": [0, 0, 0.01]}]}"#,
     )
     .unwrap();
-    match stack.limits([1.0, 0.0], &LimitSettings::default()) {
-        Err(WaiterError::InvalidArgument { value, .. }) => {
-            assert!(value.contains("cup"), "{value}")
-        }
-        other => panic!("{other:?}"),
-    }
+    std::fs::write(
+        dir.join("cup.json"),
+        r#"{"name": "cup", "parts": [{"box": {"size": [0.03, 0.03, 0.1]}, "mass": 0.2, "position": [0, 0, 0.05]}]}"#,
+    )
+    .unwrap();
+    let x_cup = 0.004;
+    let t = Tray::from_json(
+        &format!(
+            r#"{{"objects": [{{"name": "saucer", "payload": "saucer.json", "position": [0.1, 0]}},
+                {{"name": "cup", "payload": "cup.json", "position": [{x_cup}, 0], "on": "saucer", "friction": 0.25}}]}}"#
+        ),
+        &dir,
+    )
+    .unwrap();
+    let settings = LimitSettings {
+        margin: 1.0,
+        ..LimitSettings::default()
+    };
+    let g = settings.gravity;
+    let report = t.limits([1.0, 0.0], &settings).unwrap();
+    let (saucer, cup) = (&report.objects[0], &report.objects[1]);
+    let (m_s, m_c) = (0.3, 0.2);
+    let h = (m_s * 0.01 + m_c * (0.02 + 0.05)) / (m_s + m_c);
+    let x = m_c * x_cup / (m_s + m_c);
+    // speeding up along +x tips the stack backward, about x = -0.02
+    let up = g * (0.02 + x) / h;
+    let down = g * (0.02 - x) / h;
+    assert!(
+        (saucer.report.speed_up.critical_acceleration - up).abs() < 1e-9 * up,
+        "{saucer:?}"
+    );
+    assert!(
+        (saucer.report.braking.critical_acceleration - down).abs() < 1e-9 * down,
+        "{saucer:?}"
+    );
+    assert_eq!(
+        saucer.report.limits.speed_up,
+        saucer.report.speed_up.critical_acceleration
+    );
+    // the cup: its own tipping g 0.015 / 0.05, sliding at the 0.25 between them
+    assert!((cup.report.speed_up.critical_acceleration - g * 0.015 / 0.05).abs() < 1e-9);
+    assert!((cup.report.limits.speed_up - 0.25 * g).abs() < 1e-12);
+    // the tray: the cup slides first (0.25 g), the saucer tips next
+    assert_eq!(report.binding_speed_up, "cup");
+    assert!((report.limits.speed_up - 0.25 * g).abs() < 1e-12);
+    // sideways (along y) the offset does not matter: g 0.02 / h both ways
+    let side = t.limits([0.0, 1.0], &settings).unwrap();
+    let s = &side.objects[0].report;
+    assert!((s.speed_up.critical_acceleration - g * 0.02 / h).abs() < 1e-9);
+    assert!((s.braking.critical_acceleration - g * 0.02 / h).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).ok();
 }
