@@ -1,13 +1,13 @@
-//! Issue 26: an uncertain payload's robust limit against rapier3d. The box
-//! whose centre of mass may sit anywhere in `c +- [dx, dy, dz]` is carried
-//! at its worst vertex (raised by dz, dx towards the rear edge) on a level
-//! tray speeding up at 0.9x and 1.1x the robust limit `g (b - dx) / (h +
-//! dz)`: it stays, then tips, as the model says; the nominal box stays at
-//! 1.1x the robust limit (the uncertainty is what costs the margin).
+//! Issue 26 against rapier3d, on a level tray speeding up at 0.9x and 1.1x
+//! of the model's limits: an uncertain payload's robust limit (the box
+//! whose centre of mass may sit anywhere in `c +- [dx, dy, dz]`, carried at
+//! its worst vertex: it stays, then tips; the nominal box stays at 1.1x),
+//! and every object of the shipped tray at the limit the tray judges it by
+//! (each stays at 0.9x and tips or slides at 1.1x).
 
 mod common;
 
-use common::rapier::{carry, Body, Outcome, GRAVITY};
+use common::rapier::{carry, plywood_equivalent, Body, Outcome, GRAVITY};
 use nalgebra::{Matrix3, Vector3};
 use waiter_stability::{LimitSettings, Payload, Uncertainty};
 
@@ -97,4 +97,59 @@ fn rapier_tips_the_worst_vertex_where_the_robust_limit_says() {
     assert_eq!(run(worst, 0.9), Outcome::Stays);
     assert_eq!(run(worst, 1.1), Outcome::Tips);
     assert_eq!(run(nominal, 1.1), Outcome::Stays);
+}
+
+#[test]
+fn rapier_agrees_with_every_object_of_the_shipped_tray() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/robots/trays/two-glasses-and-block.json"
+    );
+    let tray = waiter::tray::Tray::load(std::path::Path::new(path)).unwrap();
+    let exact = LimitSettings {
+        margin: 1.0,
+        gravity: GRAVITY,
+        ..LimitSettings::default()
+    };
+    // along the tray's x: each object at its own static limit there
+    let report = tray.limits([1.0, 0.0], &exact).unwrap();
+    for (object, judged) in tray.objects.iter().zip(&report.objects) {
+        let limit = judged.report.limits.speed_up;
+        let mu = object.payload.friction().unwrap_or(1.5);
+        let body = match object.payload.geometry().map(|g| g.parts()[0].shape) {
+            // the plywood block as its balance condition sees it, at 3x
+            // (rapier resolves a 21 mm footprint, not a 7 mm one; the same
+            // static limits)
+            _ if object.name == "block" => match plywood_equivalent() {
+                Body::Block {
+                    rear,
+                    front,
+                    side,
+                    height,
+                } => Body::Block {
+                    rear: 3.0 * rear,
+                    front: 3.0 * front,
+                    side: 3.0 * side,
+                    height: 3.0 * height,
+                },
+                other => other,
+            },
+            Some(waiter_stability::Shape::Cylinder { radius, height }) => {
+                Body::Cylinder { radius, height }
+            }
+            other => panic!("{}: {other:?}", object.name),
+        };
+        let run = |share: f64| {
+            carry(
+                body,
+                mu,
+                &Matrix3::identity(),
+                2.5,
+                speeding_up(share * limit),
+            )
+            .0
+        };
+        assert_eq!(run(0.9), Outcome::Stays, "{} at 0.9x {limit}", object.name);
+        assert_ne!(run(1.1), Outcome::Stays, "{} at 1.1x {limit}", object.name);
+    }
 }
