@@ -13,7 +13,7 @@ mod common;
 
 use std::sync::OnceLock;
 
-use common::rapier::{carry_with_jump, plywood_equivalent, Body, Outcome};
+use common::rapier::{carry_with_jump, scaled, Outcome};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
@@ -330,29 +330,4 @@ fn rapier_keeps_the_block_up_through_the_bumps_in_closed_loop() {
         |t| plan.tray_pose(1.5 * t),
     );
     assert_eq!(fast.0, Outcome::Tips, "{fast:?}");
-}
-
-/// The plywood-equivalent block (its support levers and centre-of-mass
-/// height from the payload's balance condition) scaled by `k`: the same
-/// static tipping limits. On a level tray rapier resolves the contacts of
-/// the 3x block (21 mm long) but not those of the 1x one (7 mm): that one
-/// falls over even on the planned default move, which the balance
-/// condition and the rocking model find safe (usage 0.70, no rocking). A
-/// tilting tray turns about the 1x block's centre of mass: it is carried
-/// at 1x.
-fn scaled(k: f64) -> Body {
-    match plywood_equivalent() {
-        Body::Block {
-            rear,
-            front,
-            side,
-            height,
-        } => Body::Block {
-            rear: rear * k,
-            front: front * k,
-            side: side * k,
-            height: height * k,
-        },
-        other => other,
-    }
 }

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::rapier::{carry, plywood_equivalent, Body, Outcome, GRAVITY};
+use common::rapier::{carry, scaled, Body, Outcome, GRAVITY};
 use nalgebra::{Matrix3, Vector3};
 use waiter_stability::{LimitSettings, Payload, Uncertainty};
 
@@ -120,20 +120,7 @@ fn rapier_agrees_with_every_object_of_the_shipped_tray() {
             // the plywood block as its balance condition sees it, at 3x
             // (rapier resolves a 21 mm footprint, not a 7 mm one; the same
             // static limits)
-            _ if object.name == "block" => match plywood_equivalent() {
-                Body::Block {
-                    rear,
-                    front,
-                    side,
-                    height,
-                } => Body::Block {
-                    rear: 3.0 * rear,
-                    front: 3.0 * front,
-                    side: 3.0 * side,
-                    height: 3.0 * height,
-                },
-                other => other,
-            },
+            _ if object.name == "block" => scaled(3.0),
             Some(waiter_stability::Shape::Cylinder { radius, height }) => {
                 Body::Cylinder { radius, height }
             }

@@ -237,3 +237,28 @@ pub fn plywood_equivalent() -> Body {
         height: h,
     }
 }
+
+/// The plywood-equivalent block (its support levers and centre-of-mass
+/// height from the payload's balance condition) scaled by `k`: the same
+/// static tipping limits. On a level tray rapier resolves the contacts of
+/// the 3x block (21 mm long) but not those of the 1x one (7 mm): that one
+/// falls over even on the planned default move, which the balance
+/// condition and the rocking model find safe (usage 0.70, no rocking). A
+/// tilting tray turns about the 1x block's centre of mass: it is carried
+/// at 1x.
+pub fn scaled(k: f64) -> Body {
+    match plywood_equivalent() {
+        Body::Block {
+            rear,
+            front,
+            side,
+            height,
+        } => Body::Block {
+            rear: rear * k,
+            front: front * k,
+            side: side * k,
+            height: height * k,
+        },
+        other => other,
+    }
+}
