@@ -340,6 +340,29 @@ impl Geometry {
         self.centre_of_mass
     }
 
+    /// The footprint's edges (counter-clockwise): each one's outward unit
+    /// normal and the distance to it, along that normal, from the ground
+    /// point of `c` (a centre of mass, payload frame). Degenerate edges
+    /// are skipped.
+    pub fn edge_levers(&self, c: [f64; 3]) -> Vec<([f64; 2], f64)> {
+        let vertices = self.footprint().vertices();
+        let n = vertices.len();
+        (0..n)
+            .filter_map(|i| {
+                let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+                let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+                let length = ex.hypot(ey);
+                (length > 0.0).then(|| {
+                    let outward = [ey / length, -ex / length];
+                    (
+                        outward,
+                        outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1]),
+                    )
+                })
+            })
+            .collect()
+    }
+
     /// The support footprint: the convex hull of the bottom faces at `z = 0`.
     pub fn footprint(&self) -> &ConvexPolygon {
         &self.footprint

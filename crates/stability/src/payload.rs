@@ -200,7 +200,7 @@ impl Payload {
                     )?;
                     // the box must stay inside the footprint: every edge
                     // keeps a lever (else nothing can be moved towards it)
-                    for (outward, lever) in edge_levers(g, c) {
+                    for (outward, lever) in g.edge_levers(c) {
                         let reach = outward[0].abs() * dx + outward[1].abs() * dy;
                         check(
                             "uncertainty.com",
@@ -409,7 +409,7 @@ impl Payload {
             // the worst vertex of the centre of mass's box: raised by d_z,
             // and towards each edge by the box's reach along its normal
             let h = c[2] + dz;
-            for (outward, distance) in edge_levers(geometry, c) {
+            for (outward, distance) in geometry.edge_levers(c) {
                 let reach = outward[0].abs() * dx + outward[1].abs() * dy;
                 let lever = (distance - reach).max(0.0);
                 // p = c - h sigma: the zero-moment point reaches this edge
@@ -584,26 +584,4 @@ fn rename(error: StabilityError, name: &'static str) -> StabilityError {
         },
         other => other,
     }
-}
-
-/// The footprint's edges (counter-clockwise): each one's outward unit
-/// normal and the distance from the ground point of `c` (the centre of
-/// mass) to it along that normal. Degenerate edges are skipped.
-fn edge_levers(geometry: &Geometry, c: [f64; 3]) -> Vec<([f64; 2], f64)> {
-    let vertices = geometry.footprint().vertices();
-    let n = vertices.len();
-    (0..n)
-        .filter_map(|i| {
-            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-            let length = ex.hypot(ey);
-            (length > 0.0).then(|| {
-                let outward = [ey / length, -ex / length];
-                (
-                    outward,
-                    outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1]),
-                )
-            })
-        })
-        .collect()
 }

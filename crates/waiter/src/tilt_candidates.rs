@@ -339,7 +339,9 @@ impl<'a> Search<'a> {
         };
         self.screened += 1;
         let reference = self.reference(caps, &stage)?;
-        let base = self.base.as_ref().expect("a base");
+        let Some(base) = self.base.as_ref() else {
+            return Ok(None);
+        };
         let usage = screen(base, &reference, &self.limits, SCREEN_STOP);
         let found = Screened {
             caps: *caps,

@@ -378,6 +378,8 @@ impl Tray {
     /// [`WaiterError::InvalidArgument`] naming the object for every error of
     /// its limits.
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<TrayReport> {
+        // (the fields are public: a tray built by hand is checked here too)
+        self.validate()?;
         let mut objects = Vec::with_capacity(self.objects.len());
         for o in &self.objects {
             // the object's heading on the tray: its own, and those of the
@@ -505,24 +507,15 @@ impl Tray {
         })?;
         let (_, c) = self.composite(o)?;
         let g = settings.gravity;
-        let vertices = geometry.footprint().vertices();
-        let n = vertices.len();
-        let mut lines = Vec::with_capacity(n);
-        for i in 0..n {
-            let (a, b) = (vertices[i], vertices[(i + 1) % n]);
-            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-            let length = ex.hypot(ey);
-            if length == 0.0 {
-                continue;
-            }
-            let outward = [ey / length, -ex / length];
-            let lever = (outward[0] * (a[0] - c[0]) + outward[1] * (a[1] - c[1])).max(0.0);
-            lines.push(SupportLine {
+        let lines = geometry
+            .edge_levers(c)
+            .into_iter()
+            .map(|(outward, distance)| SupportLine {
                 normal: [-outward[0], -outward[1]],
-                critical: g * lever / c[2],
+                critical: g * distance.max(0.0) / c[2],
                 source: LimitSource::Geometry,
-            });
-        }
+            })
+            .collect();
         let region = SupportRegion::new(lines, g)?;
         let length = d[0].hypot(d[1]);
         let u = [d[0] / length, d[1] / length];
