@@ -6,12 +6,13 @@
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
-use waiter::path::{plan_path, profile_request, PathLimits, TrayPath};
+use waiter::carried::Carried;
+use waiter::path::{plan_path, profile_request, PathLimits, PathObject, TrayPath};
 use waiter::plan::{plan, PlanRequest, PlanSettings};
 use waiter::profile::plan_profile;
 use waiter::robot::Robot;
 use waiter_mintime::Method;
-use waiter_stability::{LimitSettings, Payload, TrayLimits, TrayMotion};
+use waiter_stability::{LimitSettings, TrayLimits, TrayMotion};
 
 const DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
 
@@ -66,43 +67,38 @@ fn a_single_segment_path_is_the_straight_planners_stream() {
 }
 
 struct Setup {
-    payload: Payload,
+    carried: Carried,
     settings: LimitSettings,
 }
 
 impl Setup {
     fn plywood() -> Self {
+        let payload = waiter::stability::load_payload(None).unwrap();
+        let settings = LimitSettings::default();
         Self {
-            payload: waiter::stability::load_payload(None).unwrap(),
-            settings: LimitSettings::default(),
+            carried: Carried::payload(&payload, nalgebra::Matrix3::identity(), &settings).unwrap(),
+            settings,
         }
-    }
-
-    /// The payload's +x along base +x (the first leg of the tests' corners).
-    fn limits<'a>(
-        &'a self,
-        balance: &'a waiter_stability::BalanceCondition,
-        velocity: f64,
-    ) -> PathLimits<'a> {
-        self.heading_limits(balance, velocity, 0.0)
     }
 
     /// The payload's +x along the base-frame heading `heading` (rad): the
     /// first segment's horizontal direction.
-    fn heading_limits<'a>(
-        &'a self,
-        balance: &'a waiter_stability::BalanceCondition,
-        velocity: f64,
-        heading: f64,
-    ) -> PathLimits<'a> {
+    fn object(&self, heading: f64) -> PathObject<'_> {
         let (sin, cos) = heading.sin_cos();
-        PathLimits {
-            payload: &self.payload,
-            balance,
+        PathObject {
+            carried: &self.carried,
             base_to_payload: [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]],
+            first_direction: [1.0, 0.0],
+        }
+    }
+
+    /// The limits of `objects` (the payload's +x along base +x for
+    /// `[self.object(0.0)]`, the first leg of the tests' corners).
+    fn limits<'a>(&'a self, objects: &'a [PathObject<'a>], velocity: f64) -> PathLimits<'a> {
+        PathLimits {
+            objects,
             margin: self.settings.margin,
             gravity: self.settings.gravity,
-            first_direction: [1.0, 0.0],
             overrides: (None, None),
             settings: &self.settings,
             velocity,
@@ -119,8 +115,8 @@ impl Setup {
 
 fn corner(blend: f64, velocity: f64) -> (TrayPath, f64) {
     let setup = Setup::plywood();
-    let balance = setup.payload.balance(&setup.settings).unwrap();
-    let limits = setup.limits(&balance, velocity);
+    let objects = [setup.object(0.0)];
+    let limits = setup.limits(&objects, velocity);
     let points = [Vector3::new(0.25, 0.0, 0.0), Vector3::new(0.25, 0.25, 0.0)];
     let path = plan_path(Vector3::zeros(), &points, blend, &limits).unwrap();
     let saving = 1.0 - path.duration() / path.stop_and_go_duration();
@@ -156,8 +152,8 @@ fn a_blended_right_angle_beats_stop_and_go() {
 #[test]
 fn stop_and_go_is_the_composition_of_rest_to_rest_profiles() {
     let setup = Setup::plywood();
-    let balance = setup.payload.balance(&setup.settings).unwrap();
-    let limits = setup.limits(&balance, 0.3);
+    let objects = [setup.object(0.0)];
+    let limits = setup.limits(&objects, 0.3);
     let points = [
         Vector3::new(0.2, 0.0, 0.0),
         Vector3::new(0.2, 0.2, 0.05),
@@ -205,8 +201,8 @@ fn stop_and_go_is_the_composition_of_rest_to_rest_profiles() {
 #[test]
 fn a_vertical_component_scales_the_limits_with_effective_gravity() {
     let setup = Setup::plywood();
-    let balance = setup.payload.balance(&setup.settings).unwrap();
-    let limits = setup.limits(&balance, 0.3);
+    let objects = [setup.object(0.0)];
+    let limits = setup.limits(&objects, 0.3);
     let g = setup.settings.gravity;
     let level = limits.along(&Vector3::x(), true).unwrap();
     for dz in [-0.3, -0.1, 0.1, 0.3] {
@@ -218,7 +214,11 @@ fn a_vertical_component_scales_the_limits_with_effective_gravity() {
             (u * caps.speed_up, "speed-up"),
             (-u * caps.braking, "braking"),
         ] {
-            let state = balance.evaluate(&TrayMotion::level(a.into(), g)).unwrap();
+            let state = setup
+                .carried
+                .balance
+                .evaluate(&TrayMotion::level(a.into(), g))
+                .unwrap();
             let usage = state.tipping_usage.max(state.sliding_usage.unwrap_or(0.0));
             assert!((usage - 0.7).abs() < 1e-12, "dz {dz} {name}: {usage}");
         }
@@ -250,7 +250,7 @@ fn a_vertical_component_scales_the_limits_with_effective_gravity() {
 #[test]
 fn random_paths_keep_their_blends_and_the_payload() {
     let setup = Setup::plywood();
-    let balance = setup.payload.balance(&setup.settings).unwrap();
+    let balance = setup.carried.balance.clone();
     let config = Config {
         cases: 48,
         failure_persistence: None,
@@ -270,7 +270,8 @@ fn random_paths_keep_their_blends_and_the_payload() {
     );
     runner
         .run(&strategy, |(legs, blend, velocity)| {
-            let limits = setup.heading_limits(&balance, velocity, legs[0].1);
+            let objects = [setup.object(legs[0].1)];
+            let limits = setup.limits(&objects, velocity);
             let mut points = Vec::new();
             let mut at = Vector3::zeros();
             for (length, heading, dz) in legs {
@@ -297,7 +298,7 @@ fn random_paths_keep_their_blends_and_the_payload() {
                 let t = (k as f64 * dt).min(path.duration());
                 let s = path.state_at(t);
                 prop_assert!(s.velocity.norm() <= velocity * (1.0 + 1e-6));
-                let r = &limits.base_to_payload;
+                let r = &limits.objects[0].base_to_payload;
                 let a = s.acceleration;
                 let local = [
                     r[0][0] * a.x + r[0][1] * a.y,

@@ -108,6 +108,11 @@ pub struct PlanArgs {
     /// Payload JSON (default: the compiled-in plywood block).
     #[arg(long)]
     pub payload: Option<PathBuf>,
+    /// A tray file (JSON: objects, each at its place, and the tray's
+    /// mount; see docs/cli.md): every object carried and judged, instead of
+    /// one payload at the tray's origin.
+    #[arg(long, conflicts_with_all = ["payload", "payload_yaw", "friction"])]
+    pub tray: Option<PathBuf>,
     /// Yaw of the payload's +x axis from the first segment (rad) [default: 0].
     #[arg(long, allow_negative_numbers = true)]
     pub payload_yaw: Option<f64>,
@@ -220,6 +225,27 @@ impl PlanArgs {
             (None, Some(inline)) => waiter_stability::Payload::from_json(&inline.to_string())?,
             (None, None) => waiter::stability::load_payload(None)?,
         };
+        let tray = match &self.tray {
+            Some(path) => {
+                for (given, name) in [
+                    (task.payload.is_some(), "payload"),
+                    (task.payload_yaw.is_some(), "payload_yaw"),
+                    (task.friction.is_some(), "friction"),
+                ] {
+                    if given {
+                        return Err(WaiterError::InvalidArgument {
+                            name: "tray",
+                            value: format!("with the task's `{name}`"),
+                            reason: "a tray file gives every object, its heading and its \
+                                     friction: drop the task's payload fields or --tray"
+                                .into(),
+                        });
+                    }
+                }
+                Some(waiter::tray::Tray::load(path)?)
+            }
+            None => None,
+        };
         let payload = match self.friction.or(task.friction) {
             Some(mu) => payload
                 .with_friction(mu)
@@ -285,6 +311,7 @@ impl PlanArgs {
             }),
             method: parse_method(&method)?,
             effort_weight: self.effort_weight.or(task.effort_weight),
+            tray,
             tilt: self.tilt.then(|| waiter::tilt::Tilt {
                 max_tilt: self.max_tilt.unwrap_or(waiter::tilt::DEFAULT_MAX_TILT),
                 snap: self.snap,
@@ -310,7 +337,7 @@ pub fn error_json(error: &WaiterError) -> Value {
     if let (Some(f), Some(map)) = (failure, value.as_object_mut()) {
         map.insert(
             "check".into(),
-            json!({"name": f.check, "joint": f.joint, "tick": f.tick, "value": f.value, "limit": f.limit, "segment": f.segment}),
+            json!({"name": f.check, "joint": f.joint, "tick": f.tick, "value": f.value, "limit": f.limit, "segment": f.segment, "object": f.object}),
         );
     }
     value
@@ -337,8 +364,13 @@ pub fn planned_with(
     args: &PlanArgs,
     closed_loop: bool,
 ) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
-    let robot = args.robot.robot()?;
     let mut request = args.request()?;
+    // a tray file's mount places the tray frame on the arm
+    let robot = args.robot.robot()?;
+    let robot = match request.tray.as_ref().and_then(|t| t.mount.as_ref()) {
+        Some(mount) => robot.with_mount(mount)?,
+        None => robot,
+    };
     let mut settings = PlanSettings::default();
     if closed_loop {
         let share = waiter::tilt::TRACKED_JOINT_SHARE;

@@ -489,6 +489,7 @@ fn plan<'py>(
         .unwrap_or(3),
         method: parse_method(&method).map_err(to_py)?,
         effort_weight: effort(effort_weight)?,
+        tray: None,
         tilt: tilt_on.then_some(tilt_settings),
     };
     request.validate().map_err(to_py)?;

@@ -29,11 +29,17 @@ pub struct CheckFailure {
     /// The path segment (1-based) moving at that tick, for a path of more
     /// than one segment.
     pub segment: Option<usize>,
+    /// The object of a tray that failed the check (a payload check of a
+    /// plan with a tray); `None` otherwise.
+    pub object: Option<String>,
 }
 
 impl std::fmt::Display for CheckFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         self.describe(f)?;
+        if let Some(object) = &self.object {
+            write!(f, " (object `{object}`)")?;
+        }
         match self.segment {
             Some(segment) => write!(f, " (segment {segment})"),
             None => Ok(()),
@@ -206,5 +212,42 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
             value: short(value),
             reason: "must be finite and > 0".into(),
         })
+    }
+}
+
+/// `error`, when a payload known along one axis is asked for another
+/// direction, as invalid input naming the payload, the segment (when one
+/// is known) and how far off its axis the move runs; any other error as it
+/// is.
+pub(crate) fn name_uncovered(
+    error: WaiterError,
+    payload: &waiter_stability::Payload,
+    segment: Option<usize>,
+) -> WaiterError {
+    match error {
+        WaiterError::Stability(waiter_stability::StabilityError::DirectionNotCovered { x, y }) => {
+            let off = y.abs().atan2(x.abs()).to_degrees();
+            WaiterError::InvalidArgument {
+                name: "payload",
+                value: format!(
+                    "`{}`, known along its x axis only (tipping trials, no parts)",
+                    payload.name()
+                ),
+                reason: format!(
+                    "{} runs {} degrees off that axis (direction ({}, {}) in the payload \
+                     frame), where nothing bounds its tipping: give the payload `parts`, or move \
+                     along its x axis (--payload-yaw 0 or pi)",
+                    segment.map_or("the move".to_string(), |s| format!("segment {s}")),
+                    if off >= 0.01 {
+                        format!("{off:.2}")
+                    } else {
+                        format!("{off:.2e}")
+                    },
+                    format_args!("{x:.6}"),
+                    format_args!("{y:.6}")
+                ),
+            }
+        }
+        other => other,
     }
 }

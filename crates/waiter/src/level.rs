@@ -6,8 +6,9 @@
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{Chain, Frame, IkSettings, InverseKinematics};
-use waiter_stability::{BalanceCondition, LimitSettings, RockingSettings};
+use waiter_stability::{LimitSettings, RockingSettings};
 
+use crate::carried::{Carried, Placed, PlannedObject};
 use crate::error::{Result, WaiterError};
 use crate::path::{plan_path, PathLimits, TrayPath};
 use crate::request::*;
@@ -16,11 +17,11 @@ use crate::tilt::TiltReference;
 use crate::tilt_screen::{Linearization, Progress};
 use crate::verify::{verify, PayloadCheck, Reference};
 
-/// The first stage of a plan: the start (checked), the payload's balance
-/// condition and frame, and the tray path with every segment's profile;
-/// no stream yet. Cheap next to the stream and its verification (a
-/// profile per segment), so the tilting search bounds its candidates
-/// with it.
+/// The first stage of a plan: the start (checked), the objects carried
+/// (each placed on the tray, with its balance condition) and the tray path
+/// with every segment's profile; no stream yet. Cheap next to the stream
+/// and its verification (a profile per segment), so the tilting search
+/// bounds its candidates with it.
 pub(crate) struct PathStage {
     /// The start configuration.
     pub start: Vec<f64>,
@@ -28,16 +29,50 @@ pub(crate) struct PathStage {
     pub start_frame: Frame,
     /// The payload's limit settings (the request's margin).
     pub limit_settings: LimitSettings,
-    /// The payload's balance condition.
-    pub balance: BalanceCondition,
-    /// The first segment's horizontal direction (base frame).
-    pub first_horizontal: Vector3<f64>,
-    /// The move direction in the payload frame.
-    pub payload_direction: [f64; 2],
-    /// Base frame -> payload frame (level tray).
-    pub base_to_payload: [[f64; 3]; 3],
+    /// The objects carried: the request's payload, or its tray's objects.
+    pub objects: Vec<Placed>,
     /// The tray path.
     pub path: TrayPath,
+}
+
+impl PathStage {
+    /// The first object carried (the payload of a plan of one payload).
+    pub fn first(&self) -> &Placed {
+        &self.objects[0]
+    }
+}
+
+/// The objects `request` carries, placed on the tray at `start_frame`:
+/// its tray's, or its payload, whose `+x` is the first segment's
+/// horizontal direction turned by the payload's yaw (the tray, and so the
+/// payload, keeps its yaw).
+fn placed_objects(
+    request: &PlanRequest,
+    start_frame: &Frame,
+    first_horizontal: &Vector3<f64>,
+    settings: &LimitSettings,
+) -> Result<Vec<Placed>> {
+    if let Some(tray) = &request.tray {
+        return Ok(tray
+            .carried(settings)?
+            .into_iter()
+            .map(|c| Placed::on_tray(c, &start_frame.rotation, first_horizontal))
+            .collect());
+    }
+    let heading = first_horizontal.y.atan2(first_horizontal.x) + request.payload_yaw;
+    let (sin, cos) = heading.sin_cos();
+    // the payload's x axis in the tray frame: the first segment seen from
+    // the tray, turned by the payload's yaw
+    let along_tray = start_frame.rotation.transpose() * first_horizontal;
+    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
+    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
+    Ok(vec![Placed {
+        carried: Carried::payload(&request.payload, in_tray, settings)?,
+        // base -> payload: the transpose of the payload's axes in the base
+        // frame
+        base_to_payload: [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]],
+        first_direction: request.payload_direction(),
+    }])
 }
 
 /// [`PathStage`] of a valid request.
@@ -74,19 +109,12 @@ pub(crate) fn path_stage(
         }
         found
     };
-    let payload_direction = request.payload_direction();
-    let balance = request.payload.balance(&limit_settings)?;
-    let heading = first_horizontal.y.atan2(first_horizontal.x) + request.payload_yaw;
-    let (sin, cos) = heading.sin_cos();
-    // base -> payload: the transpose of the payload's axes in the base frame
-    let base_to_payload = [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]];
+    let objects = placed_objects(request, &start_frame, &first_horizontal, &limit_settings)?;
+    let path_objects: Vec<_> = objects.iter().map(Placed::path_object).collect();
     let path_limits = PathLimits {
-        payload: &request.payload,
-        balance: &balance,
-        base_to_payload,
+        objects: &path_objects,
         margin: limit_settings.margin,
         gravity: limit_settings.gravity,
-        first_direction: payload_direction,
         overrides: (request.accel, request.decel),
         settings: &limit_settings,
         velocity: request.velocity * tilt_caps.map_or(1.0, |_| scale),
@@ -103,10 +131,7 @@ pub(crate) fn path_stage(
         start,
         start_frame,
         limit_settings,
-        balance,
-        first_horizontal,
-        payload_direction,
-        base_to_payload,
+        objects,
         path,
     })
 }
@@ -140,23 +165,14 @@ pub(crate) fn plan_from_stage(
         start,
         start_frame,
         limit_settings,
-        balance,
-        first_horizontal,
-        payload_direction,
-        base_to_payload,
+        objects,
         path,
     } = stage;
-    let limit_report = limit_report(request, payload_direction, &limit_settings)?;
-    let nominal_limits = match request.payload.uncertainty() {
-        Some(_) => Some(
-            request
-                .payload
-                .nominal()
-                .limits(payload_direction, &limit_settings)?
-                .limits,
-        ),
-        None => None,
-    };
+    let reports = objects
+        .iter()
+        .map(|o| o.first_limits(&limit_settings))
+        .collect::<Result<Vec<_>>>()?;
+    let nominal_limits = nominal_limits(&objects, &limit_settings)?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -166,40 +182,53 @@ pub(crate) fn plan_from_stage(
         settings,
         tilt_caps,
         &start_frame,
-        &balance,
+        &objects[0].carried,
         &limit_settings,
-        &first_horizontal,
         &path,
     )?;
     let (positions, velocities) = generate(chain, &start, &reference, settings, record)?;
-    let blocks = rocking_blocks(
-        request,
-        &balance,
-        &path,
-        payload_direction,
-        &base_to_payload,
-        limit_settings.gravity,
-    )?;
-    let rocking = RockingSettings {
-        gravity: limit_settings.gravity,
-        friction: request.payload.friction(),
-        ..RockingSettings::default()
-    };
-    let payload_check = PayloadCheck {
-        balance: &balance,
-        in_tray,
-        bound: (limit_settings.margin * (1.0 + settings.verify.acceleration_tolerance)).min(1.0),
-        gravity: limit_settings.gravity,
-        blocks: &blocks,
-        rocking: &rocking,
-    };
+    // a straight move: its horizontal direction (base frame)
+    let straight = (path.segments().len() == 1).then(|| {
+        let u = path.segments()[0].direction;
+        let h = u.x.hypot(u.y);
+        [u.x / h, u.y / h]
+    });
+    let blocks = objects
+        .iter()
+        .map(|o| o.rocking_blocks(straight, limit_settings.gravity))
+        .collect::<Result<Vec<_>>>()?;
+    let rockings: Vec<RockingSettings> = objects
+        .iter()
+        .map(|o| RockingSettings {
+            gravity: limit_settings.gravity,
+            friction: o.carried.payload.friction(),
+            ..RockingSettings::default()
+        })
+        .collect();
+    let bound = (limit_settings.margin * (1.0 + settings.verify.acceleration_tolerance)).min(1.0);
+    let on_tray = request.tray.is_some();
+    let checks: Vec<PayloadCheck> = objects
+        .iter()
+        .zip(&blocks)
+        .zip(&rockings)
+        .map(|((o, blocks), rocking)| PayloadCheck {
+            name: on_tray.then_some(o.carried.name.as_str()),
+            balance: &o.carried.balance,
+            in_tray: o.carried.in_tray,
+            offset: o.carried.offset,
+            bound,
+            gravity: limit_settings.gravity,
+            blocks,
+            rocking,
+        })
+        .collect();
     let tilt_reference = reference.tilt;
     let verification = verify(
         chain,
         &start,
         &velocities,
         &reference,
-        &payload_check,
+        &checks,
         &settings.verify,
     )
     .map_err(|mut failure| {
@@ -210,9 +239,34 @@ pub(crate) fn plan_from_stage(
         WaiterError::Verification(failure)
     })?;
     let (time_scale, period) = (reference.time_scale, reference.period);
+    // the object that sets the speed-up limit along the first segment
+    // gives the summary's report
+    let binding = |pick: fn(&waiter_stability::TrayLimits) -> f64| {
+        (0..reports.len())
+            .min_by(|&a, &b| pick(&reports[a].limits).total_cmp(&pick(&reports[b].limits)))
+            .unwrap_or(0)
+    };
+    let (up, down) = (binding(|l| l.speed_up), binding(|l| l.braking));
+    let planned = objects
+        .iter()
+        .zip(&reports)
+        .zip(&verification.payloads)
+        .enumerate()
+        .map(|(i, ((o, report), v))| PlannedObject {
+            name: o.carried.name.clone(),
+            limits: report.limits,
+            binds_speed_up: i == up,
+            binds_braking: i == down,
+            max_tipping_usage: v.balance.max_tipping_usage,
+            max_sliding_usage: v.balance.max_sliding_usage,
+            max_tilt_rad: v.max_tilt_rad,
+        })
+        .collect();
+    let first = &objects[0];
+    let r = first.base_to_payload;
     Ok(Plan {
         joint_names: chain.joints().iter().map(|j| j.name.clone()).collect(),
-        limit_report,
+        limit_report: reports[up],
         nominal_limits,
         limits: caps,
         solution,
@@ -224,17 +278,9 @@ pub(crate) fn plan_from_stage(
         verification,
         fit_scale: scale,
         base_to_payload: Matrix3::from_row_slice(&[
-            base_to_payload[0][0],
-            base_to_payload[0][1],
-            base_to_payload[0][2],
-            base_to_payload[1][0],
-            base_to_payload[1][1],
-            base_to_payload[1][2],
-            base_to_payload[2][0],
-            base_to_payload[2][1],
-            base_to_payload[2][2],
+            r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
         ]),
-        balance,
+        balance: first.carried.balance.clone(),
         margin: limit_settings.margin,
         velocity_cap: request.velocity * scale,
         jerk_cap: tilt_caps.map_or(request.jerk * scale, |t| t.jerk),
@@ -244,7 +290,43 @@ pub(crate) fn plan_from_stage(
         start_rotation: start_frame.rotation,
         in_tray,
         redundancy: settings.redundancy.unwrap_or(Redundancy::MinimumNorm),
+        objects: planned,
+        carried: objects.into_iter().map(|o| o.carried).collect(),
     })
+}
+
+/// For uncertain objects, the limits along the first segment at their
+/// nominal values (the tightest over the objects); `None` when none is
+/// uncertain.
+fn nominal_limits(
+    objects: &[Placed],
+    settings: &LimitSettings,
+) -> Result<Option<waiter_stability::TrayLimits>> {
+    if objects
+        .iter()
+        .all(|o| o.carried.payload.uncertainty().is_none())
+    {
+        return Ok(None);
+    }
+    let mut tightest = waiter_stability::TrayLimits {
+        speed_up: f64::INFINITY,
+        braking: f64::INFINITY,
+    };
+    for o in objects {
+        let limits = match o.carried.payload.uncertainty() {
+            Some(_) => {
+                o.carried
+                    .payload
+                    .nominal()
+                    .limits(o.first_direction, settings)?
+                    .limits
+            }
+            None => o.first_limits(settings)?.limits,
+        };
+        tightest.speed_up = tightest.speed_up.min(limits.speed_up);
+        tightest.braking = tightest.braking.min(limits.braking);
+    }
+    Ok(Some(tightest))
 }
 
 /// Every via point and the end must be reachable with the tray at its start
@@ -275,90 +357,6 @@ fn check_reachable(
     Ok(())
 }
 
-/// The rocking blocks the verification replays, each with its axis (base
-/// frame): along the move for a straight one (its acceleration keeps that
-/// direction); for a path, whose acceleration turns, one block per edge
-/// normal of the support region (up to sign), fed the acceleration's
-/// component along it: the region's usage is the largest of those
-/// components over their critical values.
-///
-/// # Errors
-/// The payload's, naming it.
-fn rocking_blocks(
-    request: &PlanRequest,
-    balance: &BalanceCondition,
-    path: &TrayPath,
-    payload_direction: [f64; 2],
-    base_to_payload: &[[f64; 3]; 3],
-    gravity: f64,
-) -> Result<Vec<(waiter_stability::Block, [f64; 2])>> {
-    let directions: Vec<[f64; 2]> = if path.segments().len() == 1 {
-        vec![payload_direction]
-    } else {
-        // the edge normals up to sign, by angle in [0, pi) (n log n: a
-        // round footprint has thousands)
-        let mut unique: Vec<(f64, [f64; 2])> = balance
-            .region()
-            .lines()
-            .iter()
-            .map(|line| {
-                let n = line.normal;
-                let n = if n[1] < 0.0 || n[1] == 0.0 && n[0] < 0.0 {
-                    [-n[0], -n[1]]
-                } else {
-                    n
-                };
-                (n[1].atan2(n[0]), n)
-            })
-            .collect();
-        unique.sort_by(|a, b| a.0.total_cmp(&b.0));
-        unique.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
-        // a round footprint has thousands of edges: rock a spread of them
-        // (the balance condition has judged every direction at every tick)
-        let step = unique.len().div_ceil(MAX_ROCKING_BLOCKS).max(1);
-        unique.into_iter().step_by(step).map(|(_, n)| n).collect()
-    };
-    directions
-        .iter()
-        .map(|&d| {
-            // the same direction in the base frame (payload -> base is the
-            // transpose of base_to_payload)
-            let r = base_to_payload;
-            let axis = [
-                r[0][0] * d[0] + r[1][0] * d[1],
-                r[0][1] * d[0] + r[1][1] * d[1],
-            ];
-            let axis = if path.segments().len() == 1 {
-                let u = path.segments()[0].direction;
-                let h = u.x.hypot(u.y);
-                [u.x / h, u.y / h]
-            } else {
-                axis
-            };
-            Ok((
-                request
-                    .payload
-                    .rocking_block(d, gravity)
-                    .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, None))?,
-                axis,
-            ))
-        })
-        .collect::<Result<Vec<_>>>()
-}
-
-/// The payload's limits along the move's first direction (the summary's
-/// report); a payload known along one axis refuses a move off it here.
-pub(crate) fn limit_report(
-    request: &PlanRequest,
-    direction: [f64; 2],
-    settings: &LimitSettings,
-) -> Result<waiter_stability::LimitReport> {
-    request
-        .payload
-        .limits(direction, settings)
-        .map_err(|e| crate::path::name_uncovered(e.into(), &request.payload, Some(1)))
-}
-
 /// The reference a candidate's stream follows (its ticks, time scale and
 /// tilt) and the payload's axes in the tray frame.
 #[allow(clippy::too_many_arguments)]
@@ -367,9 +365,8 @@ pub(crate) fn stream_reference<'a>(
     settings: &PlanSettings,
     tilt_caps: Option<&TiltCaps>,
     start_frame: &Frame,
-    balance: &BalanceCondition,
+    carried: &Carried,
     limit_settings: &LimitSettings,
-    first_horizontal: &Vector3<f64>,
     path: &'a TrayPath,
 ) -> Result<(Reference<'a>, Matrix3<f64>)> {
     let period = 1.0 / settings.rate;
@@ -382,18 +379,15 @@ pub(crate) fn stream_reference<'a>(
     }
     let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
     let time_scale = duration / (steps as f64 * period);
-    // The payload's x axis in the tray frame: the first segment seen from
-    // the tray, turned by the payload's yaw.
-    let along_tray = start_frame.rotation.transpose() * first_horizontal;
-    let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
-    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
+    let in_tray = carried.in_tray;
+    let balance = &carried.balance;
     let tilt_reference = match (tilt_caps, request.tilt) {
         (Some(_), Some(asked)) => {
             let mass = balance
                 .mass_distribution()
                 .ok_or_else(|| WaiterError::InvalidArgument {
                     name: "payload",
-                    value: request.payload.name().into(),
+                    value: carried.name.clone(),
                     reason: "a tilting tray needs the payload's parts (its centre of mass and \
                              inertia) for the rotation terms"
                         .into(),

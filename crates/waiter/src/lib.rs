@@ -41,6 +41,7 @@
 //! - The compiled-in Panda and plywood block are read from `robots/` by a
 //!   path outside the crate: publishing needs them copied in.
 
+pub mod carried;
 pub mod error;
 pub mod level;
 pub mod output;

@@ -44,8 +44,10 @@
 
 use nalgebra::Vector3;
 use waiter_mintime::{LayerCaps, Method, Request, Solution};
-use waiter_stability::{BalanceCondition, Payload, StabilityError, TrayLimits, TrayMotion};
+use waiter_stability::{TrayLimits, TrayMotion};
 
+pub use crate::carried::PathObject;
+pub(crate) use crate::error::name_uncovered;
 use crate::error::{Result, WaiterError};
 use crate::profile::plan_profile;
 
@@ -218,21 +220,13 @@ impl TrayPath {
 /// What a path is planned from (lengths in m, SI units throughout).
 #[derive(Clone, Copy, Debug)]
 pub struct PathLimits<'a> {
-    /// The payload.
-    pub payload: &'a Payload,
-    /// Its balance condition (with the limit settings' gravity).
-    pub balance: &'a BalanceCondition,
-    /// Rotation from the base frame into the payload frame (the tray stays
-    /// level, so it is a rotation about `z`): row-major.
-    pub base_to_payload: [[f64; 3]; 3],
+    /// The objects carried, each judged on its own: the caps are the
+    /// tightest over them (one for a plan of one payload).
+    pub objects: &'a [PathObject<'a>],
     /// Safety margin, as in the payload's limits.
     pub margin: f64,
     /// Gravity (m/s^2).
     pub gravity: f64,
-    /// The first segment's horizontal direction in the payload frame (its
-    /// `+x` turned by minus the payload's yaw), used as it is for the first
-    /// segment.
-    pub first_direction: [f64; 2],
     /// Overrides of the payload's horizontal speed-up and braking limits.
     pub overrides: (Option<f64>, Option<f64>),
     /// The limit settings (margin, gravity, trial statistic).
@@ -265,16 +259,12 @@ pub struct PathLimits<'a> {
 impl PathLimits<'_> {
     /// The payload's horizontal limits along base-frame horizontal unit
     /// direction `horizontal` (speed-up, braking), overrides applied.
-    fn horizontal(&self, horizontal: [f64; 2], first: bool) -> Result<(f64, f64)> {
-        let r = &self.base_to_payload;
-        let d = if first {
-            self.first_direction
-        } else {
-            [
-                r[0][0] * horizontal[0] + r[0][1] * horizontal[1],
-                r[1][0] * horizontal[0] + r[1][1] * horizontal[1],
-            ]
-        };
+    fn horizontal(
+        &self,
+        horizontal: [f64; 2],
+        first: bool,
+        segment: Option<usize>,
+    ) -> Result<(f64, f64)> {
         if let Some(angle) = self.tilt {
             // compensated up to the load angle, in every direction
             let cap = self.gravity * angle.tan();
@@ -283,10 +273,27 @@ impl PathLimits<'_> {
                 self.overrides.1.map_or(cap, |a| a.min(cap)),
             ));
         }
-        let report = self.payload.limits(d, self.settings)?;
+        let (mut speed_up, mut braking) = (f64::INFINITY, f64::INFINITY);
+        for object in self.objects {
+            let r = &object.base_to_payload;
+            let d = if first {
+                object.first_direction
+            } else {
+                [
+                    r[0][0] * horizontal[0] + r[0][1] * horizontal[1],
+                    r[1][0] * horizontal[0] + r[1][1] * horizontal[1],
+                ]
+            };
+            let report = object
+                .carried
+                .limits(d, self.settings)
+                .map_err(|e| name_uncovered(e.into(), &object.carried.payload, segment))?;
+            speed_up = speed_up.min(report.limits.speed_up);
+            braking = braking.min(report.limits.braking);
+        }
         Ok((
-            self.overrides.0.unwrap_or(report.limits.speed_up),
-            self.overrides.1.unwrap_or(report.limits.braking),
+            self.overrides.0.unwrap_or(speed_up),
+            self.overrides.1.unwrap_or(braking),
         ))
     }
 
@@ -295,11 +302,22 @@ impl PathLimits<'_> {
     /// segment with a horizontal part (its payload direction is
     /// [`PathLimits::first_direction`]).
     pub fn along(&self, u: &Vector3<f64>, first: bool) -> Result<TrayLimits> {
+        self.along_segment(u, first, None)
+    }
+
+    /// [`PathLimits::along`] for segment `segment` (1-based, named in the
+    /// errors).
+    fn along_segment(
+        &self,
+        u: &Vector3<f64>,
+        first: bool,
+        segment: Option<usize>,
+    ) -> Result<TrayLimits> {
         let h = u.x.hypot(u.y);
         let vertical = self.margin * self.gravity;
         let (mut speed_up, mut braking) = (f64::INFINITY, f64::INFINITY);
         if h > 0.0 {
-            let (c_up, c_down) = self.horizontal([u.x / h, u.y / h], first)?;
+            let (c_up, c_down) = self.horizontal([u.x / h, u.y / h], first, segment)?;
             if u.z == 0.0 {
                 // level: the payload's limits themselves (h is 1 to rounding)
                 (speed_up, braking) = (c_up, c_down);
@@ -360,18 +378,21 @@ impl PathLimits<'_> {
                 .min(self.overrides.1.unwrap_or(f64::INFINITY));
             return (self.gravity * angle.tan()).min(overrides) * (1.0 - 1e-6);
         }
-        let tipping = self
-            .balance
-            .region()
-            .lines()
-            .iter()
-            .map(|l| l.critical)
-            .fold(f64::INFINITY, f64::min);
-        let sliding = self
-            .balance
-            .friction()
-            .map_or(f64::INFINITY, |mu| mu * self.gravity);
-        self.margin * tipping.min(sliding) * (1.0 - 1e-6)
+        let mut radius = f64::INFINITY;
+        for object in self.objects {
+            let balance = &object.carried.balance;
+            let tipping = balance
+                .region()
+                .lines()
+                .iter()
+                .map(|l| l.critical)
+                .fold(f64::INFINITY, f64::min);
+            let sliding = balance
+                .friction()
+                .map_or(f64::INFINITY, |mu| mu * self.gravity);
+            radius = radius.min(tipping.min(sliding));
+        }
+        self.margin * radius * (1.0 - 1e-6)
     }
 
     /// Is the acceleration `a` (base frame) admissible: inside the region
@@ -390,19 +411,24 @@ impl PathLimits<'_> {
             // the tilt cap is the whole condition
             return false;
         }
-        let r = &self.base_to_payload;
-        let local = [
-            r[0][0] * a.x + r[0][1] * a.y + r[0][2] * a.z,
-            r[1][0] * a.x + r[1][1] * a.y + r[1][2] * a.z,
-            r[2][0] * a.x + r[2][1] * a.y + r[2][2] * a.z,
-        ];
-        match self
-            .balance
-            .evaluate(&TrayMotion::level(local, self.gravity))
-        {
-            Ok(state) => state.within(self.margin * (1.0 + ROUNDING)).is_ok(),
-            Err(_) => false,
-        }
+        // every object at once (on a level tray without rotation each
+        // feels the same acceleration)
+        self.objects.iter().all(|object| {
+            let r = &object.base_to_payload;
+            let local = [
+                r[0][0] * a.x + r[0][1] * a.y + r[0][2] * a.z,
+                r[1][0] * a.x + r[1][1] * a.y + r[1][2] * a.z,
+                r[2][0] * a.x + r[2][1] * a.y + r[2][2] * a.z,
+            ];
+            match object
+                .carried
+                .balance
+                .evaluate(&TrayMotion::level(local, self.gravity))
+            {
+                Ok(state) => state.within(self.margin * (1.0 + ROUNDING)).is_ok(),
+                Err(_) => false,
+            }
+        })
     }
 }
 
@@ -512,9 +538,7 @@ pub fn plan_path(
     let mut segments: Vec<Segment> = Vec::with_capacity(legs.len());
     let mut first = true;
     for (index, (u, length)) in legs.iter().enumerate() {
-        let c = limits
-            .along(u, first && u.x.hypot(u.y) > 0.0)
-            .map_err(|e| name_uncovered(e, limits.payload, Some(index + 1)))?;
+        let c = limits.along_segment(u, first && u.x.hypot(u.y) > 0.0, Some(index + 1))?;
         first &= u.x.hypot(u.y) == 0.0;
         let c = TrayLimits {
             speed_up: c.speed_up * limits.scale,
@@ -548,43 +572,6 @@ pub fn plan_path(
         blend,
         stop_and_go_duration,
     })
-}
-
-/// `error`, when a payload known along one axis is asked for another
-/// direction, as invalid input naming the payload, the segment (when one
-/// is known) and how far off its axis the move runs; any other error as it
-/// is.
-pub(crate) fn name_uncovered(
-    error: WaiterError,
-    payload: &Payload,
-    segment: Option<usize>,
-) -> WaiterError {
-    match error {
-        WaiterError::Stability(StabilityError::DirectionNotCovered { x, y }) => {
-            let off = y.abs().atan2(x.abs()).to_degrees();
-            WaiterError::InvalidArgument {
-                name: "payload",
-                value: format!(
-                    "`{}`, known along its x axis only (tipping trials, no parts)",
-                    payload.name()
-                ),
-                reason: format!(
-                    "{} runs {} degrees off that axis (direction ({}, {}) in the payload \
-                     frame), where nothing bounds its tipping: give the payload `parts`, or move \
-                     along its x axis (--payload-yaw 0 or pi)",
-                    segment.map_or("the move".to_string(), |s| format!("segment {s}")),
-                    if off >= 0.01 {
-                        format!("{off:.2}")
-                    } else {
-                        format!("{off:.2e}")
-                    },
-                    format_args!("{x:.6}"),
-                    format_args!("{y:.6}")
-                ),
-            }
-        }
-        other => other,
-    }
 }
 
 /// The largest overlap at the via point where segment `corner` ends, over

@@ -28,6 +28,17 @@ pub fn plan_scaled(
 ) -> Result<Plan> {
     request.validate()?;
     settings.validate()?;
+    if let Some(mount) = request.tray.as_ref().and_then(|t| t.mount.as_ref()) {
+        if !robot.is_mounted(mount) {
+            return Err(WaiterError::InvalidArgument {
+                name: "tray",
+                value: format!("mount on `{}`", mount.tip),
+                reason: "the robot's tray frame is not where the tray file mounts it: plan with \
+                         `robot.with_mount(&mount)` (the command line does)"
+                    .into(),
+            });
+        }
+    }
     if let Some((joint, "velocity")) = robot.unknown_limit() {
         return Err(WaiterError::InvalidArgument {
             name: "urdf",
@@ -189,6 +200,7 @@ pub fn plan_fit(
             value: 0.0,
             limit: 0.0,
             segment: None,
+            object: None,
         }),
     })
 }

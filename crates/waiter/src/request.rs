@@ -9,6 +9,7 @@ use waiter_kinematics::{Chain, ResolvedRate, ResolvedRateSettings};
 use waiter_mintime::{Method, Solution};
 use waiter_stability::{BalanceCondition, BalanceState, LimitReport, Payload, TrayLimits};
 
+use crate::carried::{Carried, PlannedObject};
 use crate::error::{Result, WaiterError};
 use crate::path::{TrayPath, MAX_PATH_POINTS};
 use crate::robot::Robot;
@@ -31,15 +32,7 @@ pub const DEFAULT_MOVE: [f64; 3] = [0.0, 0.4, 0.0];
 /// whatever tilt remains.
 pub const LEVEL_TOLERANCE: f64 = 1e-3;
 
-/// The most rocking blocks a path's verification simulates: 16, spread
-/// evenly (by angle) over the support region's edge normals (up to sign).
-/// A rectangular footprint has 2, a cylinder's 4,096-gon 2,048, each block
-/// fed the acceleration's component along it: 16 of those, 11.25 degrees
-/// apart, come within 5.6 degrees of every direction (a component at least
-/// 0.995 of the acceleration), and the balance condition judges every
-/// direction exactly at every tick (it made a two-segment plan with the
-/// flute take 0.69 s instead of 10 ms).
-pub const MAX_ROCKING_BLOCKS: usize = 16;
+pub use crate::carried::MAX_ROCKING_BLOCKS;
 
 /// The longest stream planned (s): ten minutes at 1 kHz is 600,000
 /// commands; a payload whose limits need longer is refused.
@@ -94,6 +87,12 @@ pub struct PlanRequest {
     pub method: Method,
     /// Eq. 24's time/effort weight (optimize only).
     pub effort_weight: Option<f64>,
+    /// `Some`: carry every object of this tray, each at its place
+    /// ([`crate::tray`]), instead of [`PlanRequest::payload`] (which is
+    /// then not used; `payload_yaw` must be 0: the tray gives each
+    /// object's heading). `None` (default): the payload at the tray's
+    /// origin.
+    pub tray: Option<crate::tray::Tray>,
     /// `Some`: tilt the tray to cancel the inertial load
     /// ([`crate::tilt`]); the order must then be at least
     /// [`crate::tilt::MIN_TILT_ORDER`]. `None` (default): a level tray.
@@ -122,6 +121,7 @@ impl PlanRequest {
             order: 3,
             method: Method::MinimumTime,
             effort_weight: None,
+            tray: None,
             tilt: None,
         })
     }
@@ -204,6 +204,27 @@ impl PlanRequest {
                 value: self.order.to_string(),
                 reason: format!("must be in 2..={}", waiter_scurve::MAX_ORDER),
             });
+        }
+        if let Some(tray) = &self.tray {
+            tray.validate()?;
+            Self::argument(
+                "payload_yaw",
+                self.payload_yaw,
+                self.payload_yaw == 0.0,
+                "must be 0 with a tray: the tray file gives each object's heading (yaw)",
+            )?;
+            if self.tilt.is_some()
+                && (tray.objects.len() > 1 || tray.objects[0].position != [0.0; 2])
+            {
+                return Err(WaiterError::InvalidArgument {
+                    name: "tilt",
+                    value: format!("a tray of {} objects", tray.objects.len()),
+                    reason: "a tilting tray compensates one body at the tray's origin: a tray of \
+                             several objects (or one off the origin) is planned level (drop the \
+                             tilt)"
+                        .into(),
+                });
+            }
         }
         if let Some(tilt) = &self.tilt {
             tilt.validate()?;
@@ -399,6 +420,13 @@ pub struct Plan {
     /// How its stream resolved the arm's redundancy (a tracker resolves it
     /// the same way).
     pub redundancy: Redundancy,
+    /// What it found for each object carried (one for a plan of one
+    /// payload), in the tray file's order.
+    pub objects: Vec<PlannedObject>,
+    /// The objects carried, each at its place on the tray, as verification
+    /// judged them (`balance`, `base_to_payload` and `in_tray` above are
+    /// the first one's).
+    pub carried: Vec<Carried>,
 }
 
 impl Plan {

@@ -6,6 +6,10 @@ use waiter_kinematics::{panda, Chain, IkReport, IkSettings, InverseKinematics, R
 
 use crate::error::{Result, WaiterError};
 
+/// The tray frame's name on a robot mounted by a tray file
+/// ([`Robot::with_mount`]).
+pub const MOUNTED_TRAY: &str = "mounted tray";
+
 /// Which arm: the compiled-in Panda (flange and tray) or a custom chain.
 #[derive(Clone, Debug)]
 pub enum Robot {
@@ -52,6 +56,62 @@ impl Robot {
             Some(path) => chain.with_limits_json(&crate::output::read_text(path)?)?,
             None => chain,
         }))
+    }
+
+    /// The robot with its tray frame on `mount`: on the link `mount.tip`
+    /// offset by `mount.xyz` and `mount.rpy`. For the Panda any link of its
+    /// URDF from the base (the flange is `panda_link8`); for a URDF chain,
+    /// its own tip (`--tip`).
+    ///
+    /// # Errors
+    /// [`WaiterError::InvalidArgument`] naming `tray` for a link that is not
+    /// the chain's tip or not in the Panda's URDF.
+    pub fn with_mount(&self, mount: &crate::tray::Mount) -> Result<Self> {
+        let offset = waiter_kinematics::Frame::from_xyz_rpy(mount.xyz, mount.rpy);
+        let refuse = |reason: String| WaiterError::InvalidArgument {
+            name: "tray",
+            value: format!("mount.tip `{}`", mount.tip),
+            reason,
+        };
+        match self {
+            Robot::Panda { flange, .. } => {
+                let chain = Chain::from_urdf_str(panda::URDF, panda::BASE, &mount.tip)
+                    .and_then(|c| c.with_limits_json(panda::LIMITS_JSON))
+                    .map_err(|e| {
+                        refuse(format!(
+                            "must be a link of the Panda's URDF after its base (the flange is \
+                             `{}`): {e}",
+                            panda::FLANGE
+                        ))
+                    })?;
+                Ok(Robot::Panda {
+                    flange: flange.clone(),
+                    tray: chain.with_tip_offset(MOUNTED_TRAY, &offset),
+                })
+            }
+            Robot::Custom(chain) => {
+                if chain.tip() != mount.tip {
+                    return Err(refuse(format!(
+                        "must be the chain's tip `{}` (--tip)",
+                        chain.tip()
+                    )));
+                }
+                Ok(Robot::Custom(chain.with_tip_offset(MOUNTED_TRAY, &offset)))
+            }
+        }
+    }
+
+    /// Is the tray frame where `mount` puts it ([`Robot::with_mount`])?
+    pub fn is_mounted(&self, mount: &crate::tray::Mount) -> bool {
+        let chain = self.working_chain();
+        let offset = waiter_kinematics::Frame::from_xyz_rpy(mount.xyz, mount.rpy);
+        let expected = match self {
+            Robot::Panda { .. } => Chain::from_urdf_str(panda::URDF, panda::BASE, &mount.tip)
+                .and_then(|c| c.with_limits_json(panda::LIMITS_JSON))
+                .map(|c| c.with_tip_offset(MOUNTED_TRAY, &offset)),
+            Robot::Custom(_) => return chain.tip() == MOUNTED_TRAY,
+        };
+        expected.is_ok_and(|e| &e == chain)
     }
 
     /// The first joint limit a stream is checked against that the robot

@@ -267,6 +267,7 @@ impl<'a> Search<'a> {
                             value: joints.usage,
                             limit: self.target,
                             segment: None,
+                            object: None,
                         }));
                     Ok(None)
                 }
@@ -290,9 +291,8 @@ impl<'a> Search<'a> {
             self.settings,
             Some(caps),
             &stage.start_frame,
-            &stage.balance,
+            &stage.first().carried,
             &stage.limit_settings,
-            &stage.first_horizontal,
             &stage.path,
         )?
         .0)

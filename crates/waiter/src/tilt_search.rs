@@ -112,7 +112,12 @@ pub fn residual_angle(request: &PlanRequest) -> Result<f64> {
     if let Some(m) = request.margin {
         settings.margin = m;
     }
-    let balance = request.payload.balance(&settings)?;
+    // (a tilting tray carries one body: the payload, or a tray's one object)
+    let payload = match &request.tray {
+        Some(tray) => &tray.objects[0].payload,
+        None => &request.payload,
+    };
+    let balance = payload.balance(&settings)?;
     let g = settings.gravity;
     let tipping = balance
         .region()
@@ -186,7 +191,7 @@ pub fn plan_tilted(
         Ok(stage) => {
             // a payload that refuses the move (known along another axis)
             // says so before any search
-            crate::level::limit_report(request, stage.payload_direction, &stage.limit_settings)?;
+            stage.first().first_limits(&stage.limit_settings)?;
             stage.path.duration()
         }
         Err(e) if e.exit_code() == crate::error::EXIT_INVALID => return Err(e),
@@ -490,9 +495,8 @@ mod tests {
                 &settings,
                 Some(c),
                 &stage.start_frame,
-                &stage.balance,
+                &stage.first().carried,
                 &stage.limit_settings,
-                &stage.first_horizontal,
                 &stage.path,
             )
             .unwrap();

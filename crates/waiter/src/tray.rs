@@ -37,11 +37,9 @@
 use std::path::Path;
 
 use serde::Deserialize;
-use waiter_stability::{
-    LimitReport, LimitSettings, LimitSource, Payload, Shape, StabilityError, SupportLine,
-    SupportRegion, TrayLimits,
-};
+use waiter_stability::{LimitReport, LimitSettings, Payload, Shape, StabilityError, TrayLimits};
 
+use crate::carried::Carried;
 use crate::error::{short, Result, WaiterError};
 
 /// The farthest an object may sit from the tray frame's origin (m): 10.
@@ -367,6 +365,49 @@ impl Tray {
         Ok(())
     }
 
+    /// Every object, placed on the tray and judged as a plan judges it
+    /// ([`Carried`]), in the file's order.
+    ///
+    /// # Errors
+    /// [`WaiterError::InvalidArgument`] naming the tray and the object.
+    pub fn carried(&self, settings: &LimitSettings) -> Result<Vec<Carried>> {
+        let tray = self;
+        tray.validate()?;
+        let named = |name: &str, e: StabilityError| WaiterError::InvalidArgument {
+            name: "tray",
+            value: format!("`{name}`"),
+            reason: e.to_string(),
+        };
+        tray.objects
+            .iter()
+            .map(|o| {
+                let (offset, heading) = tray.placement(o);
+                let stack = if tray.carries_others(o) {
+                    Some(tray.stack(o).map_err(|e| named(&o.name, e))?)
+                } else {
+                    None
+                };
+                let balance = match &stack {
+                    None => o.payload.balance(settings),
+                    Some(s) => crate::carried::stack_balance(&o.payload, s, settings),
+                }
+                .map_err(|e| named(&o.name, e))?;
+                Ok(Carried {
+                    name: o.name.clone(),
+                    payload: o.payload.clone(),
+                    balance,
+                    offset,
+                    in_tray: *nalgebra::Rotation3::from_axis_angle(
+                        &nalgebra::Vector3::z_axis(),
+                        heading,
+                    )
+                    .matrix(),
+                    stack,
+                })
+            })
+            .collect()
+    }
+
     /// The tray's limits along `direction` (tray frame) on a level tray
     /// without rotation: each object's own limits along the direction
     /// turned into its frame, the tightest over them, and the objects that
@@ -379,42 +420,29 @@ impl Tray {
     /// its limits.
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<TrayReport> {
         // (the fields are public: a tray built by hand is checked here too)
-        self.validate()?;
-        let mut objects = Vec::with_capacity(self.objects.len());
-        for o in &self.objects {
-            // the object's heading on the tray: its own, and those of the
-            // objects it stands on
-            let yaw = self.heading(o);
-            let (sin, cos) = yaw.sin_cos();
-            // the tray direction in the object's frame (turned by -yaw)
+        let carried = self.carried(settings)?;
+        let mut objects = Vec::with_capacity(carried.len());
+        for c in &carried {
+            // the tray direction in the object's frame
+            let r = c.in_tray;
             let d = [
-                cos * direction[0] + sin * direction[1],
-                -sin * direction[0] + cos * direction[1],
+                r[(0, 0)] * direction[0] + r[(1, 0)] * direction[1],
+                r[(0, 1)] * direction[0] + r[(1, 1)] * direction[1],
             ];
-            let name = || {
-                format!(
-                    "`{}` along {}, {} of its frame",
-                    o.name,
-                    short(d[0]),
-                    short(d[1])
+            let report = c.limits(d, settings).map_err(|e| {
+                invalid(
+                    "tray",
+                    format!(
+                        "`{}` along {}, {} of its frame",
+                        c.name,
+                        short(d[0]),
+                        short(d[1])
+                    ),
+                    e.to_string(),
                 )
-            };
-            let report = if self
-                .objects
-                .iter()
-                .any(|u| u.on.as_deref() == Some(&o.name))
-            {
-                // carrying others: the stack above it tips as one body
-                // about its footprint's edges
-                self.stack_limits(o, d, settings)
-                    .map_err(|e| invalid("tray", name(), e.to_string()))?
-            } else {
-                o.payload
-                    .limits(d, settings)
-                    .map_err(|e| invalid("tray", name(), e.to_string()))?
-            };
+            })?;
             objects.push(ObjectLimits {
-                name: o.name.clone(),
+                name: c.name.clone(),
                 direction: d,
                 report,
             });
@@ -448,92 +476,102 @@ impl Tray {
             .expect("validated")
     }
 
-    /// An object's heading on the tray (rad): its yaw and those below it.
-    fn heading(&self, o: &TrayObject) -> f64 {
-        let mut yaw = o.yaw;
-        let mut here = o;
-        while let Some(below) = &here.on {
-            here = self.object(below);
-            yaw += here.yaw;
-        }
-        yaw
+    /// Does any object stand on `o`?
+    pub(crate) fn carries_others(&self, o: &TrayObject) -> bool {
+        self.objects
+            .iter()
+            .any(|u| u.on.as_deref() == Some(&o.name))
     }
 
-    /// The mass (kg) and centre of mass (in `o`'s frame, m) of `o` and
-    /// everything standing on it.
+    /// Where `o`'s frame is in the tray frame: its origin (m) and heading
+    /// (rad), through the objects it stands on (each on the top face of the
+    /// one below).
+    pub(crate) fn placement(&self, o: &TrayObject) -> (nalgebra::Vector3<f64>, f64) {
+        match &o.on {
+            None => (
+                nalgebra::Vector3::new(o.position[0], o.position[1], 0.0),
+                o.yaw,
+            ),
+            Some(below) => {
+                let lower = self.object(below);
+                let (origin, heading) = self.placement(lower);
+                let top = lower.payload.geometry().map_or(0.0, top_of);
+                let (sin, cos) = heading.sin_cos();
+                let (x, y) = (o.position[0], o.position[1]);
+                (
+                    origin + nalgebra::Vector3::new(cos * x - sin * y, sin * x + cos * y, top),
+                    heading + o.yaw,
+                )
+            }
+        }
+    }
+
+    /// `o` and everything standing on it as one rigid body, in `o`'s
+    /// frame.
     ///
     /// # Errors
     /// [`StabilityError::MassUnknown`] for an object without parts.
-    fn composite(&self, o: &TrayObject) -> std::result::Result<(f64, [f64; 3]), StabilityError> {
+    pub(crate) fn stack(
+        &self,
+        o: &TrayObject,
+    ) -> std::result::Result<crate::carried::Stack, StabilityError> {
+        // each body's mass, centre of mass and central inertia (kg m^2)
+        let mut bodies = Vec::new();
+        self.bodies(o, &nalgebra::Isometry3::identity(), &mut bodies)?;
+        let mass: f64 = bodies.iter().map(|b| b.0).sum();
+        let mut c = nalgebra::Vector3::zeros();
+        for (m, at, _) in &bodies {
+            c += *m * at;
+        }
+        c /= mass;
+        let mut inertia = nalgebra::Matrix3::zeros();
+        for (m, at, own) in &bodies {
+            let d = at - c;
+            inertia +=
+                own + *m * (nalgebra::Matrix3::identity() * d.norm_squared() - d * d.transpose());
+        }
+        inertia /= mass;
+        Ok(crate::carried::Stack {
+            mass,
+            centre_of_mass: c.into(),
+            inertia_per_mass: std::array::from_fn(|i| std::array::from_fn(|j| inertia[(i, j)])),
+        })
+    }
+
+    /// Push `o`'s body and those of the objects on it, placed by `pose`
+    /// (`o`'s frame in the frame they are gathered in): mass, centre of
+    /// mass, central inertia.
+    #[allow(clippy::type_complexity)]
+    fn bodies(
+        &self,
+        o: &TrayObject,
+        pose: &nalgebra::Isometry3<f64>,
+        into: &mut Vec<(f64, nalgebra::Vector3<f64>, nalgebra::Matrix3<f64>)>,
+    ) -> std::result::Result<(), StabilityError> {
         let geometry = o.payload.geometry().ok_or(StabilityError::MassUnknown {
             what: "an object in a stack (its parts give its mass and centre of mass)",
         })?;
-        let (mut mass, c) = (geometry.mass(), geometry.centre_of_mass());
-        let mut moment = [c[0] * mass, c[1] * mass, c[2] * mass];
+        let m = geometry.mass();
+        let k = nalgebra::Matrix3::from_fn(|i, j| geometry.inertia_per_mass()[i][j]);
+        let r = pose.rotation.to_rotation_matrix();
+        into.push((
+            m,
+            (pose * nalgebra::Point3::from(geometry.centre_of_mass())).coords,
+            r.matrix() * (m * k) * r.matrix().transpose(),
+        ));
         let top = top_of(geometry);
         for u in self
             .objects
             .iter()
             .filter(|u| u.on.as_deref() == Some(&o.name))
         {
-            let (m, cu) = self.composite(u)?;
-            let (sin, cos) = u.yaw.sin_cos();
-            let at = [
-                u.position[0] + cos * cu[0] - sin * cu[1],
-                u.position[1] + sin * cu[0] + cos * cu[1],
-                top + cu[2],
-            ];
-            for i in 0..3 {
-                moment[i] += m * at[i];
-            }
-            mass += m;
+            let here = nalgebra::Isometry3::new(
+                nalgebra::Vector3::new(u.position[0], u.position[1], top),
+                nalgebra::Vector3::z() * u.yaw,
+            );
+            self.bodies(u, &(pose * here), into)?;
         }
-        Ok((mass, [moment[0] / mass, moment[1] / mass, moment[2] / mass]))
-    }
-
-    /// The limits along `d` (in `o`'s frame) of `o` carrying the objects
-    /// on it: the stack's centre of mass over `o`'s footprint edges (the
-    /// quasi-static load of the objects above on `o`'s top is their weight
-    /// and inertial force at their centre of mass, so the stack tips as one
-    /// body), sliding at `o`'s friction.
-    fn stack_limits(
-        &self,
-        o: &TrayObject,
-        d: [f64; 2],
-        settings: &LimitSettings,
-    ) -> std::result::Result<LimitReport, StabilityError> {
-        let geometry = o.payload.geometry().ok_or(StabilityError::MassUnknown {
-            what: "an object carrying others (its footprint and mass)",
-        })?;
-        let (_, c) = self.composite(o)?;
-        let g = settings.gravity;
-        let lines = geometry
-            .edge_levers(c)
-            .into_iter()
-            .map(|(outward, distance)| SupportLine {
-                normal: [-outward[0], -outward[1]],
-                critical: g * distance.max(0.0) / c[2],
-                source: LimitSource::Geometry,
-            })
-            .collect();
-        let region = SupportRegion::new(lines, g)?;
-        let length = d[0].hypot(d[1]);
-        let u = [d[0] / length, d[1] / length];
-        let (speed_up, braking) = region.tipping_limits(u)?;
-        let sliding = o.payload.friction().map(|mu| g * mu);
-        let limit =
-            |tipping: f64| (settings.margin * sliding.map_or(tipping, |s| tipping.min(s))).max(0.0);
-        Ok(LimitReport {
-            limits: TrayLimits {
-                speed_up: limit(speed_up.critical_acceleration),
-                braking: limit(braking.critical_acceleration),
-            },
-            speed_up,
-            braking,
-            sliding_acceleration: sliding,
-            drag_deceleration: 0.0,
-            stability_index: Some(geometry.stability_index()),
-        })
+        Ok(())
     }
 }
 

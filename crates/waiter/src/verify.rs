@@ -143,14 +143,20 @@ pub struct Usage {
     pub jerk: Vec<f64>,
 }
 
-/// The payload as [`verify`] judges it.
+/// A payload (one object of a tray) as [`verify`] judges it.
 #[derive(Clone, Copy, Debug)]
 pub struct PayloadCheck<'a> {
+    /// The object's name, given to a failure (`None` for a plan of one
+    /// payload).
+    pub name: Option<&'a str>,
     /// The payload's balance condition (3D, every tick).
     pub balance: &'a BalanceCondition,
     /// The payload frame's orientation in the tray frame (a rotation about
     /// the tray normal).
     pub in_tray: Matrix3<f64>,
+    /// The payload frame's origin in the tray frame (m): it moves as the
+    /// tray's point there does (`a + al x r + w x (w x r)`).
+    pub offset: Vector3<f64>,
     /// The largest tipping and sliding usage accepted (1 = the static
     /// limits): the safety margin, with the acceleration tolerance, never
     /// above 1.
@@ -182,6 +188,15 @@ pub struct BalanceSummary {
     pub bound: f64,
 }
 
+/// What [`verify`] measured for one payload (one object of a tray).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PayloadVerification {
+    /// The 3D balance condition at every tick.
+    pub balance: BalanceSummary,
+    /// The largest tilt of its rocking blocks (rad).
+    pub max_tilt_rad: f64,
+}
+
 /// What [`verify`] measured on a stream that passed.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Verification {
@@ -197,12 +212,16 @@ pub struct Verification {
     pub max_tray_deceleration: f64,
     /// The smallest distance of the replayed tray from each via point (m).
     pub via_deviation_m: Vec<f64>,
-    /// The 3D balance condition at every tick.
+    /// The 3D balance condition at every tick (for a tray, the object with
+    /// the largest tipping usage).
     pub balance: BalanceSummary,
     /// The rocking simulation's verdict on the realised motion.
     pub payload: Verdict,
-    /// Its largest tilt (rad).
+    /// Its largest tilt (rad; for a tray, over the objects).
     pub max_tilt_rad: f64,
+    /// Each payload's, in the order given (one for a plan of one payload).
+    #[serde(skip)]
+    pub payloads: Vec<PayloadVerification>,
     /// The replayed tray's largest tilt from level (rad).
     pub max_tray_tilt_rad: f64,
 }
@@ -226,6 +245,7 @@ fn fail(
         value,
         limit,
         segment: None,
+        object: None,
     }
 }
 
@@ -358,7 +378,7 @@ pub fn verify(
     start: &[f64],
     velocities: &[f64],
     reference: &Reference,
-    payload: &PayloadCheck,
+    payloads: &[PayloadCheck],
     settings: &VerifySettings,
 ) -> Result<Verification, CheckFailure> {
     let n = chain.dof();
@@ -485,35 +505,56 @@ pub fn verify(
             q[i] += v * dt;
         }
     }
-    let balance = check_balance(&tray_positions, &tray_rotations, dt, payload)?;
+    // each payload at its place on the tray: its frame's origin moves with
+    // the tray's point there
+    let named = |payload: &PayloadCheck, mut failure: CheckFailure| {
+        failure.object = payload.name.map(str::to_string);
+        failure
+    };
+    let placed = |payload: &PayloadCheck, points: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+        points
+            .iter()
+            .zip(&tray_rotations)
+            .map(|(p, r)| p + r * payload.offset)
+            .collect()
+    };
+    let mut balances = Vec::with_capacity(payloads.len());
+    for payload in payloads {
+        let summary = if payload.offset == Vector3::zeros() {
+            check_balance(&tray_positions, &tray_rotations, dt, payload)
+        } else {
+            check_balance(
+                &placed(payload, &tray_positions),
+                &tray_rotations,
+                dt,
+                payload,
+            )
+        }
+        .map_err(|f| named(payload, f))?;
+        balances.push(summary);
+    }
     // Realised tray accelerations: second differences of the replayed
     // positions (at rest at both ends).
     // (the centre of mass's, on a tilting tray)
     let last = path_points.len() - 1;
-    let accel: Vec<Vector3<f64>> = (0..=last)
-        .map(|k| {
-            if k == 0 || k == last {
-                Vector3::zeros()
-            } else {
-                (path_points[k + 1] - 2.0 * path_points[k] + path_points[k - 1]) / (dt * dt)
-            }
-        })
-        .collect();
+    let accel = second_differences(&path_points, dt);
     // What the rocking blocks are fed: on a level tray the acceleration;
     // on a tilting one the level-tray acceleration that loads the payload
     // as the tilted tray does, `g f_xy / f_z` of the load `f = a + g z` in
     // the tray frame, turned back by the start orientation.
-    let rocking_load: Vec<Vector3<f64>> = match &reference.tilt {
-        None => accel.clone(),
-        Some(tilt) => accel
-            .iter()
-            .zip(&tray_rotations)
-            .map(|(a, r)| {
-                let f = r.transpose() * Vector3::new(a.x, a.y, a.z + tilt.gravity);
-                tilt.start_rotation
-                    * Vector3::new(tilt.gravity * f.x / f.z, tilt.gravity * f.y / f.z, 0.0)
-            })
-            .collect(),
+    let rocking_load = |accel: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+        match &reference.tilt {
+            None => accel.to_vec(),
+            Some(tilt) => accel
+                .iter()
+                .zip(&tray_rotations)
+                .map(|(a, r)| {
+                    let f = r.transpose() * Vector3::new(a.x, a.y, a.z + tilt.gravity);
+                    tilt.start_rotation
+                        * Vector3::new(tilt.gravity * f.x / f.z, tilt.gravity * f.y / f.z, 0.0)
+                })
+                .collect(),
+        }
     };
     // Along the moving segment, against its caps, wherever it moves alone
     // (in a blend the balance condition above judges the sum).
@@ -543,36 +584,59 @@ pub fn verify(
         }
     }
     // Rocking on the realised motion, each block fed the acceleration's
-    // component along its axis: each tick's acceleration held for a period
-    // centred on it.
+    // component along its axis (each payload's at its place): each tick's
+    // acceleration held for a period centred on it.
     let mut worst: Option<waiter_stability::RockingOutcome> = None;
-    for (block, axis) in payload.blocks {
-        let axis = Vector3::new(axis[0], axis[1], 0.0);
-        let outcome = simulate(
-            block,
-            |t| rocking_load[((t / dt + 0.5) as usize).min(last)].dot(&axis),
-            ticks as f64 * dt,
-            payload.rocking,
-        )
-        .map_err(|_| fail("payload model", None, 0, f64::NAN, 0.0))?;
-        if outcome.verdict != Verdict::Stable {
-            let tick = (outcome.lift_off_time.unwrap_or(0.0) / dt).round() as usize;
-            return Err(fail(
-                if outcome.verdict == Verdict::TipOver {
-                    "payload tips over in the rocking simulation"
-                } else {
-                    "payload wobbles in the rocking simulation"
-                },
-                None,
-                tick,
-                outcome.max_tilt,
-                0.0,
-            ));
+    let mut results = Vec::with_capacity(payloads.len());
+    for (payload, balance) in payloads.iter().zip(balances) {
+        let load = if payload.offset == Vector3::zeros() {
+            rocking_load(&accel)
+        } else {
+            rocking_load(&second_differences(&placed(payload, &path_points), dt))
+        };
+        let mut max_tilt = 0.0f64;
+        for (block, axis) in payload.blocks {
+            let axis = Vector3::new(axis[0], axis[1], 0.0);
+            let outcome = simulate(
+                block,
+                |t| load[((t / dt + 0.5) as usize).min(last)].dot(&axis),
+                ticks as f64 * dt,
+                payload.rocking,
+            )
+            .map_err(|_| named(payload, fail("payload model", None, 0, f64::NAN, 0.0)))?;
+            if outcome.verdict != Verdict::Stable {
+                let tick = (outcome.lift_off_time.unwrap_or(0.0) / dt).round() as usize;
+                return Err(named(
+                    payload,
+                    fail(
+                        if outcome.verdict == Verdict::TipOver {
+                            "payload tips over in the rocking simulation"
+                        } else {
+                            "payload wobbles in the rocking simulation"
+                        },
+                        None,
+                        tick,
+                        outcome.max_tilt,
+                        0.0,
+                    ),
+                ));
+            }
+            max_tilt = max_tilt.max(outcome.max_tilt);
+            if worst.as_ref().is_none_or(|w| outcome.max_tilt > w.max_tilt) {
+                worst = Some(outcome);
+            }
         }
-        if worst.as_ref().is_none_or(|w| outcome.max_tilt > w.max_tilt) {
-            worst = Some(outcome);
-        }
+        results.push(PayloadVerification {
+            balance,
+            max_tilt_rad: max_tilt,
+        });
     }
+    // the tray's summary: the payload nearest to tipping
+    let balance = results
+        .iter()
+        .map(|r| r.balance)
+        .max_by(|a, b| (a.max_tipping_usage / a.bound).total_cmp(&(b.max_tipping_usage / b.bound)))
+        .ok_or_else(|| fail("payload model", None, 0, f64::NAN, 0.0))?;
     // The distance to each via point: within the blend radius (plus the
     // position tolerance the tray may be off its path).
     let points = path.points();
@@ -612,5 +676,21 @@ pub fn verify(
         payload: verdict,
         max_tilt_rad: max_tilt,
         max_tray_tilt_rad: max_tray_tilt,
+        payloads: results,
     })
+}
+
+/// The second differences of `points` at `dt`, zero at both ends (the
+/// stream is at rest there).
+fn second_differences(points: &[Vector3<f64>], dt: f64) -> Vec<Vector3<f64>> {
+    let last = points.len().saturating_sub(1);
+    (0..points.len())
+        .map(|k| {
+            if k == 0 || k == last {
+                Vector3::zeros()
+            } else {
+                (points[k + 1] - 2.0 * points[k] + points[k - 1]) / (dt * dt)
+            }
+        })
+        .collect()
 }
