@@ -76,7 +76,7 @@ impl Setup {
         let payload = waiter::stability::load_payload(None).unwrap();
         let settings = LimitSettings::default();
         Self {
-            carried: Carried::payload(&payload, nalgebra::Matrix3::identity(), &settings).unwrap(),
+            carried: Carried::payload(&payload, 0.0, &settings).unwrap(),
             settings,
         }
     }

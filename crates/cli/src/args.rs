@@ -430,6 +430,20 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                     plan.limits.speed_up,
                     plan.limits.braking
                 );
+                if plan.carried.len() > 1 {
+                    let (up, down) = waiter::summary::binding_objects(&plan);
+                    outln!(
+                        "objects     {}; binding: `{up}` speeding up, `{down}` braking",
+                        plan.objects
+                            .iter()
+                            .map(|o| format!(
+                                "`{}` {:.4}/{:.4} m/s^2, tipping {:.3}",
+                                o.name, o.limits.speed_up, o.limits.braking, o.max_tipping_usage
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                }
                 if let Some(nominal) = &plan.nominal_limits {
                     let robust = &plan.limit_report.limits;
                     outln!(

@@ -51,28 +51,28 @@ pub struct Carried {
     /// the top face of the object below.
     pub offset: Vector3<f64>,
     /// Its frame's orientation in the tray frame (a rotation about the tray
-    /// normal).
+    /// normal by `heading`).
     pub in_tray: Matrix3<f64>,
+    /// Its heading: its `x` axis from the tray's (rad).
+    pub heading: f64,
     /// `Some` for an object carrying others: the body it is judged as.
     pub stack: Option<Stack>,
 }
 
 impl Carried {
-    /// One payload at the tray's origin, turned by `in_tray`.
+    /// One payload at the tray's origin, its `x` axis `heading` (rad) from
+    /// the tray's.
     ///
     /// # Errors
     /// The payload's balance condition errors.
-    pub fn payload(
-        payload: &Payload,
-        in_tray: Matrix3<f64>,
-        settings: &LimitSettings,
-    ) -> Result<Self> {
+    pub fn payload(payload: &Payload, heading: f64, settings: &LimitSettings) -> Result<Self> {
         Ok(Self {
             name: payload.name().to_string(),
             payload: payload.clone(),
             balance: payload.balance(settings)?,
             offset: Vector3::zeros(),
-            in_tray,
+            in_tray: heading_matrix(heading),
+            heading,
             stack: None,
         })
     }
@@ -158,6 +158,11 @@ impl Carried {
     }
 }
 
+/// The rotation about the tray normal by `heading` (rad).
+pub fn heading_matrix(heading: f64) -> Matrix3<f64> {
+    *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), heading).matrix()
+}
+
 /// The balance condition of a stack over its lower object's footprint: the
 /// composite centre of mass over the footprint's edges, the lower object's
 /// friction, the composite mass distribution.
@@ -217,24 +222,24 @@ pub struct Placed {
 }
 
 impl Placed {
-    /// `carried` on a tray at `start_rotation`, the first segment along
-    /// the base-frame horizontal unit `first_horizontal`.
+    /// `carried` on a tray at `start_rotation` (level), the first segment
+    /// along the base-frame horizontal unit `first_horizontal`: its
+    /// heading from the first segment seen from the tray is its yaw as a
+    /// payload's (`--payload-yaw`), so that one object at the tray's origin
+    /// headed along the first segment is that payload, to the last bit.
     pub fn on_tray(
         carried: Carried,
         start_rotation: &Matrix3<f64>,
         first_horizontal: &Vector3<f64>,
     ) -> Self {
-        let x = carried.frame(start_rotation).column(0).into_owned();
-        let (sin, cos) = x.y.atan2(x.x).sin_cos();
-        let base_to_payload = [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]];
-        let first_direction = [
-            cos * first_horizontal.x + sin * first_horizontal.y,
-            -sin * first_horizontal.x + cos * first_horizontal.y,
-        ];
+        let along_tray = start_rotation.transpose() * first_horizontal;
+        let yaw = carried.heading - along_tray.y.atan2(along_tray.x);
+        let heading = first_horizontal.y.atan2(first_horizontal.x) + yaw;
+        let (sin, cos) = heading.sin_cos();
         Self {
             carried,
-            base_to_payload,
-            first_direction,
+            base_to_payload: [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]],
+            first_direction: [yaw.cos(), -yaw.sin()],
         }
     }
 

@@ -35,13 +35,6 @@ pub(crate) struct PathStage {
     pub path: TrayPath,
 }
 
-impl PathStage {
-    /// The first object carried (the payload of a plan of one payload).
-    pub fn first(&self) -> &Placed {
-        &self.objects[0]
-    }
-}
-
 /// The objects `request` carries, placed on the tray at `start_frame`:
 /// its tray's, or its payload, whose `+x` is the first segment's
 /// horizontal direction turned by the payload's yaw (the tray, and so the
@@ -65,9 +58,8 @@ fn placed_objects(
     // the tray, turned by the payload's yaw
     let along_tray = start_frame.rotation.transpose() * first_horizontal;
     let payload_angle = along_tray.y.atan2(along_tray.x) + request.payload_yaw;
-    let in_tray = *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), payload_angle).matrix();
     Ok(vec![Placed {
-        carried: Carried::payload(&request.payload, in_tray, settings)?,
+        carried: Carried::payload(&request.payload, payload_angle, settings)?,
         // base -> payload: the transpose of the payload's axes in the base
         // frame
         base_to_payload: [[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]],
@@ -182,7 +174,7 @@ pub(crate) fn plan_from_stage(
         settings,
         tilt_caps,
         &start_frame,
-        &objects[0].carried,
+        &objects,
         &limit_settings,
         &path,
     )?;
@@ -216,6 +208,13 @@ pub(crate) fn plan_from_stage(
             balance: &o.carried.balance,
             in_tray: o.carried.in_tray,
             offset: o.carried.offset,
+            centre: on_tray
+                .then(|| o.carried.balance.mass_distribution())
+                .flatten()
+                .map(|m| {
+                    let c = m.centre_of_mass;
+                    o.carried.offset + o.carried.in_tray * Vector3::new(c[0], c[1], c[2])
+                }),
             bound,
             gravity: limit_settings.gravity,
             blocks,
@@ -365,7 +364,7 @@ pub(crate) fn stream_reference<'a>(
     settings: &PlanSettings,
     tilt_caps: Option<&TiltCaps>,
     start_frame: &Frame,
-    carried: &Carried,
+    objects: &[Placed],
     limit_settings: &LimitSettings,
     path: &'a TrayPath,
 ) -> Result<(Reference<'a>, Matrix3<f64>)> {
@@ -379,28 +378,15 @@ pub(crate) fn stream_reference<'a>(
     }
     let steps = (duration * settings.rate - 1e-9).ceil().max(1.0) as usize;
     let time_scale = duration / (steps as f64 * period);
-    let in_tray = carried.in_tray;
-    let balance = &carried.balance;
+    let in_tray = objects[0].carried.in_tray;
     let tilt_reference = match (tilt_caps, request.tilt) {
-        (Some(_), Some(asked)) => {
-            let mass = balance
-                .mass_distribution()
-                .ok_or_else(|| WaiterError::InvalidArgument {
-                    name: "payload",
-                    value: carried.name.clone(),
-                    reason: "a tilting tray needs the payload's parts (its centre of mass and \
-                             inertia) for the rotation terms"
-                        .into(),
-                })?;
-            let c = mass.centre_of_mass;
-            Some(TiltReference {
-                start_rotation: start_frame.rotation,
-                centre_of_mass: in_tray * Vector3::new(c[0], c[1], c[2]),
-                gravity: limit_settings.gravity,
-                max_tilt: asked.max_tilt,
-                compensation: tilt_caps.map_or(1.0, |t| t.compensation),
-            })
-        }
+        (Some(_), Some(asked)) => Some(TiltReference {
+            start_rotation: start_frame.rotation,
+            centre_of_mass: common_centre_of_mass(objects)?,
+            gravity: limit_settings.gravity,
+            max_tilt: asked.max_tilt,
+            compensation: tilt_caps.map_or(1.0, |t| t.compensation),
+        }),
         _ => None,
     };
     let reference = Reference {
@@ -412,6 +398,42 @@ pub(crate) fn stream_reference<'a>(
         tilt: tilt_reference,
     };
     Ok((reference, in_tray))
+}
+
+/// The point a tilting tray turns about and compensates (tray frame, m):
+/// the payload's centre of mass, or the common centre of mass of a tray's
+/// objects (each object's own mass at its own centre of mass, at its
+/// place).
+///
+/// # Errors
+/// [`WaiterError::InvalidArgument`] naming an object without parts.
+fn common_centre_of_mass(objects: &[Placed]) -> Result<Vector3<f64>> {
+    let mut moment = Vector3::zeros();
+    let mut mass = 0.0;
+    for o in objects {
+        let c = &o.carried;
+        let (Some(distribution), Some(geometry)) =
+            (c.balance.mass_distribution(), c.payload.geometry())
+        else {
+            return Err(WaiterError::InvalidArgument {
+                name: "payload",
+                value: c.name.clone(),
+                reason: "a tilting tray needs the payload's parts (its centre of mass and \
+                         inertia) for the rotation terms"
+                    .into(),
+            });
+        };
+        if objects.len() == 1 {
+            let m = distribution.centre_of_mass;
+            return Ok(c.in_tray * Vector3::new(m[0], m[1], m[2]));
+        }
+        // the object's own centre of mass (a stack's lower object's
+        // condition holds the composite's)
+        let own = geometry.centre_of_mass();
+        moment += geometry.mass() * (c.offset + c.in_tray * Vector3::new(own[0], own[1], own[2]));
+        mass += geometry.mass();
+    }
+    Ok(moment / mass)
 }
 
 /// The start configuration (the request's, else the robot's default: the

@@ -213,18 +213,6 @@ impl PlanRequest {
                 self.payload_yaw == 0.0,
                 "must be 0 with a tray: the tray file gives each object's heading (yaw)",
             )?;
-            if self.tilt.is_some()
-                && (tray.objects.len() > 1 || tray.objects[0].position != [0.0; 2])
-            {
-                return Err(WaiterError::InvalidArgument {
-                    name: "tilt",
-                    value: format!("a tray of {} objects", tray.objects.len()),
-                    reason: "a tilting tray compensates one body at the tray's origin: a tray of \
-                             several objects (or one off the origin) is planned level (drop the \
-                             tilt)"
-                        .into(),
-                });
-            }
         }
         if let Some(tilt) = &self.tilt {
             tilt.validate()?;

@@ -41,7 +41,8 @@ pub fn path_json(plan: &Plan) -> Value {
 /// robot without one), so those four are always judged; tipping, lift-off
 /// and the rocking block too; sliding only with a friction coefficient.
 pub fn judged_json(plan: &Plan) -> Value {
-    let sliding = plan.verification.balance.max_sliding_usage.is_some();
+    let without = objects_without_friction(plan);
+    let sliding = without.is_empty();
     json!({
         "joint_limits": ["position", "velocity", "acceleration", "jerk"],
         "tipping": true,
@@ -49,21 +50,85 @@ pub fn judged_json(plan: &Plan) -> Value {
         "rocking": true,
         "sliding": sliding,
         "not_judged": if sliding { vec![] } else {
-            vec!["sliding: the payload gives no friction coefficient (--friction MU)"]
+            vec![not_sliding(plan, &without)]
         },
     })
 }
 
+/// The objects whose sliding is not judged (no friction coefficient).
+fn objects_without_friction(plan: &Plan) -> Vec<&str> {
+    plan.objects
+        .iter()
+        .filter(|o| o.max_sliding_usage.is_none())
+        .map(|o| o.name.as_str())
+        .collect()
+}
+
+/// Why sliding is not judged.
+fn not_sliding(plan: &Plan, without: &[&str]) -> String {
+    if plan.carried.len() == 1 {
+        "sliding: the payload gives no friction coefficient (--friction MU)".into()
+    } else {
+        format!(
+            "sliding of {}: no friction coefficient (the payload's `friction`, or the tray entry's)",
+            without.join(", ")
+        )
+    }
+}
+
 /// [`judged_json`] as the text summary's line.
 pub fn judged_text(plan: &Plan) -> String {
-    let sliding = if plan.verification.balance.max_sliding_usage.is_some() {
-        "sliding"
+    let without = objects_without_friction(plan);
+    let sliding = if without.is_empty() {
+        "sliding".to_string()
+    } else if plan.carried.len() == 1 {
+        "NOT sliding (the payload gives no friction coefficient: --friction MU)".into()
     } else {
-        "NOT sliding (the payload gives no friction coefficient: --friction MU)"
+        format!("NOT {}", not_sliding(plan, &without))
     };
     format!(
         "joint position, velocity, acceleration and jerk limits; tipping, lift-off and rocking; {sliding}"
     )
+}
+
+/// The summary's `objects`: each object's limits along the first segment,
+/// which limits it sets (`binding`), and its largest tipping and sliding
+/// usage over the stream.
+pub fn objects_json(plan: &Plan) -> Value {
+    Value::Array(
+        plan.objects
+            .iter()
+            .map(|o| {
+                let mut binding = Vec::new();
+                if o.binds_speed_up {
+                    binding.push("speed_up");
+                }
+                if o.binds_braking {
+                    binding.push("braking");
+                }
+                json!({
+                    "name": o.name,
+                    "limits": {"speed_up": o.limits.speed_up, "braking": o.limits.braking},
+                    "binding": binding,
+                    "max_tipping_usage": o.max_tipping_usage,
+                    "max_sliding_usage": o.max_sliding_usage,
+                    "max_tilt_rad": o.max_tilt_rad,
+                })
+            })
+            .collect(),
+    )
+}
+
+/// The objects that set the plan's speed-up and braking limits along the
+/// first segment (the same one twice when one sets both).
+pub fn binding_objects(plan: &Plan) -> (&str, &str) {
+    let find = |pick: fn(&crate::carried::PlannedObject) -> bool| {
+        plan.objects
+            .iter()
+            .find(|o| pick(o))
+            .map_or("", |o| o.name.as_str())
+    };
+    (find(|o| o.binds_speed_up), find(|o| o.binds_braking))
 }
 
 /// The `waiter plan --json` summary.
@@ -89,6 +154,7 @@ pub fn plan_json(plan: &Plan) -> Value {
         "fit_scale": plan.fit_scale,
         "path": path_json(plan),
         "stop_and_go_duration": plan.path.stop_and_go_duration(),
+        "objects": objects_json(plan),
     });
     // an uncertain payload: what the uncertainty costs (the robust limits
     // over the nominal ones, along the first segment)

@@ -291,7 +291,7 @@ impl<'a> Search<'a> {
             self.settings,
             Some(caps),
             &stage.start_frame,
-            &stage.first().carried,
+            &stage.objects,
             &stage.limit_settings,
             &stage.path,
         )?

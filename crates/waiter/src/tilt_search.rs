@@ -112,21 +112,29 @@ pub fn residual_angle(request: &PlanRequest) -> Result<f64> {
     if let Some(m) = request.margin {
         settings.margin = m;
     }
-    // (a tilting tray carries one body: the payload, or a tray's one object)
-    let payload = match &request.tray {
-        Some(tray) => &tray.objects[0].payload,
-        None => &request.payload,
+    // the payload, or the tightest of a tray's objects (each judged as
+    // the plan judges it: a stack's lower object as the stack)
+    let balances = match &request.tray {
+        Some(tray) => tray
+            .carried(&settings)?
+            .into_iter()
+            .map(|c| c.balance)
+            .collect(),
+        None => vec![request.payload.balance(&settings)?],
     };
-    let balance = payload.balance(&settings)?;
     let g = settings.gravity;
-    let tipping = balance
-        .region()
-        .lines()
-        .iter()
-        .map(|l| l.critical)
-        .fold(f64::INFINITY, f64::min);
-    let sliding = balance.friction().map_or(f64::INFINITY, |mu| mu * g);
-    Ok(PAYLOAD_SHARE * (settings.margin * tipping.min(sliding) / g).atan())
+    let mut smallest = f64::INFINITY;
+    for balance in &balances {
+        let tipping = balance
+            .region()
+            .lines()
+            .iter()
+            .map(|l| l.critical)
+            .fold(f64::INFINITY, f64::min);
+        let sliding = balance.friction().map_or(f64::INFINITY, |mu| mu * g);
+        smallest = smallest.min(tipping.min(sliding));
+    }
+    Ok(PAYLOAD_SHARE * (settings.margin * smallest / g).atan())
 }
 
 /// Minimum time against the robot for a tilting tray (the request has
@@ -191,7 +199,9 @@ pub fn plan_tilted(
         Ok(stage) => {
             // a payload that refuses the move (known along another axis)
             // says so before any search
-            stage.first().first_limits(&stage.limit_settings)?;
+            for object in &stage.objects {
+                object.first_limits(&stage.limit_settings)?;
+            }
             stage.path.duration()
         }
         Err(e) if e.exit_code() == crate::error::EXIT_INVALID => return Err(e),
@@ -495,7 +505,7 @@ mod tests {
                 &settings,
                 Some(c),
                 &stage.start_frame,
-                &stage.first().carried,
+                &stage.objects,
                 &stage.limit_settings,
                 &stage.path,
             )

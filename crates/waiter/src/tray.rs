@@ -327,6 +327,21 @@ impl Tray {
                         .into(),
                 ));
             };
+            // the stack is judged as one body at the nominal centres of
+            // mass: an uncertain one would not be covered
+            for part in [o, lower] {
+                if part.payload.uncertainty().is_some() {
+                    return Err(invalid(
+                        "tray",
+                        format!("`{}` on `{below}`", o.name),
+                        format!(
+                            "`{}` is uncertain (`uncertainty`), and a stack is judged at its \
+                             objects' nominal centres of mass: stack known objects only",
+                            part.name
+                        ),
+                    ));
+                }
+            }
             let footprint = placed(upper_geometry.footprint().vertices(), o.position, o.yaw);
             if !footprint.iter().all(|v| on_top(lower_geometry, *v)) {
                 return Err(invalid(
@@ -397,11 +412,8 @@ impl Tray {
                     payload: o.payload.clone(),
                     balance,
                     offset,
-                    in_tray: *nalgebra::Rotation3::from_axis_angle(
-                        &nalgebra::Vector3::z_axis(),
-                        heading,
-                    )
-                    .matrix(),
+                    in_tray: crate::carried::heading_matrix(heading),
+                    heading,
                     stack,
                 })
             })

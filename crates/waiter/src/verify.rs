@@ -157,6 +157,11 @@ pub struct PayloadCheck<'a> {
     /// The payload frame's origin in the tray frame (m): it moves as the
     /// tray's point there does (`a + al x r + w x (w x r)`).
     pub offset: Vector3<f64>,
+    /// On a tilting tray, the point (tray frame, m) whose acceleration its
+    /// rocking blocks are fed: its centre of mass. `None`: the reference's
+    /// path point (the centre of mass the tray turns about, for a plan of
+    /// one payload).
+    pub centre: Option<Vector3<f64>>,
     /// The largest tipping and sliding usage accepted (1 = the static
     /// limits): the safety margin, with the acceleration tolerance, never
     /// above 1.
@@ -589,10 +594,18 @@ pub fn verify(
     let mut worst: Option<waiter_stability::RockingOutcome> = None;
     let mut results = Vec::with_capacity(payloads.len());
     for (payload, balance) in payloads.iter().zip(balances) {
-        let load = if payload.offset == Vector3::zeros() {
-            rocking_load(&accel)
-        } else {
-            rocking_load(&second_differences(&placed(payload, &path_points), dt))
+        let load = match (&reference.tilt, payload.centre) {
+            // a tilting tray: the acceleration at the object's centre of mass
+            (Some(_), Some(centre)) => {
+                let points: Vec<Vector3<f64>> = tray_positions
+                    .iter()
+                    .zip(&tray_rotations)
+                    .map(|(p, r)| p + r * centre)
+                    .collect();
+                rocking_load(&second_differences(&points, dt))
+            }
+            _ if payload.offset == Vector3::zeros() => rocking_load(&accel),
+            _ => rocking_load(&second_differences(&placed(payload, &path_points), dt)),
         };
         let mut max_tilt = 0.0f64;
         for (block, axis) in payload.blocks {

@@ -248,3 +248,29 @@ fn a_cup_on_a_saucer_gives_the_closed_form_limits() {
     assert!((s.braking.critical_acceleration - g * 0.02 / h).abs() < 1e-9);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_stack_of_an_uncertain_object_is_refused_naming_it() {
+    // a stack is judged at its objects' nominal centres of mass: an
+    // uncertain cup on the saucer would not be covered
+    let folder = std::env::temp_dir().join(format!("waiter-tray-uncertain-{}", std::process::id()));
+    std::fs::create_dir_all(&folder).unwrap();
+    let mut cup: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(payloads().join("cup.json")).unwrap())
+            .unwrap();
+    cup["uncertainty"] = serde_json::json!({"com": [0.002, 0.002, 0.005]});
+    std::fs::write(folder.join("cup.json"), cup.to_string()).unwrap();
+    std::fs::copy(payloads().join("saucer.json"), folder.join("saucer.json")).unwrap();
+    let text = r#"{"objects": [{"name": "saucer", "payload": "saucer.json", "position": [0, 0]},
+        {"name": "cup", "payload": "cup.json", "on": "saucer", "position": [0, 0]}]}"#;
+    match Tray::from_json(text, &folder) {
+        Err(WaiterError::InvalidArgument { reason, .. }) => {
+            assert!(reason.contains("`cup` is uncertain"), "{reason}")
+        }
+        other => panic!("{:?}", other.map(|t| t.objects.len())),
+    }
+    // alone on the tray the uncertain cup is fine
+    let alone = r#"{"objects": [{"name": "cup", "payload": "cup.json", "position": [0, 0]}]}"#;
+    assert!(Tray::from_json(alone, &folder).is_ok());
+    std::fs::remove_dir_all(&folder).unwrap();
+}

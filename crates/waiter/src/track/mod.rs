@@ -331,6 +331,22 @@ impl<'a> Tracker<'a> {
                 reason: format!("the robot has {n} joints"),
             });
         }
+        // the filter judges one payload at the tray's origin: a tray of
+        // several objects (or one placed off the origin, or a stack) is
+        // refused, not judged by its first object alone
+        if plan.carried.len() != 1
+            || plan.carried[0].offset != nalgebra::Vector3::zeros()
+            || plan.carried[0].stack.is_some()
+        {
+            return Err(WaiterError::InvalidArgument {
+                name: "plan",
+                value: format!("a tray of {} objects", plan.carried.len()),
+                reason: "the tracker's filter judges one payload at the tray's origin; a tray \
+                         of several objects (or one off the origin) is planned and verified \
+                         off-line (`waiter plan --tray`), not tracked yet"
+                    .into(),
+            });
+        }
         let rest = plan.position(0).to_vec();
         let level = chain.tip_frame(&rest)?.rotation;
         Ok(Self {
