@@ -31,8 +31,11 @@
 //!   The upper footprint must lie on the lower's top face (the top of its
 //!   highest parts). A stack is quasi-static: no rocking of one object on
 //!   the other is simulated.
-//! - `waiter plan` does not take a tray yet; the mount is read and checked
-//!   only.
+//! - An uncertain object (`uncertainty`) is refused in a stack: the stack
+//!   is judged at its objects' nominal centres of mass.
+//! - [`crate::plan::PlanRequest::tray`] plans with a tray
+//!   ([`crate::carried`] judges every object at its place);
+//!   [`crate::robot::Robot::with_mount`] applies its mount.
 
 use std::path::Path;
 
