@@ -365,12 +365,7 @@ pub fn planned_with(
     closed_loop: bool,
 ) -> Result<(waiter::robot::Robot, waiter::plan::Plan)> {
     let mut request = args.request()?;
-    // a tray file's mount places the tray frame on the arm
-    let robot = args.robot.robot()?;
-    let robot = match request.tray.as_ref().and_then(|t| t.mount.as_ref()) {
-        Some(mount) => robot.with_mount(mount)?,
-        None => robot,
-    };
+    let robot = mounted_robot(args, &request)?;
     let mut settings = PlanSettings::default();
     if closed_loop {
         let share = waiter::tilt::TRACKED_JOINT_SHARE;
@@ -398,6 +393,19 @@ pub fn planned_with(
         plan(&robot, &request, &settings)?
     };
     Ok((robot, plan))
+}
+
+/// The robot `args` name, its tray frame where the request's tray file
+/// mounts it.
+///
+/// # Errors
+/// The robot's, and [`waiter::robot::Robot::with_mount`]'s.
+pub fn mounted_robot(args: &PlanArgs, request: &PlanRequest) -> Result<waiter::robot::Robot> {
+    let robot = args.robot.robot()?;
+    match request.tray.as_ref().and_then(|t| t.mount.as_ref()) {
+        Some(mount) => robot.with_mount(mount),
+        None => Ok(robot),
+    }
 }
 
 /// Run `waiter plan`.
@@ -613,8 +621,8 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
         });
     };
     crate::summary_to_stderr_if_stdout(Some(path));
-    let robot = args.robot.robot()?;
     let request = args.request()?;
+    let robot = mounted_robot(args, &request)?;
     let settings = PlanSettings::default();
     let plan = if args.fit {
         plan_fit(&robot, &request, &settings, |_| {})?
@@ -627,7 +635,9 @@ pub fn run_plot(args: &PlanArgs) -> Result<()> {
         .iter()
         .map(|j| j.limits.velocity)
         .collect();
-    if plan.tilt.is_some() {
+    if request.tray.is_some() {
+        crate::tray_figure::write_tray_svg(&robot, &plan, path)?;
+    } else if plan.tilt.is_some() {
         crate::tilt_figure::write_tilt_svg(&robot, &plan, path)?;
     } else if plan.path.segments().len() > 1 {
         crate::path_figure::write_path_svg(&plan, &request.payload, request.velocity, path)?;

@@ -88,3 +88,4 @@ pub mod flags;
 pub mod live;
 pub mod path_figure;
 pub mod tilt_figure;
+pub mod tray_figure;

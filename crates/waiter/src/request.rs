@@ -449,18 +449,37 @@ impl Plan {
     /// stream: forward kinematics of the joint positions each command
     /// starts from, then [`crate::verify::for_each_balance_state`] (the
     /// rotation terms included). The load `sigma` of each state is what
-    /// the pictures trace inside the support region.
+    /// the pictures trace inside the support region. For a tray, the first
+    /// object's ([`Plan::object_load_trace`]).
     ///
     /// # Errors
     /// Kinematics errors for a robot other than the plan's; a
     /// [`WaiterError::Verification`] "payload model" failure.
     pub fn load_trace(&self, robot: &Robot) -> Result<Vec<BalanceState>> {
+        self.object_load_trace(robot, 0)
+    }
+
+    /// [`Plan::load_trace`] of carried object `object` (in
+    /// [`Plan::carried`]'s order) at its place on the tray.
+    ///
+    /// # Errors
+    /// As [`Plan::load_trace`]; [`WaiterError::InvalidArgument`] for an
+    /// object the plan does not carry.
+    pub fn object_load_trace(&self, robot: &Robot, object: usize) -> Result<Vec<BalanceState>> {
+        let carried = self
+            .carried
+            .get(object)
+            .ok_or_else(|| WaiterError::InvalidArgument {
+                name: "object",
+                value: object.to_string(),
+                reason: format!("the plan carries {} objects", self.carried.len()),
+            })?;
         let chain = robot.working_chain();
         let mut positions = Vec::with_capacity(self.ticks());
         let mut rotations = Vec::with_capacity(self.ticks());
         for k in 0..self.ticks() {
             let tip = chain.tip_frame(self.position(k))?;
-            positions.push(tip.translation);
+            positions.push(tip.translation + tip.rotation * carried.offset);
             rotations.push(tip.rotation);
         }
         let mut states = Vec::with_capacity(positions.len());
@@ -468,9 +487,9 @@ impl Plan {
             &positions,
             &rotations,
             self.period,
-            &self.balance,
-            &self.in_tray,
-            self.balance.region().gravity(),
+            &carried.balance,
+            &carried.in_tray,
+            carried.balance.region().gravity(),
             |_, state| {
                 states.push(*state);
                 Ok(())
