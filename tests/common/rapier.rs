@@ -262,3 +262,160 @@ pub fn scaled(k: f64) -> Body {
         other => other,
     }
 }
+
+/// [`carry_set`]'s time step (s): 0.1 ms.
+pub const SET_STEP: f64 = 1e-4;
+
+/// One object of a set carried by [`carry_set`].
+#[derive(Clone, Copy, Debug)]
+pub struct Placed {
+    /// Its shape.
+    pub body: Body,
+    /// Its mass (kg).
+    pub mass: f64,
+    /// Its friction coefficient (a contact combines the two colliders'
+    /// by [`carry_set`]'s rule: the tray's is 10 under `Min`, 0 under
+    /// `Max`, so that an object on the tray has its own).
+    pub mu: f64,
+    /// Its frame in the tray frame: the centre of its base (m) ...
+    pub at: Vector3<f64>,
+    /// ... and its heading (rad).
+    pub heading: f64,
+}
+
+/// The collider of `body` of `mass` (its centre of mass at the collider's
+/// origin) and the offset of that centre from the body's base centre.
+fn collider(body: Body, mass: f64) -> (ColliderBuilder, Vector3<f64>) {
+    match body {
+        Body::Block {
+            rear,
+            front,
+            side,
+            height,
+        } => {
+            let (lx, ly, lz) = (rear + front, 2.0 * side, 2.0 * height);
+            let centre_x = 0.5 * (front - rear);
+            let inertia = Vector::new(
+                (mass * (ly * ly + lz * lz) / 12.0) as f32,
+                (mass * (lx * lx + lz * lz) / 12.0) as f32,
+                (mass * (lx * lx + ly * ly) / 12.0) as f32,
+            );
+            (
+                ColliderBuilder::cuboid((0.5 * lx) as f32, (0.5 * ly) as f32, (0.5 * lz) as f32)
+                    .mass_properties(MassProperties::new(
+                        Vector::new(-centre_x as f32, 0.0, 0.0),
+                        mass as f32,
+                        inertia,
+                    )),
+                Vector3::new(centre_x, 0.0, height),
+            )
+        }
+        Body::Cylinder { radius, height } => {
+            let volume = std::f64::consts::PI * radius * radius * height;
+            (
+                ColliderBuilder::cylinder((0.5 * height) as f32, radius as f32)
+                    .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
+                    .density((mass / volume) as f32),
+                Vector3::new(0.0, 0.0, 0.5 * height),
+            )
+        }
+    }
+}
+
+/// Carry every object of `set` at once on a kinematic tray whose pose at
+/// path time `t` is `pose(t)` (an object may stand on another: place it on
+/// that one's top), for `duration` s of path time; each object's outcome
+/// relative to the tray (turn past [`TIPPED`], slip past [`SLID`]), with
+/// its largest turn and slip. `rule` combines two colliders' friction
+/// coefficients (`Min`: a cup of 0.3 on a saucer of 0.5; `Max`: a cup of 1
+/// on a saucer of 0.5).
+pub fn carry_set(
+    set: &[Placed],
+    rule: CoefficientCombineRule,
+    duration: f64,
+    pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
+) -> Vec<(Outcome, f64, f64)> {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
+    // 0.1 ms: at 0.5 ms a flute 1.6 cm off the axis a tilting tray turns
+    // about rocks off at 0.85 of its static limit, where at 0.2 and 0.1 ms
+    // it stays (turning 4 mrad) and tips at 1.01
+    world.integration_parameters.dt = SET_STEP as f32;
+    world.integration_parameters.length_unit = LENGTH_UNIT;
+    let dt = world.integration_parameters.dt as f64;
+    let (p0, r0) = pose(0.0);
+    let (tray, _) = world.insert(
+        RigidBodyBuilder::kinematic_position_based()
+            .pose(Pose::from_parts(to_glam(&p0), to_rotation(&r0))),
+        ColliderBuilder::cuboid(0.5, 0.5, 0.01)
+            .translation(Vector::new(0.0, 0.0, -0.01))
+            .friction(if rule == CoefficientCombineRule::Max {
+                0.0
+            } else {
+                10.0
+            })
+            .friction_combine_rule(rule)
+            .restitution(0.0),
+    );
+    let mut objects = Vec::with_capacity(set.len());
+    for o in set {
+        let (collider, centre) = collider(o.body, o.mass);
+        let frame = r0
+            * Matrix3::from(nalgebra::Rotation3::from_axis_angle(
+                &Vector3::z_axis(),
+                o.heading,
+            ));
+        let (handle, _) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(Pose::from_parts(
+                    to_glam(&(p0 + r0 * o.at + frame * centre)),
+                    to_rotation(&frame),
+                ))
+                .can_sleep(false),
+            collider
+                .friction(o.mu as f32)
+                .friction_combine_rule(rule)
+                .restitution(0.0),
+        );
+        objects.push((handle, -to_glam(&centre)));
+    }
+    let relative = |world: &PhysicsWorld, object: RigidBodyHandle| {
+        let t = &world.bodies[tray];
+        let o = &world.bodies[object];
+        let rotation = t.rotation().inverse() * *o.rotation();
+        let offset = t.rotation().inverse() * (o.translation() - t.translation());
+        (rotation, offset)
+    };
+    let steps = ((SETTLE + duration + AFTER) / dt).ceil() as usize;
+    let mut start = vec![None; set.len()];
+    let mut results = vec![(Outcome::Stays, 0.0f64, 0.0f64); set.len()];
+    for k in 0..steps {
+        let time = (k + 1) as f64 * dt;
+        let (p, r) = pose((time - SETTLE).clamp(0.0, duration));
+        world.bodies[tray]
+            .set_next_kinematic_position(Pose::from_parts(to_glam(&p), to_rotation(&r)));
+        world.step();
+        if time < SETTLE {
+            continue;
+        }
+        for (i, (handle, base)) in objects.iter().enumerate() {
+            let (rotation, offset) = relative(&world, *handle);
+            let (rotation0, offset0): (Rotation, Vector) =
+                *start[i].get_or_insert((rotation, offset));
+            let turned = (rotation0.inverse() * rotation).to_scaled_axis().length() as f64;
+            let slip = (offset - offset0) + (rotation * *base - rotation0 * *base);
+            let slip = (slip.x as f64).hypot(slip.y as f64);
+            let result = &mut results[i];
+            result.1 = result.1.max(turned);
+            result.2 = result.2.max(slip);
+            if result.0 == Outcome::Stays {
+                if turned > TIPPED {
+                    result.0 = Outcome::Tips;
+                } else if slip > SLID {
+                    result.0 = Outcome::Slides;
+                }
+            }
+        }
+    }
+    results
+}

@@ -67,9 +67,9 @@ pub fn tray_svg(robot: &Robot, plan: &Plan) -> Result<String> {
                     let u = [angle.cos(), angle.sin()];
                     let reach = c.balance.region().reach(u).ok()?.critical;
                     let r = level * reach / g;
-                    reach
-                        .is_finite()
-                        .then(|| placed(&c.offset, c.heading, [cx - h * r * u[0], cy - h * r * u[1]]))
+                    reach.is_finite().then(|| {
+                        placed(&c.offset, c.heading, [cx - h * r * u[0], cy - h * r * u[1]])
+                    })
                 })
                 .collect()
         };
@@ -141,10 +141,16 @@ pub fn tray_svg(robot: &Robot, plan: &Plan) -> Result<String> {
                 .draw_series(LineSeries::new(footprints[i].iter().map(clamp), BLACK))
                 .map_err(plot_error)?;
             chart
-                .draw_series(LineSeries::new(regions[i].0.iter().map(clamp), color.mix(0.5)))
+                .draw_series(LineSeries::new(
+                    regions[i].0.iter().map(clamp),
+                    color.mix(0.5),
+                ))
                 .map_err(plot_error)?;
             chart
-                .draw_series(LineSeries::new(regions[i].1.iter().map(clamp), color.mix(0.25)))
+                .draw_series(LineSeries::new(
+                    regions[i].1.iter().map(clamp),
+                    color.mix(0.25),
+                ))
                 .map_err(plot_error)?;
             chart
                 .draw_series(LineSeries::new(
@@ -152,7 +158,10 @@ pub fn tray_svg(robot: &Robot, plan: &Plan) -> Result<String> {
                     color.stroke_width(2),
                 ))
                 .map_err(plot_error)?
-                .label(format!("{} (tipping {:.3})", c.name, plan.objects[i].max_tipping_usage))
+                .label(format!(
+                    "{} (tipping {:.3})",
+                    c.name, plan.objects[i].max_tipping_usage
+                ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;

@@ -29,7 +29,10 @@ fn stderr(out: &std::process::Output) -> String {
 fn plan_tray_judges_every_object_and_names_the_binding_one() {
     let v = success_json(&["plan", "--tray", TRAY, "--json"]);
     let objects = v["objects"].as_array().unwrap();
-    let names: Vec<_> = objects.iter().map(|o| o["name"].as_str().unwrap()).collect();
+    let names: Vec<_> = objects
+        .iter()
+        .map(|o| o["name"].as_str().unwrap())
+        .collect();
     assert_eq!(names, ["block", "glass", "flute"]);
     let flute = &objects[2];
     assert_eq!(flute["binding"], serde_json::json!(["speed_up", "braking"]));
@@ -76,7 +79,11 @@ fn a_failing_object_is_named_and_nothing_is_written() {
     assert_eq!(v["check"]["name"], "payload tips over");
     assert!(!out_file.exists());
     let out = waiter(&["plan", "--tray", TRAY, "--accel", "2.2", "--decel", "2.2"]);
-    assert!(stderr(&out).contains("(object `flute`)"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("(object `flute`)"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]
