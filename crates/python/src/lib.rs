@@ -122,6 +122,31 @@ fn payload_from(payload: Option<&Bound<'_, PyAny>>) -> PyResult<Payload> {
     }
 }
 
+/// The tray from `None` (none: the payload alone), a tray file's path
+/// (`str` or `os.PathLike`; payload paths relative to the file) or a dict
+/// (the file's content; payload paths relative to the working directory,
+/// or payload dicts).
+fn tray_from(tray: Option<&Bound<'_, PyAny>>) -> PyResult<Option<waiter::tray::Tray>> {
+    match tray.filter(|t| !t.is_none()) {
+        None => Ok(None),
+        Some(t) if t.is_instance_of::<PyDict>() => {
+            let value = convert::json("tray", t)?;
+            waiter::tray::Tray::from_json(&value.to_string(), std::path::Path::new("."))
+                .map(Some)
+                .map_err(to_py)
+        }
+        Some(t) if t.is_instance_of::<PyString>() || t.hasattr("__fspath__")? => {
+            let path: PathBuf = t.extract()?;
+            waiter::tray::Tray::load(&path).map(Some).map_err(to_py)
+        }
+        Some(t) => Err(PyTypeError::new_err(format!(
+            "tray must be None, a file path or a dict, got {} {}",
+            t.get_type().name()?,
+            t.repr()?
+        ))),
+    }
+}
+
 /// A payload dict's error, said of the dict: serde's line and column are
 /// of a text the user never saw (dropped), a value of the wrong type is a
 /// `TypeError`, and every message starts with `payload`.
@@ -375,7 +400,10 @@ fn method_name(value: Option<&Bound<'_, PyAny>>, default: &str) -> PyResult<Stri
 /// `(dx, dy, dz)` (any sequence or array) from the start tray position in
 /// the base frame (m); `blend` the largest distance the tray may pass from
 /// a via point (m); `payload` `None` (the plywood block), a payload file's
-/// path or a payload dict; `friction` overrides the payload's friction
+/// path or a payload dict; `tray` (instead of `payload`, `payload_yaw` and
+/// `friction`) a tray file's path or its dict (as `waiter plan --tray`:
+/// every object carried and judged at its place; `Plan.summary["objects"]`
+/// names the binding one); `friction` overrides the payload's friction
 /// coefficient (without one, sliding is not judged); `start` the start
 /// configuration (7 joints, rad; `None` = the ready pose); `tilt` tilts the
 /// tray to cancel the inertial load (as `waiter plan --tilt`), up to
@@ -390,9 +418,9 @@ fn method_name(value: Option<&Bound<'_, PyAny>>, default: &str) -> PyResult<Stri
         r#move = None, via = None, blend = None, payload = None, velocity = None, jerk = None,
         accel = None, decel = None, margin = None, order = None, method = None,
         effort_weight = None, payload_yaw = None, start = None, max_start_tilt = None,
-        fit = None, tilt = None, max_tilt = None, friction = None
+        fit = None, tilt = None, max_tilt = None, friction = None, tray = None
     ),
-    text_signature = "(move=None, via=None, blend=0.03, payload=None, velocity=0.3, jerk=9.0, accel=None, decel=None, margin=None, order=None, method='minimum-time', effort_weight=None, payload_yaw=0.0, start=None, max_start_tilt=0.001, fit=False, tilt=False, max_tilt=0.35, friction=None)"
+    text_signature = "(move=None, via=None, blend=0.03, payload=None, velocity=0.3, jerk=9.0, accel=None, decel=None, margin=None, order=None, method='minimum-time', effort_weight=None, payload_yaw=0.0, start=None, max_start_tilt=0.001, fit=False, tilt=False, max_tilt=0.35, friction=None, tray=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
@@ -416,6 +444,7 @@ fn plan<'py>(
     tilt: Option<&Bound<'py, PyAny>>,
     max_tilt: Option<&Bound<'py, PyAny>>,
     friction: Option<&Bound<'py, PyAny>>,
+    tray: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Plan> {
     let mut via_points = Vec::new();
     if let Some(list) = via.filter(|v| !v.is_none()) {
@@ -462,6 +491,19 @@ fn plan<'py>(
             .with_friction(mu)
             .map_err(|e| to_py(e.into()))?;
     }
+    let tray_value = tray_from(tray)?;
+    if tray_value.is_some() {
+        for (name, given) in [
+            ("payload", payload.is_some_and(|g| !g.is_none())),
+            ("friction", friction.is_some()),
+        ] {
+            if given {
+                return Err(PyValueError::new_err(format!(
+                    "{name} with tray: the tray gives every object and its friction"
+                )));
+            }
+        }
+    }
     let mut points = via_points.clone();
     points.push(end);
     let request = PlanRequest {
@@ -489,7 +531,7 @@ fn plan<'py>(
         .unwrap_or(3),
         method: parse_method(&method).map_err(to_py)?,
         effort_weight: effort(effort_weight)?,
-        tray: None,
+        tray: tray_value,
         tilt: tilt_on.then_some(tilt_settings),
     };
     request.validate().map_err(to_py)?;
@@ -527,13 +569,25 @@ fn plan<'py>(
     arguments.set_item("tilt", tilt_on)?;
     arguments.set_item("max_tilt", tilt_settings.max_tilt)?;
     arguments.set_item("friction", friction)?;
-    let robot = panda()?;
+    let tray_copy = match tray.filter(|t| !t.is_none()) {
+        Some(t) if t.is_instance_of::<PyDict>() => Some(to_python(py, &convert::json("tray", t)?)?),
+        Some(t) if !t.is_instance_of::<PyString>() => {
+            Some(t.py().import("os")?.call_method1("fspath", (t,))?)
+        }
+        other => other.cloned(),
+    };
+    arguments.set_item("tray", tray_copy)?;
+    // a tray file's mount places the tray frame on the Panda
+    let robot = match request.tray.as_ref().and_then(|t| t.mount.as_ref()) {
+        Some(mount) => Arc::new(panda()?.with_mount(mount).map_err(to_py)?),
+        None => Arc::new(panda()?.clone()),
+    };
     let planned = interruptible(py, move || {
         let settings = PlanSettings::default();
         if fit {
-            plan_fit(robot, &request, &settings, |_| {})
+            plan_fit(&robot, &request, &settings, |_| {})
         } else {
-            plan_move(robot, &request, &settings)
+            plan_move(&robot, &request, &settings)
         }
     })?
     .map_err(to_py)?;

@@ -80,6 +80,42 @@ def test_payload_as_a_file_or_a_dict():
     assert waiter.stability(str(box), direction=(0, 1)) == cli("stability", "--payload", str(box), "--direction", "0,1")[1]
 
 
+def test_a_tray_as_a_file_or_a_dict_equals_the_command_line():
+    trays = ROOT / "robots" / "trays"
+    shipped = trays / "two-glasses-and-block.json"
+    by_file = waiter.plan(tray=shipped)
+    code, expected = cli("plan", "--tray", str(shipped))
+    assert code == 0 and by_file.summary == expected
+    binding = [o["name"] for o in by_file.summary["objects"] if o["binding"]]
+    assert binding == ["flute"]
+    # a dict with the payloads inline: the same plan as the file
+    stack = json.loads((trays / "cup-on-saucer.json").read_text())
+    for o in stack["objects"]:
+        o["payload"] = json.loads((trays / o["payload"]).read_text())
+    by_dict = waiter.plan(tray=stack)
+    assert by_dict.summary == cli("plan", "--tray", str(trays / "cup-on-saucer.json"))[1]
+    # pickles as its arguments, the dict copied
+    import pickle
+    again = pickle.loads(pickle.dumps(by_dict))
+    assert again.summary == by_dict.summary
+    # what a tray replaces is refused, and a failure names its object
+    with pytest.raises(ValueError, match="friction with tray"):
+        waiter.plan(tray=stack, friction=0.3)
+    with pytest.raises(ValueError, match="payload with tray"):
+        waiter.plan(tray=stack, payload=str(ROOT / "robots" / "payloads" / "cup.json"))
+    with pytest.raises(ValueError, match="payload_yaw"):
+        waiter.plan(tray=stack, payload_yaw=0.2)
+    with pytest.raises(TypeError, match="tray must be None, a file path or a dict"):
+        waiter.plan(tray=42)
+    with pytest.raises(ValueError, match="no objects"):
+        waiter.plan(tray={"objects": []})
+    with pytest.raises(waiter.Infeasible, match="object `flute`"):
+        waiter.plan(tray=shipped, accel=2.2, decel=2.2)
+    # the tracker judges one payload at the origin: a set is refused
+    with pytest.raises(ValueError, match="not tracked yet"):
+        waiter.Tracker(by_file)
+
+
 def test_profile_equals_the_command_line_and_state_at_is_vectorised():
     p = waiter.profile(0.4, 0.3, 0.7, 0.4, 9.0)
     code, expected = cli("profile", "--distance", "0.4", "--velocity", "0.3", "--accel", "0.7", "--decel", "0.4", "--jerk", "9")

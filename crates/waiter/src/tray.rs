@@ -73,7 +73,9 @@ struct MountFile {
 #[serde(deny_unknown_fields)]
 struct ObjectFile {
     name: String,
-    payload: String,
+    /// A payload file's path (relative to the tray file), or the payload
+    /// itself.
+    payload: serde_json::Value,
     position: [f64; 2],
     #[serde(default)]
     yaw: Option<f64>,
@@ -185,14 +187,33 @@ impl Tray {
         });
         let mut objects = Vec::with_capacity(file.objects.len());
         for (i, o) in file.objects.into_iter().enumerate() {
-            let path = folder.join(&o.payload);
-            let payload = crate::stability::load_payload(Some(&path)).map_err(|e| {
-                invalid(
-                    "tray",
-                    format!("objects[{i}] `{}`: payload {}", o.name, path.display()),
-                    e.to_string(),
-                )
-            })?;
+            let payload = match &o.payload {
+                serde_json::Value::String(file) => {
+                    let path = folder.join(file);
+                    crate::stability::load_payload(Some(&path)).map_err(|e| {
+                        invalid(
+                            "tray",
+                            format!("objects[{i}] `{}`: payload {}", o.name, path.display()),
+                            e.to_string(),
+                        )
+                    })?
+                }
+                inline @ serde_json::Value::Object(_) => Payload::from_json(&inline.to_string())
+                    .map_err(|e| {
+                        invalid(
+                            "tray",
+                            format!("objects[{i}] `{}`: payload", o.name),
+                            e.to_string(),
+                        )
+                    })?,
+                other => {
+                    return Err(invalid(
+                        "tray",
+                        format!("objects[{i}] `{}`: payload {other}", o.name),
+                        "must be a payload file's path or a payload object".into(),
+                    ))
+                }
+            };
             let payload = match o.friction {
                 Some(mu) => payload.with_friction(mu).map_err(|e| {
                     invalid(

@@ -393,3 +393,47 @@ fn a_tray_gives_the_headings() {
         })
     ));
 }
+
+#[test]
+fn a_plan_is_tracked_only_with_the_mount_it_was_planned_with() {
+    let panda = Robot::panda().unwrap();
+    // one object inline (a payload object instead of a file's path), the
+    // tray 10 cm further out than the built-in one
+    let mut one = tray(
+        r#"{"mount": {"tip": "panda_link8", "xyz": [0, 0, 0.15], "rpy": [3.141592653589793, 0, -0.7853981633974483]},
+            "objects": [{"name": "cube", "position": [0, 0],
+              "payload": {"name": "cube", "friction": 0.5,
+                "parts": [{"box": {"size": [0.05, 0.05, 0.05]}, "mass": 0.2, "position": [0, 0, 0.025]}]}}]}"#,
+    );
+    let mount = one.mount.clone().unwrap();
+    let mounted = panda.with_mount(&mount).unwrap();
+    let planned = plan(&mounted, &with_tray(one.clone()), &PlanSettings::default()).unwrap();
+    assert_eq!(planned.objects[0].name, "cube");
+    let settings = waiter::track::TrackerSettings::default();
+    assert!(waiter::track::Tracker::new(&mounted, &planned, settings).is_ok());
+    match waiter::track::Tracker::new(&panda, &planned, settings) {
+        Err(WaiterError::InvalidArgument {
+            name: "plan",
+            value,
+            ..
+        }) => {
+            assert!(value.contains("0.1000 m"), "{value}")
+        }
+        other => panic!("{:?}", other.is_ok()),
+    }
+    // a payload that is neither a path nor an object is refused, named
+    one.mount = None;
+    let bad = Tray::from_json(
+        r#"{"objects": [{"name": "cube", "position": [0, 0], "payload": 42}]}"#,
+        &robots(),
+    );
+    match bad {
+        Err(WaiterError::InvalidArgument { value, reason, .. }) => {
+            assert!(
+                value.contains("`cube`") && reason.contains("path"),
+                "{value}: {reason}"
+            )
+        }
+        other => panic!("{:?}", other.map(|t| t.objects.len())),
+    }
+}

@@ -213,6 +213,12 @@ pub struct Maneuver {
     pub limits: (f64, f64),
 }
 
+/// How far (m, and the Frobenius norm of the rotation difference) the
+/// robot's tray frame at a plan's first configuration may be from the
+/// plan's start before [`Tracker::new`] refuses it as another robot's or
+/// another mount's: 1e-9.
+pub const PLAN_FRAME_TOLERANCE: f64 = 1e-9;
+
 /// Within this distance of the end (m) after the reference has ended, a
 /// tracker reports `done`.
 pub const DONE_TOLERANCE: f64 = 1e-3;
@@ -348,7 +354,23 @@ impl<'a> Tracker<'a> {
             });
         }
         let rest = plan.position(0).to_vec();
-        let level = chain.tip_frame(&rest)?.rotation;
+        let start = chain.tip_frame(&rest)?;
+        // the plan's tray frame: a robot whose tray sits elsewhere (another
+        // mount) would follow the plan with the wrong frame
+        let offset = (start.translation - plan.path.points()[0]).norm();
+        let turned = (start.rotation - plan.start_rotation).norm();
+        if !(offset <= PLAN_FRAME_TOLERANCE && turned <= PLAN_FRAME_TOLERANCE) {
+            return Err(WaiterError::InvalidArgument {
+                name: "plan",
+                value: format!(
+                    "a tray frame {offset:.4} m and {turned:.3e} (rotation) off the robot's"
+                ),
+                reason: "the plan was made for another robot or tray mount: track it with the \
+                         robot it was planned with"
+                    .into(),
+            });
+        }
+        let level = start.rotation;
         Ok(Self {
             chain,
             plan,
