@@ -5,7 +5,8 @@
 //! one closed-loop Tracker tick (issue 23: with its safety filter) <= 2 us
 //! beside the open-loop tick and a
 //! `k`-crate Jacobian + pseudo-inverse, a safe stop planned in <= 10 us;
-//! issue 15 / 25: the tilting plan's search in <= 5x the level plan).
+//! issue 15 / 25: the tilting plan's search in <= 5x the level plan;
+//! issue 26: a tray of three objects beside its binding object alone).
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -268,10 +269,57 @@ fn bench_tilt(c: &mut Criterion) {
     );
 }
 
+/// Issue 26: the shipped tray of two glasses and the block (three objects,
+/// each judged at its place at every tick) beside the plan of its binding
+/// object alone (the flute at its place: the same stream) and the default
+/// plan, in the same run.
+fn bench_tray(c: &mut Criterion) {
+    let robot = Robot::panda().expect("compiled-in Panda");
+    let settings = PlanSettings::default();
+    let trays = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/trays");
+    let load = |text: &str| {
+        waiter::tray::Tray::from_json(
+            text,
+            std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/robots/payloads")),
+        )
+        .expect("a tray")
+    };
+    let with = |tray: waiter::tray::Tray| PlanRequest {
+        tray: Some(tray),
+        ..PlanRequest::paper_default().expect("compiled-in payload")
+    };
+    let set = with(
+        waiter::tray::Tray::load(&std::path::Path::new(trays).join("two-glasses-and-block.json"))
+            .expect("the shipped tray"),
+    );
+    let flute = with(load(
+        r#"{"objects": [{"name": "flute", "payload": "flute.json", "position": [-0.09, 0.03], "yaw": 1.5707963267948966}]}"#,
+    ));
+    let level = PlanRequest::paper_default().expect("compiled-in payload");
+    c.bench_function("plan/tray of two glasses and the block", |b| {
+        b.iter(|| black_box(plan(&robot, black_box(&set), &settings).ok()))
+    });
+    c.bench_function("plan/its binding object alone (the flute)", |b| {
+        b.iter(|| black_box(plan(&robot, black_box(&flute), &settings).ok()))
+    });
+    let time = |r: &PlanRequest| seconds_per_plan(&robot, r, &settings);
+    let (set_time, flute_time, level_time) = (time(&set), time(&flute), time(&level));
+    let planned = plan(&robot, &set, &settings).expect("the tray's plan");
+    println!(
+        "tray plan: {:.2} ms for a {:.3} s move with 3 objects, {:.2}x its binding object alone ({:.2} ms), {:.2}x the default plan ({:.2} ms)",
+        set_time * 1e3,
+        planned.duration(),
+        set_time / flute_time,
+        flute_time * 1e3,
+        set_time / level_time,
+        level_time * 1e3
+    );
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    targets = bench_plan
+    targets = bench_plan, bench_tray
 }
 criterion_group! {
     name = tilt;
