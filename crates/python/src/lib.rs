@@ -29,9 +29,11 @@
 //!   a file path is read again then.
 
 mod convert;
+mod inputs;
 mod profiles;
 mod tracker;
 
+use inputs::{payload_from, tray_from};
 use profiles::{profile, Profile};
 use tracker::Tracker;
 
@@ -53,7 +55,7 @@ use waiter::plan::{
 use waiter::profile::{parse_method, plan_profile};
 use waiter::robot::Robot;
 use waiter::stream::Format;
-use waiter_stability::{Payload, TrayLimits};
+use waiter_stability::TrayLimits;
 
 create_exception!(
     waiter,
@@ -99,70 +101,6 @@ fn to_python<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<
 
 fn from_json_text<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?.call_method1("loads", (text,))
-}
-
-/// The payload from `None` (the plywood block), a file path (`str` or
-/// `os.PathLike`) or a dict (NumPy values allowed, each bad value named).
-fn payload_from(payload: Option<&Bound<'_, PyAny>>) -> PyResult<Payload> {
-    match payload.filter(|p| !p.is_none()) {
-        None => waiter::stability::load_payload(None).map_err(to_py),
-        Some(p) if p.is_instance_of::<PyDict>() => {
-            let value = convert::json("payload", p)?;
-            Payload::from_json(&value.to_string()).map_err(payload_error)
-        }
-        Some(p) if p.is_instance_of::<PyString>() || p.hasattr("__fspath__")? => {
-            let path: PathBuf = p.extract()?;
-            waiter::stability::load_payload(Some(&path)).map_err(to_py)
-        }
-        Some(p) => Err(PyTypeError::new_err(format!(
-            "payload must be None, a file path or a dict, got {} {}",
-            p.get_type().name()?,
-            p.repr()?
-        ))),
-    }
-}
-
-/// The tray from `None` (none: the payload alone), a tray file's path
-/// (`str` or `os.PathLike`; payload paths relative to the file) or a dict
-/// (the file's content; payload paths relative to the working directory,
-/// or payload dicts).
-fn tray_from(tray: Option<&Bound<'_, PyAny>>) -> PyResult<Option<waiter::tray::Tray>> {
-    match tray.filter(|t| !t.is_none()) {
-        None => Ok(None),
-        Some(t) if t.is_instance_of::<PyDict>() => {
-            let value = convert::json("tray", t)?;
-            waiter::tray::Tray::from_json(&value.to_string(), std::path::Path::new("."))
-                .map(Some)
-                .map_err(to_py)
-        }
-        Some(t) if t.is_instance_of::<PyString>() || t.hasattr("__fspath__")? => {
-            let path: PathBuf = t.extract()?;
-            waiter::tray::Tray::load(&path).map(Some).map_err(to_py)
-        }
-        Some(t) => Err(PyTypeError::new_err(format!(
-            "tray must be None, a file path or a dict, got {} {}",
-            t.get_type().name()?,
-            t.repr()?
-        ))),
-    }
-}
-
-/// A payload dict's error, said of the dict: serde's line and column are
-/// of a text the user never saw (dropped), a value of the wrong type is a
-/// `TypeError`, and every message starts with `payload`.
-fn payload_error(error: waiter_stability::StabilityError) -> PyErr {
-    match error {
-        waiter_stability::StabilityError::Json { source } => {
-            let text = source.to_string();
-            let text = text.split(" at line ").next().unwrap_or(&text).to_string();
-            if text.starts_with("invalid type") {
-                PyTypeError::new_err(format!("payload: {text}"))
-            } else {
-                PyValueError::new_err(format!("payload: {text}"))
-            }
-        }
-        other => PyValueError::new_err(format!("payload: {other}")),
-    }
 }
 
 /// The compiled-in Panda, loaded once (robot models are immutable).

@@ -466,7 +466,21 @@ impl Payload {
     /// of trials only sideways), [`StabilityError::MassUnknown`] for drag
     /// without parts.
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<LimitReport> {
-        let balance = self.balance(settings)?;
+        self.limits_with(&self.balance(settings)?, direction, settings)
+    }
+
+    /// [`Payload::limits`] with the payload's balance condition at
+    /// `settings` already built (`balance` must be
+    /// `self.balance(settings)?`: a cylinder's has 4,096 lines to build).
+    ///
+    /// # Errors
+    /// As [`Payload::limits`].
+    pub fn limits_with(
+        &self,
+        balance: &BalanceCondition,
+        direction: [f64; 2],
+        settings: &LimitSettings,
+    ) -> Result<LimitReport> {
         let u = unit(direction)?;
         let (speed_up, braking) = balance.region().tipping_limits(u)?;
         let force = settings.drag.force()?;

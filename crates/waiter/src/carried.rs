@@ -57,6 +57,8 @@ pub struct Carried {
     pub heading: f64,
     /// `Some` for an object carrying others: the body it is judged as.
     pub stack: Option<Stack>,
+    /// The settings `balance` was built with.
+    pub settings: LimitSettings,
 }
 
 impl Carried {
@@ -74,6 +76,7 @@ impl Carried {
             in_tray: heading_matrix(heading),
             heading,
             stack: None,
+            settings: *settings,
         })
     }
 
@@ -90,11 +93,23 @@ impl Carried {
         settings: &LimitSettings,
     ) -> std::result::Result<LimitReport, StabilityError> {
         let Some(stack) = &self.stack else {
-            return self.payload.limits(direction, settings);
+            // the condition built with these settings is reused (a
+            // cylinder's region has 4,096 lines)
+            return if *settings == self.settings {
+                self.payload.limits_with(&self.balance, direction, settings)
+            } else {
+                self.payload.limits(direction, settings)
+            };
         };
         let length = direction[0].hypot(direction[1]);
         let u = [direction[0] / length, direction[1] / length];
-        let balance = stack_balance(&self.payload, stack, settings)?;
+        let rebuilt;
+        let balance = if *settings == self.settings {
+            &self.balance
+        } else {
+            rebuilt = stack_balance(&self.payload, stack, settings)?;
+            &rebuilt
+        };
         let (speed_up, braking) = balance.region().tipping_limits(u)?;
         let g = settings.gravity;
         let sliding = self.payload.friction().map(|mu| g * mu);

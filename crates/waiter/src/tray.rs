@@ -439,6 +439,7 @@ impl Tray {
                     in_tray: crate::carried::heading_matrix(heading),
                     heading,
                     stack,
+                    settings: *settings,
                 })
             })
             .collect()
@@ -663,6 +664,20 @@ fn placed(vertices: &[[f64; 2]], position: [f64; 2], yaw: f64) -> Vec<[f64; 2]> 
 /// Two convex polygons overlap by more than [`OVERLAP_TOLERANCE`]: no edge
 /// normal of either separates them (the separating axis theorem).
 fn overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
+    // apart along x or y: no overlap (the axes' test, O(n), before the
+    // O(n m) one; a cylinder's footprint has 4,096 vertices)
+    let bounds = |s: &[[f64; 2]], i: usize| {
+        s.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v[i]), hi.max(v[i]))
+            })
+    };
+    for i in 0..2 {
+        let ((a_lo, a_hi), (b_lo, b_hi)) = (bounds(a, i), bounds(b, i));
+        if a_hi <= b_lo + OVERLAP_TOLERANCE || b_hi <= a_lo + OVERLAP_TOLERANCE {
+            return false;
+        }
+    }
     for poly in [a, b] {
         let n = poly.len();
         for i in 0..n {

@@ -179,3 +179,54 @@ impl Tracker<'_> {
         Ok(())
     }
 }
+
+/// How far (m, and the Frobenius norm of the rotation difference) the
+/// robot's tray frame at a plan's first configuration may be from the
+/// plan's start before [`Tracker::new`] refuses it as another robot's or
+/// another mount's: 1e-9.
+pub const PLAN_FRAME_TOLERANCE: f64 = 1e-9;
+
+/// Can `plan` be tracked on `chain`: one payload at the tray's origin, and
+/// the chain's tray frame at the plan's first configuration the plan's
+/// start (not another robot's or mount's)? The tray frame there.
+///
+/// # Errors
+/// [`WaiterError::InvalidArgument`] naming `plan`; kinematics errors.
+pub(super) fn trackable(
+    chain: &waiter_kinematics::Chain,
+    plan: &crate::plan::Plan,
+) -> Result<waiter_kinematics::Frame> {
+    // the filter judges one payload at the tray's origin: a tray of
+    // several objects (or one placed off the origin, or a stack) is
+    // refused, not judged by its first object alone
+    if plan.carried.len() != 1
+        || plan.carried[0].offset != nalgebra::Vector3::zeros()
+        || plan.carried[0].stack.is_some()
+    {
+        return Err(WaiterError::InvalidArgument {
+            name: "plan",
+            value: format!("a tray of {} objects", plan.carried.len()),
+            reason: "the tracker's filter judges one payload at the tray's origin; a tray \
+                     of several objects (or one off the origin) is planned and verified \
+                     off-line (`waiter plan --tray`), not tracked yet"
+                .into(),
+        });
+    }
+    let start = chain.tip_frame(plan.position(0))?;
+    // the plan's tray frame: a robot whose tray sits elsewhere (another
+    // mount) would follow the plan with the wrong frame
+    let offset = (start.translation - plan.path.points()[0]).norm();
+    let turned = (start.rotation - plan.start_rotation).norm();
+    if !(offset <= PLAN_FRAME_TOLERANCE && turned <= PLAN_FRAME_TOLERANCE) {
+        return Err(WaiterError::InvalidArgument {
+            name: "plan",
+            value: format!(
+                "a tray frame {offset:.4} m and {turned:.3e} (rotation) off the robot's"
+            ),
+            reason: "the plan was made for another robot or tray mount: track it with the \
+                     robot it was planned with"
+                .into(),
+        });
+    }
+    Ok(start)
+}

@@ -213,11 +213,7 @@ pub struct Maneuver {
     pub limits: (f64, f64),
 }
 
-/// How far (m, and the Frobenius norm of the rotation difference) the
-/// robot's tray frame at a plan's first configuration may be from the
-/// plan's start before [`Tracker::new`] refuses it as another robot's or
-/// another mount's: 1e-9.
-pub const PLAN_FRAME_TOLERANCE: f64 = 1e-9;
+pub use checks::PLAN_FRAME_TOLERANCE;
 
 /// Within this distance of the end (m) after the reference has ended, a
 /// tracker reports `done`.
@@ -337,39 +333,8 @@ impl<'a> Tracker<'a> {
                 reason: format!("the robot has {n} joints"),
             });
         }
-        // the filter judges one payload at the tray's origin: a tray of
-        // several objects (or one placed off the origin, or a stack) is
-        // refused, not judged by its first object alone
-        if plan.carried.len() != 1
-            || plan.carried[0].offset != nalgebra::Vector3::zeros()
-            || plan.carried[0].stack.is_some()
-        {
-            return Err(WaiterError::InvalidArgument {
-                name: "plan",
-                value: format!("a tray of {} objects", plan.carried.len()),
-                reason: "the tracker's filter judges one payload at the tray's origin; a tray \
-                         of several objects (or one off the origin) is planned and verified \
-                         off-line (`waiter plan --tray`), not tracked yet"
-                    .into(),
-            });
-        }
+        let start = checks::trackable(chain, plan)?;
         let rest = plan.position(0).to_vec();
-        let start = chain.tip_frame(&rest)?;
-        // the plan's tray frame: a robot whose tray sits elsewhere (another
-        // mount) would follow the plan with the wrong frame
-        let offset = (start.translation - plan.path.points()[0]).norm();
-        let turned = (start.rotation - plan.start_rotation).norm();
-        if !(offset <= PLAN_FRAME_TOLERANCE && turned <= PLAN_FRAME_TOLERANCE) {
-            return Err(WaiterError::InvalidArgument {
-                name: "plan",
-                value: format!(
-                    "a tray frame {offset:.4} m and {turned:.3e} (rotation) off the robot's"
-                ),
-                reason: "the plan was made for another robot or tray mount: track it with the \
-                         robot it was planned with"
-                    .into(),
-            });
-        }
         let level = start.rotation;
         Ok(Self {
             chain,
