@@ -337,7 +337,7 @@ pub fn error_json(error: &WaiterError) -> Value {
     if let (Some(f), Some(map)) = (failure, value.as_object_mut()) {
         map.insert(
             "check".into(),
-            json!({"name": f.check, "joint": f.joint, "tick": f.tick, "value": f.value, "limit": f.limit, "segment": f.segment, "object": f.object}),
+            json!({"name": f.check, "joint": f.joint, "tick": f.tick, "value": f.value, "limit": f.limit, "segment": f.segment, "object": f.object, "share": f.share}),
         );
     }
     value

@@ -120,19 +120,32 @@ impl SimulateArgs {
 /// # Errors
 /// Every [`WaiterError`] of planning and simulation.
 pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
-    refuse_unused(&args.plan, "simulate", true)?;
-    let settings = args.settings()?;
-    let (robot, plan) = planned_with(&args.plan, true)?;
-    if let Some(p) = settings.push.filter(|p| p.joint >= plan.dof()) {
-        return Err(WaiterError::InvalidArgument {
-            name: "--push-joint",
-            value: (p.joint + 1).to_string(),
-            reason: format!("the arm has joints 1 to {}", plan.dof()),
-        });
-    }
-    let open = simulate(&robot, &plan, &settings, false)?;
-    let closed = simulate(&robot, &plan, &settings, true)?;
-    let value = json!({
+    // with --json a failure before the reports is a JSON answer too
+    let prepared = (|| {
+        refuse_unused(&args.plan, "simulate", true)?;
+        let settings = args.settings()?;
+        let (robot, plan) = planned_with(&args.plan, true)?;
+        if let Some(p) = settings.push.filter(|p| p.joint >= plan.dof()) {
+            return Err(WaiterError::InvalidArgument {
+                name: "--push-joint",
+                value: (p.joint + 1).to_string(),
+                reason: format!("the arm has joints 1 to {}", plan.dof()),
+            });
+        }
+        let open = simulate(&robot, &plan, &settings, false)?;
+        let closed = simulate(&robot, &plan, &settings, true)?;
+        Ok((settings, plan, open, closed))
+    })();
+    let (settings, plan, open, closed) = match prepared {
+        Ok(reports) => reports,
+        Err(e) => {
+            if args.plan.json {
+                outln!("{}", crate::args::error_json(&e));
+            }
+            return Err(e);
+        }
+    };
+    let mut value = json!({
         "plan": {"duration": plan.duration(), "ticks": plan.ticks()},
         "arm": {
             "lag": settings.lag,
@@ -143,8 +156,13 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
         "closed": closed,
     });
     if args.plan.json {
+        let verdict = judge(&open, &closed);
+        if let (Err(e), Some(map)) = (&verdict, value.as_object_mut()) {
+            map.insert("error".into(), json!(crate::flags::message(e)));
+            map.insert("exit_status".into(), json!(e.exit_code()));
+        }
         outln!("{value}");
-        return judge(&open, &closed);
+        return verdict;
     }
     let mm = |x: f64| format!("{:.3} mm", x * 1e3);
     let opt_mm = |x: Option<f64>| x.map_or("-".to_string(), mm);

@@ -540,4 +540,18 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
     assert_eq!(out.status.code(), Some(3));
     let message = String::from_utf8_lossy(&out.stderr);
     assert!(message.contains("joint acceleration"), "{message}");
+    // the refusal says the limit is the closed loop's share of the joint's
+    assert!(message.contains("90% of the joint's"), "{message}");
+    // with --json the refusal is a JSON answer too, naming the share
+    let out = waiter(&["simulate", "--move", "0.4,0", "--json"]);
+    assert_eq!(out.status.code(), Some(3));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["exit_status"], 3, "{v}");
+    assert!(v["error"].as_str().unwrap().contains("90%"), "{v}");
+    assert_eq!(v["check"]["name"], "joint acceleration", "{v}");
+    // and so is invalid input
+    let out = waiter(&["simulate", "--velocity", "-1", "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["error"].as_str().unwrap().contains("--velocity"), "{v}");
 }

@@ -32,6 +32,11 @@ pub struct CheckFailure {
     /// The object of a tray that failed the check (a payload check of a
     /// plan with a tray); `None` otherwise.
     pub object: Option<String>,
+    /// The share of the joint's limit a joint check held the commands to,
+    /// when below 1 ([`crate::verify::VerifySettings::joint_share`]: a plan
+    /// for the closed loop keeps room for the tracker); `limit` is that
+    /// share of the joint's own limit.
+    pub share: Option<f64>,
 }
 
 impl std::fmt::Display for CheckFailure {
@@ -78,7 +83,16 @@ impl CheckFailure {
             f,
             " at tick {}: {:.6e} against the limit {:.6e}",
             self.tick, self.value, self.limit
-        )
+        )?;
+        match self.share {
+            Some(share) => write!(
+                f,
+                " ({:.0}% of the joint's {:.6e}, room kept for the closed loop's corrections)",
+                100.0 * share,
+                self.limit / share
+            ),
+            None => Ok(()),
+        }
     }
 }
 

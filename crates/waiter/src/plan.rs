@@ -201,6 +201,7 @@ pub fn plan_fit(
             limit: 0.0,
             segment: None,
             object: None,
+            share: None,
         }),
     })
 }

@@ -268,6 +268,7 @@ impl<'a> Search<'a> {
                             limit: self.target,
                             segment: None,
                             object: None,
+                            share: None,
                         }));
                     Ok(None)
                 }

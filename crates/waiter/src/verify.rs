@@ -251,6 +251,7 @@ fn fail(
         limit,
         segment: None,
         object: None,
+        share: None,
     }
 }
 
@@ -461,6 +462,14 @@ pub fn verify(
             break;
         }
         let dq = &velocities[k * n..(k + 1) * n];
+        // a joint check held to a share of the limit says so
+        let fail = |check: &'static str, joint, tick, value, limit| {
+            let mut failure = fail(check, joint, tick, value, limit);
+            if check.starts_with("joint ") && settings.joint_share < 1.0 {
+                failure.share = Some(settings.joint_share);
+            }
+            failure
+        };
         for i in 0..n {
             let l = limits[i];
             let share = settings.joint_share;
