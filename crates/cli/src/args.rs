@@ -452,7 +452,21 @@ pub fn run_plan(args: &PlanArgs) -> Result<()> {
                             .join(", ")
                     );
                 }
-                if let Some(nominal) = &plan.nominal_limits {
+                if plan.carried.len() > 1 {
+                    // each uncertain object's cost
+                    for o in &plan.objects {
+                        if let Some(nominal) = &o.nominal_limits {
+                            outln!(
+                                "robust      `{}` for every parameter in its uncertainty: {:.1}% and {:.1}% of the nominal {:.4} and {:.4} m/s^2",
+                                o.name,
+                                100.0 * o.limits.speed_up / nominal.speed_up,
+                                100.0 * o.limits.braking / nominal.braking,
+                                nominal.speed_up,
+                                nominal.braking
+                            );
+                        }
+                    }
+                } else if let Some(nominal) = &plan.nominal_limits {
                     let robust = &plan.limit_report.limits;
                     outln!(
                         "robust      for every parameter in the payload's uncertainty: {:.1}% and {:.1}% of the nominal {:.4} and {:.4} m/s^2",

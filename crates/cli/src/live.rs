@@ -104,9 +104,15 @@ impl SimulateArgs {
             }
         };
         let defaults = SimulationSettings::default();
+        let lag = self.lag.unwrap_or(defaults.lag);
         Ok(SimulationSettings {
-            lag: self.lag.unwrap_or(defaults.lag),
-            drop_every: self.drop_every.unwrap_or(defaults.drop_every),
+            lag,
+            // an arm without lag that holds a command for a cycle steps its
+            // velocity at once (a doubled acceleration for one tick), which
+            // no arm does: drops by default only with a lag
+            drop_every: self
+                .drop_every
+                .unwrap_or(if lag > 0.0 { defaults.drop_every } else { 0 }),
             push,
             event,
             settle: self.settle.unwrap_or(defaults.settle),

@@ -153,3 +153,129 @@ fn tray_refuses_what_it_replaces_and_the_tracker_refuses_a_set() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("not tracked yet"), "{}", stderr(&out));
 }
+
+fn tray_file(name: &str, text: &str) -> String {
+    let path = temp(name);
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+const CUBE: &str = r#"{"name": "cube", "friction": 0.5, "parts": [{"box": {"size": [0.05, 0.05, 0.05]}, "mass": 0.2, "position": [0, 0, 0.025]}]}"#;
+
+#[test]
+fn the_summary_is_over_every_object_and_each_uncertain_one_reports_its_cost() {
+    // two cubes, one sliding at 0.2: the summary's sliding usage is its,
+    // not the one that tips most's
+    let slip = tray_file(
+        "slip-tray.json",
+        &format!(
+            r#"{{"objects": [{{"name": "a", "payload": {CUBE}, "position": [0.1, 0], "friction": 0.9}},
+                {{"name": "slip", "payload": {CUBE}, "position": [-0.1, 0], "friction": 0.2}}]}}"#
+        ),
+    );
+    let v = success_json(&[
+        "plan",
+        "--tray",
+        &slip,
+        "--velocity",
+        "1",
+        "--jerk",
+        "30",
+        "--json",
+    ]);
+    let objects = v["objects"].as_array().unwrap();
+    let slide = |i: usize| objects[i]["max_sliding_usage"].as_f64().unwrap();
+    let summary = v["verification"]["balance"]["max_sliding_usage"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(summary, slide(0).max(slide(1)), "{v}");
+    assert!(slide(1) > 0.6, "{v}");
+    // a vertical move: capped by the vertical limit, no object binds
+    let v = success_json(&["plan", "--tray", TRAY, "--move", "0,0,0.2", "--json"]);
+    for o in v["objects"].as_array().unwrap() {
+        assert_eq!(o["binding"], serde_json::json!([]), "{v}");
+    }
+    // each uncertain object: its robust share, in JSON and text
+    let uncertain = tray_file(
+        "uncertain-tray.json",
+        &format!(
+            r#"{{"objects": [{{"name": "c", "payload": {CUBE}, "position": [-0.2, 0]}},
+                {{"name": "u", "position": [0.1, 0], "payload": {{"name": "u", "friction": 1.0,
+                  "parts": [{{"box": {{"size": [0.05, 0.05, 0.05]}}, "mass": 0.2, "position": [0, 0, 0.025]}}],
+                  "uncertainty": {{"com": [0.01, 0.01, 0.01]}}}}}}]}}"#
+        ),
+    );
+    let v = success_json(&["plan", "--tray", &uncertain, "--json"]);
+    let u = &v["objects"][1];
+    // tipping binds (friction 1): g (0.025 - 0.01) / (0.025 + 0.01)
+    // against g 0.025 / 0.025, in any horizontal direction of the box
+    let share = u["uncertainty"]["robust_share"]["speed_up"]
+        .as_f64()
+        .unwrap();
+    assert!((share - 0.015 / 0.035).abs() < 1e-9, "{u}");
+    assert!(v["objects"][0].get("uncertainty").is_none());
+    let out = waiter(&["plan", "--tray", &uncertain]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("robust      `u`"));
+}
+
+#[test]
+fn a_tray_names_its_entries_and_its_files_in_every_refusal() {
+    // a missing payload file is I/O (exit 1), with the path looked at
+    let missing = tray_file(
+        "missing-payload-tray.json",
+        r#"{"objects": [{"name": "g", "payload": "no-such-payload.json", "position": [0, 0]}]}"#,
+    );
+    let out = waiter(&["plan", "--tray", &missing]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("no-such-payload.json"),
+        "{}",
+        stderr(&out)
+    );
+    // a bad setting is the setting's, not an object's
+    let out = waiter(&["plan", "--tray", TRAY, "--margin", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--margin is 0"), "{}", stderr(&out));
+    let out = waiter(&["stability", "--tray", TRAY, "--direction", "0,0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("--direction"), "{}", stderr(&out));
+    // a position of three numbers
+    let three = tray_file(
+        "three-tray.json",
+        &format!(r#"{{"objects": [{{"name": "c", "payload": {CUBE}, "position": [0, 0, 0.1]}}]}}"#),
+    );
+    let out = waiter(&["plan", "--tray", &three]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("needs 2 numbers"), "{}", stderr(&out));
+    // an object of trials only, off its axis: the entry's yaw is the fix
+    let trials = tray_file(
+        "trials-tray.json",
+        r#"{"objects": [{"name": "t", "position": [0.1, 0],
+            "payload": {"name": "tri", "tipping_trials": {"backward": [0.09, 0.085], "forward": [0.06, 0.055]}}}]}"#,
+    );
+    let out = waiter(&["plan", "--tray", &trials]);
+    assert_eq!(out.status.code(), Some(2));
+    let message = stderr(&out);
+    assert!(
+        message.contains("--tray is `t`") && message.contains("entry's yaw"),
+        "{message}"
+    );
+    assert!(!message.contains("--payload-yaw"), "{message}");
+    // a mount on a link before the seventh joint
+    let low = tray_file(
+        "low-mount-tray.json",
+        &format!(
+            r#"{{"mount": {{"tip": "panda_link6"}}, "objects": [{{"name": "c", "payload": {CUBE}, "position": [0, 0]}}]}}"#
+        ),
+    );
+    let out = waiter(&["plan", "--tray", &low]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(stderr(&out).contains("seventh joint"), "{}", stderr(&out));
+    // the tracker's refusal names the tray, not an option that is not there
+    let out = waiter(&["simulate", "--tray", TRAY]);
+    assert!(
+        stderr(&out).contains("--tray is 3 objects"),
+        "{}",
+        stderr(&out)
+    );
+}

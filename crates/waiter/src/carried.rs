@@ -23,7 +23,7 @@ use waiter_stability::{
     StabilityError, SupportLine, SupportRegion, TrayLimits,
 };
 
-use crate::error::{name_uncovered, Result};
+use crate::error::{Result, WaiterError};
 
 /// The composite body of an object and every object standing on it, in
 /// the lower object's frame.
@@ -59,6 +59,31 @@ pub struct Carried {
     pub stack: Option<Stack>,
     /// The settings `balance` was built with.
     pub settings: LimitSettings,
+    /// Read from a tray file (its errors name the tray's entry), not a
+    /// plan's one payload.
+    pub on_tray: bool,
+}
+
+impl Carried {
+    /// `error` with a payload known along one axis named as this object
+    /// (the payload, or the tray's entry; a tray's object is named in its
+    /// other payload errors too).
+    pub(crate) fn name_uncovered(&self, error: WaiterError, segment: Option<usize>) -> WaiterError {
+        match crate::error::name_uncovered_in(
+            error,
+            &self.payload,
+            segment,
+            self.on_tray.then_some(self.name.as_str()),
+        ) {
+            // any other payload error of a tray's object names the object
+            WaiterError::Stability(e) if self.on_tray => WaiterError::InvalidArgument {
+                name: "tray",
+                value: format!("`{}`", self.name),
+                reason: e.to_string(),
+            },
+            other => other,
+        }
+    }
 }
 
 impl Carried {
@@ -77,6 +102,7 @@ impl Carried {
             heading,
             stack: None,
             settings: *settings,
+            on_tray: false,
         })
     }
 
@@ -275,7 +301,7 @@ impl Placed {
     pub fn first_limits(&self, settings: &LimitSettings) -> Result<LimitReport> {
         self.carried
             .limits(self.first_direction, settings)
-            .map_err(|e| name_uncovered(e.into(), &self.carried.payload, Some(1)))
+            .map_err(|e| self.carried.name_uncovered(e.into(), Some(1)))
     }
 
     /// The rocking blocks the verification replays, each with its axis
@@ -340,7 +366,7 @@ impl Placed {
                 let block = self
                     .carried
                     .rocking_block(d, gravity)
-                    .map_err(|e| name_uncovered(e.into(), &self.carried.payload, None))?;
+                    .map_err(|e| self.carried.name_uncovered(e.into(), None))?;
                 Ok((block, axis))
             })
             .collect()
@@ -352,9 +378,17 @@ impl Placed {
 pub struct PlannedObject {
     /// Its name.
     pub name: String,
-    /// Its limits along the first segment (m/s^2).
+    /// Its limits along the first segment (m/s^2): the robust ones for an
+    /// uncertain object.
     pub limits: TrayLimits,
-    /// Does it set the plan's speed-up limit along the first segment?
+    /// An uncertain object's limits there at its nominal values; `None`
+    /// for a known one.
+    pub nominal_limits: Option<TrayLimits>,
+    /// Does it set the plan's speed-up limit along the first segment (the
+    /// tightest of the objects' limits there; the first in file order of
+    /// equal ones; none on a path without a horizontal part)? The
+    /// segment's cap may be lower still: a vertical component or a blend
+    /// lowers it ([`crate::path`]).
     pub binds_speed_up: bool,
     /// Does it set the braking limit?
     pub binds_braking: bool,

@@ -233,24 +233,31 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
 /// direction, as invalid input naming the payload, the segment (when one
 /// is known) and how far off its axis the move runs; any other error as it
 /// is.
-pub(crate) fn name_uncovered(
+/// For object `tray_entry` of a tray file the error names the tray's
+/// entry (turned by its `yaw`); `None` for a plan's one payload.
+pub(crate) fn name_uncovered_in(
     error: WaiterError,
     payload: &waiter_stability::Payload,
     segment: Option<usize>,
+    tray_entry: Option<&str>,
 ) -> WaiterError {
     match error {
         WaiterError::Stability(waiter_stability::StabilityError::DirectionNotCovered { x, y }) => {
             let off = y.abs().atan2(x.abs()).to_degrees();
             WaiterError::InvalidArgument {
-                name: "payload",
+                name: if tray_entry.is_some() {
+                    "tray"
+                } else {
+                    "payload"
+                },
                 value: format!(
                     "`{}`, known along its x axis only (tipping trials, no parts)",
-                    payload.name()
+                    tray_entry.unwrap_or(payload.name())
                 ),
                 reason: format!(
                     "{} runs {} degrees off that axis (direction ({}, {}) in the payload \
                      frame), where nothing bounds its tipping: give the payload `parts`, or move \
-                     along its x axis (--payload-yaw 0 or pi)",
+                     along its x axis ({})",
                     segment.map_or("the move".to_string(), |s| format!("segment {s}")),
                     if off >= 0.01 {
                         format!("{off:.2}")
@@ -258,7 +265,12 @@ pub(crate) fn name_uncovered(
                         format!("{off:.2e}")
                     },
                     format_args!("{x:.6}"),
-                    format_args!("{y:.6}")
+                    format_args!("{y:.6}"),
+                    if tray_entry.is_some() {
+                        "its entry's yaw in the tray file"
+                    } else {
+                        "--payload-yaw 0 or pi"
+                    }
                 ),
             }
         }

@@ -164,7 +164,7 @@ pub(crate) fn plan_from_stage(
         .iter()
         .map(|o| o.first_limits(&limit_settings))
         .collect::<Result<Vec<_>>>()?;
-    let nominal_limits = nominal_limits(&objects, &limit_settings)?;
+    let (nominal_limits, nominals) = nominal_limits(&objects, &limit_settings)?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -246,16 +246,24 @@ pub(crate) fn plan_from_stage(
             .unwrap_or(0)
     };
     let (up, down) = (binding(|l| l.speed_up), binding(|l| l.braking));
+    // a path without a horizontal part is capped by the vertical limit
+    // alone: no object binds
+    let horizontal = path
+        .segments()
+        .iter()
+        .any(|s| s.direction.x.hypot(s.direction.y) > 0.0);
     let planned = objects
         .iter()
         .zip(&reports)
         .zip(&verification.payloads)
+        .zip(nominals)
         .enumerate()
-        .map(|(i, ((o, report), v))| PlannedObject {
+        .map(|(i, (((o, report), v), nominal))| PlannedObject {
             name: o.carried.name.clone(),
             limits: report.limits,
-            binds_speed_up: i == up,
-            binds_braking: i == down,
+            nominal_limits: nominal,
+            binds_speed_up: horizontal && i == up,
+            binds_braking: horizontal && i == down,
             max_tipping_usage: v.balance.max_tipping_usage,
             max_sliding_usage: v.balance.max_sliding_usage,
             max_tilt_rad: v.max_tilt_rad,
@@ -295,37 +303,44 @@ pub(crate) fn plan_from_stage(
 }
 
 /// For uncertain objects, the limits along the first segment at their
-/// nominal values (the tightest over the objects); `None` when none is
-/// uncertain.
+/// nominal values: the tightest over the objects (`None` when none is
+/// uncertain), and each object's (`None` for a known one).
 fn nominal_limits(
     objects: &[Placed],
     settings: &LimitSettings,
-) -> Result<Option<waiter_stability::TrayLimits>> {
-    if objects
+) -> Result<(
+    Option<waiter_stability::TrayLimits>,
+    Vec<Option<waiter_stability::TrayLimits>>,
+)> {
+    let each = objects
         .iter()
-        .all(|o| o.carried.payload.uncertainty().is_none())
-    {
-        return Ok(None);
+        .map(|o| match o.carried.payload.uncertainty() {
+            Some(_) => Ok(Some(
+                o.carried
+                    .payload
+                    .nominal()
+                    .limits(o.first_direction, settings)?
+                    .limits,
+            )),
+            None => Ok(None),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    if each.iter().all(Option::is_none) {
+        return Ok((None, each));
     }
     let mut tightest = waiter_stability::TrayLimits {
         speed_up: f64::INFINITY,
         braking: f64::INFINITY,
     };
-    for o in objects {
-        let limits = match o.carried.payload.uncertainty() {
-            Some(_) => {
-                o.carried
-                    .payload
-                    .nominal()
-                    .limits(o.first_direction, settings)?
-                    .limits
-            }
+    for (o, nominal) in objects.iter().zip(&each) {
+        let limits = match nominal {
+            Some(limits) => *limits,
             None => o.first_limits(settings)?.limits,
         };
         tightest.speed_up = tightest.speed_up.min(limits.speed_up);
         tightest.braking = tightest.braking.min(limits.braking);
     }
-    Ok(Some(tightest))
+    Ok((Some(tightest), each))
 }
 
 /// Every via point and the end must be reachable with the tray at its start
@@ -416,8 +431,8 @@ fn common_centre_of_mass(objects: &[Placed]) -> Result<Vector3<f64>> {
             (c.balance.mass_distribution(), c.payload.geometry())
         else {
             return Err(WaiterError::InvalidArgument {
-                name: "payload",
-                value: c.name.clone(),
+                name: if c.on_tray { "tray" } else { "payload" },
+                value: format!("`{}`", c.name),
                 reason: "a tilting tray needs the payload's parts (its centre of mass and \
                          inertia) for the rotation terms"
                     .into(),

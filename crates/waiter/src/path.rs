@@ -47,7 +47,6 @@ use waiter_mintime::{LayerCaps, Method, Request, Solution};
 use waiter_stability::{TrayLimits, TrayMotion};
 
 pub use crate::carried::PathObject;
-pub(crate) use crate::error::name_uncovered;
 use crate::error::{Result, WaiterError};
 use crate::profile::plan_profile;
 
@@ -287,7 +286,7 @@ impl PathLimits<'_> {
             let report = object
                 .carried
                 .limits(d, self.settings)
-                .map_err(|e| name_uncovered(e.into(), &object.carried.payload, segment))?;
+                .map_err(|e| object.carried.name_uncovered(e.into(), segment))?;
             speed_up = speed_up.min(report.limits.speed_up);
             braking = braking.min(report.limits.braking);
         }

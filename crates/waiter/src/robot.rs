@@ -59,9 +59,9 @@ impl Robot {
     }
 
     /// The robot with its tray frame on `mount`: on the link `mount.tip`
-    /// offset by `mount.xyz` and `mount.rpy`. For the Panda any link of its
-    /// URDF from the base (the flange is `panda_link8`); for a URDF chain,
-    /// its own tip (`--tip`).
+    /// offset by `mount.xyz` and `mount.rpy`. For the Panda a link of its
+    /// URDF after the seventh joint (`panda_link7`, the flange
+    /// `panda_link8`); for a URDF chain, its own tip (`--tip`).
     ///
     /// # Errors
     /// [`WaiterError::InvalidArgument`] naming `tray` for a link that is not
@@ -75,15 +75,21 @@ impl Robot {
         };
         match self {
             Robot::Panda { flange, .. } => {
+                // all seven joints carry the tray: a link after the last one
                 let chain = Chain::from_urdf_str(panda::URDF, panda::BASE, &mount.tip)
-                    .and_then(|c| c.with_limits_json(panda::LIMITS_JSON))
-                    .map_err(|e| {
-                        refuse(format!(
-                            "must be a link of the Panda's URDF after its base (the flange is \
-                             `{}`): {e}",
+                    .ok()
+                    .filter(|c| c.dof() == flange.dof())
+                    .map(|c| c.with_limits_json(panda::LIMITS_JSON));
+                let chain = match chain {
+                    Some(Ok(chain)) => chain,
+                    _ => {
+                        return Err(refuse(format!(
+                            "must be a link of the Panda's URDF after its seventh joint \
+                             (`panda_link7`, the flange `{}`, or one fixed to them)",
                             panda::FLANGE
-                        ))
-                    })?;
+                        )))
+                    }
+                };
                 Ok(Robot::Panda {
                     flange: flange.clone(),
                     tray: chain.with_tip_offset(MOUNTED_TRAY, &offset),

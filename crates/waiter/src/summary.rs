@@ -106,14 +106,22 @@ pub fn objects_json(plan: &Plan) -> Value {
                 if o.binds_braking {
                     binding.push("braking");
                 }
-                json!({
+                let mut value = json!({
                     "name": o.name,
                     "limits": {"speed_up": o.limits.speed_up, "braking": o.limits.braking},
                     "binding": binding,
                     "max_tipping_usage": o.max_tipping_usage,
                     "max_sliding_usage": o.max_sliding_usage,
                     "max_tilt_rad": o.max_tilt_rad,
-                })
+                });
+                // an uncertain object: what its uncertainty costs
+                if let (Some(nominal), Some(map)) = (&o.nominal_limits, value.as_object_mut()) {
+                    map.insert(
+                        "uncertainty".into(),
+                        crate::stability::robust_margin_json(&o.limits, nominal),
+                    );
+                }
+                value
             })
             .collect(),
     )

@@ -76,7 +76,7 @@ struct ObjectFile {
     /// A payload file's path (relative to the tray file), or the payload
     /// itself.
     payload: serde_json::Value,
-    position: [f64; 2],
+    position: Vec<f64>,
     #[serde(default)]
     yaw: Option<f64>,
     #[serde(default)]
@@ -190,12 +190,15 @@ impl Tray {
             let payload = match &o.payload {
                 serde_json::Value::String(file) => {
                     let path = folder.join(file);
-                    crate::stability::load_payload(Some(&path)).map_err(|e| {
-                        invalid(
+                    crate::stability::load_payload(Some(&path)).map_err(|e| match e {
+                        // a file that cannot be read is I/O (exit 1), with
+                        // the path it was looked for at
+                        io @ WaiterError::Io { .. } => io,
+                        other => invalid(
                             "tray",
                             format!("objects[{i}] `{}`: payload {}", o.name, path.display()),
-                            e.to_string(),
-                        )
+                            other.to_string(),
+                        ),
                     })?
                 }
                 inline @ serde_json::Value::Object(_) => Payload::from_json(&inline.to_string())
@@ -224,10 +227,20 @@ impl Tray {
                 })?,
                 None => payload,
             };
+            let [x, y] = o.position[..] else {
+                return Err(invalid(
+                    "tray",
+                    format!("objects[{i}] `{}`: position", o.name),
+                    format!(
+                        "needs 2 numbers (x, y in m, tray frame), got {}",
+                        o.position.len()
+                    ),
+                ));
+            };
             objects.push(TrayObject {
                 name: o.name,
                 payload,
-                position: o.position,
+                position: [x, y],
                 yaw: o.yaw.unwrap_or(0.0),
                 on: o.on,
             });
@@ -411,6 +424,8 @@ impl Tray {
     /// [`WaiterError::InvalidArgument`] naming the tray and the object.
     pub fn carried(&self, settings: &LimitSettings) -> Result<Vec<Carried>> {
         let tray = self;
+        // a bad setting is the setting's error, not an object's
+        settings.validate()?;
         tray.validate()?;
         let named = |name: &str, e: StabilityError| WaiterError::InvalidArgument {
             name: "tray",
@@ -440,6 +455,7 @@ impl Tray {
                     heading,
                     stack,
                     settings: *settings,
+                    on_tray: true,
                 })
             })
             .collect()
@@ -456,6 +472,14 @@ impl Tray {
     /// [`WaiterError::InvalidArgument`] naming the object for every error of
     /// its limits.
     pub fn limits(&self, direction: [f64; 2], settings: &LimitSettings) -> Result<TrayReport> {
+        let length = direction[0].hypot(direction[1]);
+        if !(length.is_finite() && length > 0.0) {
+            return Err(invalid(
+                "direction",
+                format!("{}, {}", short(direction[0]), short(direction[1])),
+                "must be a finite, nonzero horizontal direction".into(),
+            ));
+        }
         // (the fields are public: a tray built by hand is checked here too)
         let carried = self.carried(settings)?;
         let mut objects = Vec::with_capacity(carried.len());

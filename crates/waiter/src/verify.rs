@@ -653,12 +653,20 @@ pub fn verify(
             max_tilt_rad: max_tilt,
         });
     }
-    // the tray's summary: the payload nearest to tipping
-    let balance = results
+    // the tray's summary: the largest tipping usage (and its tick), the
+    // largest sliding usage of the objects with a friction coefficient, the
+    // smallest normal load, over the objects
+    let mut balance = results
         .iter()
         .map(|r| r.balance)
         .max_by(|a, b| (a.max_tipping_usage / a.bound).total_cmp(&(b.max_tipping_usage / b.bound)))
         .ok_or_else(|| fail("payload model", None, 0, f64::NAN, 0.0))?;
+    for r in &results {
+        if let Some(s) = r.balance.max_sliding_usage {
+            balance.max_sliding_usage = Some(balance.max_sliding_usage.map_or(s, |m| m.max(s)));
+        }
+        balance.min_normal_load = balance.min_normal_load.min(r.balance.min_normal_load);
+    }
     // The distance to each via point: within the blend radius (plus the
     // position tolerance the tray may be off its path).
     let points = path.points();

@@ -160,13 +160,17 @@ fn malformed_trays_are_refused_naming_the_object() {
         (r#"{"objects": [{"name": "g", "payload": "tall-glass.json", "position": [0, 0], "on": "saucer"}]}"#.into(), "another object"),
         (r#"{"objects": [{"name": "g", "payload": "tall-glass.json", "position": [0, 0], "on": "g"}]}"#.into(), "another object"),
         (r#"{"objects": [{"name": "a", "payload": "tall-glass.json", "position": [0, 0], "on": "b"}, {"name": "b", "payload": "flute.json", "position": [0, 0], "on": "a"}]}"#.into(), "circle"),
-        (r#"{"objects": [{"name": "g", "payload": "no-such.json", "position": [0, 0]}]}"#.into(), "no-such.json"),
         (r#"{"objects": [{"name": "g", "payload": "tall-glass.json", "position": [0, 0], "friction": -1}]}"#.into(), "friction"),
         (format!(r#"{{"mount": {{"tip": "panda_link8", "xyz": [0, 0, 1e300]}}, "objects": [{glass}]}}"#), "mount.xyz"),
         (format!(r#"{{"mount": {{"tip": " "}}, "objects": [{glass}]}}"#), "mount.tip"),
     ] {
         let got = reason(&text);
         assert!(got.contains(contains), "{text}: {got}");
+    }
+    // a payload file that is not there is I/O, at the path looked for
+    match tray(r#"{"objects": [{"name": "g", "payload": "no-such.json", "position": [0, 0]}]}"#) {
+        Err(WaiterError::Io { path, .. }) => assert!(path.ends_with("no-such.json"), "{path}"),
+        other => panic!("{:?}", other.map(|t| t.objects.len())),
     }
     // touching footprints are fine: the block 0.036 m from the glass's centre
     assert!(tray(&format!(r#"{{"objects": [{glass}, {}]}}"#, block(0.0361))).is_ok());

@@ -203,9 +203,16 @@ pub(super) fn trackable(
         || plan.carried[0].offset != nalgebra::Vector3::zeros()
         || plan.carried[0].stack.is_some()
     {
+        let what = match plan.carried.len() {
+            1 => format!(
+                "`{}` off the tray's origin",
+                plan.carried.first().map_or("", |c| c.name.as_str())
+            ),
+            n => format!("{n} objects"),
+        };
         return Err(WaiterError::InvalidArgument {
-            name: "plan",
-            value: format!("a tray of {} objects", plan.carried.len()),
+            name: "tray",
+            value: what,
             reason: "the tracker's filter judges one payload at the tray's origin; a tray \
                      of several objects (or one off the origin) is planned and verified \
                      off-line (`waiter plan --tray`), not tracked yet"
