@@ -379,13 +379,17 @@ fn faster_usages(
 /// (cylinders as their square-footed equivalents: rapier's cylinder on a
 /// box gives way at 0.8 of the static limit under the load reversals of a
 /// real plan, where the square foot agrees at 0.95 and 1.1): each object
-/// at or below `stays_up_to` stays, each at or above 1.1 does not.
-fn faster_plan_agrees(tilt: bool, targets: &[f64], stays_up_to: f64) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/robots/trays/two-glasses-and-block.json"
-    );
-    let tray = waiter::tray::Tray::load(std::path::Path::new(path)).unwrap();
+/// at or below `stays_up_to` stays, each at or above `goes_from` does not.
+fn faster_plan_agrees(
+    file: &str,
+    tilt: bool,
+    end: [f64; 3],
+    targets: &[f64],
+    stays_up_to: f64,
+    goes_from: f64,
+) {
+    let path = format!("{}/robots/trays/{file}", env!("CARGO_MANIFEST_DIR"));
+    let tray = waiter::tray::Tray::load(std::path::Path::new(&path)).unwrap();
     let robot = waiter::robot::Robot::panda().unwrap();
     let request = waiter::plan::PlanRequest {
         tray: Some(tray.clone()),
@@ -393,6 +397,7 @@ fn faster_plan_agrees(tilt: bool, targets: &[f64], stays_up_to: f64) {
         order: if tilt { 5 } else { 3 },
         velocity: 1.0,
         jerk: 30.0,
+        points: vec![end],
         ..waiter::plan::PlanRequest::paper_default().unwrap()
     };
     let plan = waiter::plan::plan(&robot, &request, &Default::default()).unwrap();
@@ -441,11 +446,16 @@ fn faster_plan_agrees(tilt: bool, targets: &[f64], stays_up_to: f64) {
             plan.path.duration() / s,
             faster(&plan, s),
         );
-        eprintln!("tilt {tilt}, {target}: {s:.3}x faster, model {model:.3?}, rapier {outcome:.4?}");
+        eprintln!("{file}, tilt {tilt}, {target}: {s:.3}x faster, model {model:.3?}, rapier {outcome:.4?}");
         for (i, c) in carried.iter().enumerate() {
-            if model[i] <= stays_up_to + 1e-6 {
+            // an object standing on one that goes, goes with it
+            let below_goes = tray.objects[i].on.as_ref().is_some_and(|b| {
+                let j = tray.objects.iter().position(|o| &o.name == b).unwrap();
+                model[j] >= goes_from - 1e-6
+            });
+            if model[i] <= stays_up_to + 1e-6 && !below_goes {
                 assert_eq!(outcome[i].0, Outcome::Stays, "{} at {}", c.name, model[i]);
-            } else if model[i] >= 1.1 - 1e-6 {
+            } else if model[i] >= goes_from - 1e-6 {
                 assert_ne!(outcome[i].0, Outcome::Stays, "{} at {}", c.name, model[i]);
             }
         }
@@ -458,7 +468,41 @@ fn faster_plan_agrees(tilt: bool, targets: &[f64], stays_up_to: f64) {
 
 #[test]
 fn rapier_agrees_on_the_sets_level_plan_played_faster_to_09x_and_11x() {
-    faster_plan_agrees(false, &[0.9, 1.1], 0.9);
+    faster_plan_agrees(
+        "two-glasses-and-block.json",
+        false,
+        [0.0, 0.4, 0.0],
+        &[0.9, 1.1],
+        0.9,
+        1.1,
+    );
+}
+
+/// The cup on its saucer on its own plans (level along y and tilting along
+/// x, V 1, J 30) played faster: the stack as the model judges it (the cup slides on the
+/// saucer first).
+#[test]
+fn rapier_agrees_on_the_stacks_plans_played_faster_to_09x_and_11x() {
+    faster_plan_agrees(
+        "cup-on-saucer.json",
+        false,
+        [0.0, 0.4, 0.0],
+        &[0.9, 1.1],
+        0.9,
+        1.1,
+    );
+    // (the level tray is faster along y; along x the tilting one). Its
+    // cup slips on the saucer 1.1 mm at 0.9 (rapier's friction creeps),
+    // 2.9 mm at 1.1 over the tenth of a second its usage is above 1, and
+    // past the 5 mm that counts as sliding from 1.2 on (5.7 mm; 9.9 at 1.3)
+    faster_plan_agrees(
+        "cup-on-saucer.json",
+        true,
+        [0.3, 0.0, 0.0],
+        &[0.9, 1.2, 1.3],
+        0.9,
+        1.2,
+    );
 }
 
 /// On the tilting plan the snap reverses within about 2.5 ms (the search's
@@ -467,5 +511,12 @@ fn rapier_agrees_on_the_sets_level_plan_played_faster_to_09x_and_11x() {
 /// quasi-static balance condition does not see; at 0.8 it stays.
 #[test]
 fn rapier_agrees_on_the_sets_tilting_plan_played_faster_to_08x_and_11x() {
-    faster_plan_agrees(true, &[0.8, 1.1], 0.8);
+    faster_plan_agrees(
+        "two-glasses-and-block.json",
+        true,
+        [0.0, 0.4, 0.0],
+        &[0.8, 1.1],
+        0.8,
+        1.1,
+    );
 }
