@@ -320,3 +320,61 @@ fn maneuvers_at_the_next_tick_and_no_lockout_after_a_repeated_line() {
     // a stop at the next tick is accepted
     assert!(tracker.stop(900.0 * DT).is_ok());
 }
+
+/// A measurement beyond `max_joint_jump` is refused; the arm's own jump,
+/// confirmed by the measurements after it, is taken: a 0.3 rad bump about
+/// the vertical (joint 1) or the tray normal (joint 7) used to leave the
+/// tracker braking blind, every later measurement refused, and ending
+/// 17-150 mm off its target. A bump that tilts the tray beyond
+/// `REANCHOR_TURN` is still braked blind.
+#[test]
+fn a_confirmed_jump_is_taken_and_the_tray_recovers_on_its_target() {
+    let (robot, plan) = default_plan();
+    for (joint, angle) in [(0, 0.3), (0, -0.15), (6, 0.3), (6, -0.12)] {
+        let settings = SimulationSettings {
+            push: Some(Push {
+                at: 1.0,
+                joint,
+                angle,
+            }),
+            ..bumped()
+        };
+        let closed = simulate(&robot, &plan, &settings, true).unwrap();
+        assert!(closed.done, "joint {} {angle}", joint + 1);
+        assert!(
+            closed.final_reference_error_m <= 1e-3,
+            "joint {} {angle}: {} m",
+            joint + 1,
+            closed.final_reference_error_m
+        );
+        assert!(
+            closed.payload.stable && closed.payload.max_tipping_usage <= 0.85,
+            "joint {} {angle}: {:?}",
+            joint + 1,
+            closed.payload
+        );
+    }
+    // a single wild measurement is refused, and the next good one taken
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut dq = [0.0; 7];
+    tracker.step(0.0, plan.position(0), &mut dq).unwrap();
+    let mut wild = plan.position(1).to_vec();
+    wild[1] += 0.3;
+    assert!(tracker.step(0.001, &wild, &mut dq).is_err());
+    tracker.brake(&mut dq).unwrap();
+    // three in a row that agree with each other: the third is taken
+    let mut jumped = plan.position(0).to_vec();
+    jumped[0] += 0.3;
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    tracker.step(0.0, plan.position(0), &mut dq).unwrap();
+    let answers: Vec<bool> = (1..=3)
+        .map(|k| {
+            let ok = tracker.step(k as f64 * 1e-3, &jumped, &mut dq).is_ok();
+            if !ok {
+                tracker.brake(&mut dq).unwrap();
+            }
+            ok
+        })
+        .collect();
+    assert_eq!(answers, [false, false, true]);
+}

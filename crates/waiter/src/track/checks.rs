@@ -45,7 +45,7 @@ impl Tracker<'_> {
     /// advance by about a period, joints outside their limits (beyond
     /// [`TrackerSettings::joint_tolerance`]) or far from where the last
     /// measurement and commands put them.
-    pub(super) fn check_measurement(&self, t: f64, q: &[f64]) -> Result<()> {
+    pub(super) fn check_measurement(&mut self, t: f64, q: &[f64]) -> Result<()> {
         check_time(t)?;
         let n = self.chain.dof();
         if q.len() != n {
@@ -73,23 +73,77 @@ impl Tracker<'_> {
                     ),
                 });
             }
-            if let Some(gap) = gap {
-                let expected = self.last_q[i] + self.last_command[i] * gap;
-                if (x - expected).abs() > self.settings.max_joint_jump {
-                    return Err(WaiterError::InvalidArgument {
-                        name: "q",
-                        value: format!("q{} = {}", i + 1, crate::error::short(x)),
-                        reason: format!(
-                            "{} from where the last measurement and commands put it \
-                             (at most {})",
-                            crate::error::short((x - expected).abs()),
-                            crate::error::short(self.settings.max_joint_jump)
-                        ),
-                    });
-                }
+        }
+        let Some(gap) = gap else {
+            self.suspect = None;
+            return Ok(());
+        };
+        let jump = (0..n).find_map(|i| {
+            let expected = self.last_q[i] + self.last_command[i] * gap;
+            let off = (q[i] - expected).abs();
+            (off > self.settings.max_joint_jump).then_some((i, off))
+        });
+        if let Some((i, off)) = jump {
+            // a jump the next measurements confirm is where the arm is
+            if !self.confirms_jump(t, q) {
+                return Err(WaiterError::InvalidArgument {
+                    name: "q",
+                    value: format!("q{} = {}", i + 1, crate::error::short(q[i])),
+                    reason: format!(
+                        "{} from where the last measurement and commands put it \
+                         (at most {})",
+                        crate::error::short(off),
+                        crate::error::short(self.settings.max_joint_jump)
+                    ),
+                });
             }
         }
+        self.suspect = None;
         Ok(())
+    }
+
+    /// Does `q` at `t`, refused for a jump, agree with the refused
+    /// measurement before it (each joint within `max_joint_jump` of it moved
+    /// by the last command), so that [`REANCHOR_MEASUREMENTS`] in a row
+    /// agree? Remembers `q` otherwise.
+    fn confirms_jump(&mut self, t: f64, q: &[f64]) -> bool {
+        let count = match self.suspect {
+            Some((at, count)) => {
+                let gap = t - at;
+                let agrees = self
+                    .suspect_q
+                    .iter()
+                    .zip(&self.last_command)
+                    .zip(q)
+                    .all(|((s, c), x)| (x - (s + c * gap)).abs() <= self.settings.max_joint_jump);
+                if agrees {
+                    count + 1
+                } else {
+                    1
+                }
+            }
+            None => 1,
+        };
+        if count >= REANCHOR_MEASUREMENTS {
+            // only where the tray is still near its orientation: recovering
+            // from a tray tilted by the bump is not (yet) payload-safe, and
+            // braking blind is
+            let turned = self.chain.tip_frame(q).map_or(f64::INFINITY, |tip| {
+                // the tray normal's turn: a turn about it loads nothing
+                let reference = self.reference_at(t).rotation.column(2).into_owned();
+                let normal = tip.rotation.column(2).into_owned();
+                normal
+                    .cross(&reference)
+                    .norm()
+                    .atan2(normal.dot(&reference))
+            });
+            if turned <= REANCHOR_TURN {
+                return true;
+            }
+        }
+        self.suspect_q.copy_from_slice(q);
+        self.suspect = Some((t, count));
+        false
     }
 
     /// Replay `candidate` from `from` to `to` (stream time) on the arm's
@@ -179,6 +233,19 @@ impl Tracker<'_> {
         Ok(())
     }
 }
+
+/// How many measurements in a row, each refused for a jump but within
+/// `max_joint_jump` of the one before, make the tracker take the jump as
+/// the arm's: 3 (a single wild value is refused; a real bump, confirmed by
+/// the next two, is where the arm is).
+pub const REANCHOR_MEASUREMENTS: usize = 3;
+
+/// The most the tray's normal may be turned from its reference's (rad)
+/// for a confirmed jump to be taken as the arm's: 0.02 (a bump about the
+/// vertical or the tray normal, or a small one). Beyond, the tracker keeps braking without the
+/// measurements (recovering from a tray tilted by 0.15 rad was seen to run
+/// 0.5 m off and lose the payload).
+pub const REANCHOR_TURN: f64 = 0.02;
 
 /// How far (m, and the Frobenius norm of the rotation difference) the
 /// robot's tray frame at a plan's first configuration may be from the

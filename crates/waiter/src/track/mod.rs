@@ -129,7 +129,11 @@ pub struct TrackerSettings {
     /// How far a measured joint may be from where the last measurement and
     /// the commands since put it (rad or m) before the measurement is
     /// refused. Default 0.1: five times the largest bump the tracker is
-    /// tested against.
+    /// tested against. A jump the next measurements confirm (each within
+    /// this of the one before, [`REANCHOR_MEASUREMENTS`] in a row) that
+    /// leaves the tray within [`REANCHOR_TURN`] of its orientation is taken
+    /// as the arm's: the tracker, braking since the first, brings the tray
+    /// to rest from there.
     pub max_joint_jump: f64,
 }
 
@@ -213,7 +217,7 @@ pub struct Maneuver {
     pub limits: (f64, f64),
 }
 
-pub use checks::PLAN_FRAME_TOLERANCE;
+pub use checks::{PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
 
 /// Within this distance of the end (m) after the reference has ended, a
 /// tracker reports `done`.
@@ -284,6 +288,10 @@ pub struct Tracker<'a> {
     scratch: Vec<f64>,
     delta: Vec<f64>,
     probe_q: Vec<f64>,
+    /// The last measurement refused for a jump, its time and how many in a
+    /// row agree with it.
+    suspect_q: Vec<f64>,
+    suspect: Option<(f64, usize)>,
     /// How far the commands lead the measured joints (rad).
     lead: Vec<f64>,
     /// Braking commands answered since the last good measurement.
@@ -354,6 +362,8 @@ impl<'a> Tracker<'a> {
             scratch: vec![0.0; n],
             delta: vec![0.0; n],
             probe_q: vec![0.0; n],
+            suspect_q: vec![0.0; n],
+            suspect: None,
             lead: vec![0.0; n],
             braked: 0,
             rest,
