@@ -12,6 +12,22 @@ use nalgebra::{Matrix3, Vector3};
 use rapier3d::prelude::CoefficientCombineRule;
 use waiter_stability::{LimitSettings, Payload, Uncertainty};
 
+/// A shipped tray file by name.
+fn shipped(file: &str) -> waiter::tray::Tray {
+    let path = format!("{}/robots/trays/{file}", env!("CARGO_MANIFEST_DIR"));
+    waiter::tray::Tray::load(std::path::Path::new(&path)).unwrap()
+}
+
+/// The limit settings of the static limits themselves (margin 1) at
+/// rapier's gravity.
+fn exact() -> LimitSettings {
+    LimitSettings {
+        margin: 1.0,
+        gravity: GRAVITY,
+        ..LimitSettings::default()
+    }
+}
+
 /// A level tray along +x: the acceleration `a` ramped up smoothly over
 /// 0.1 s and held to 0.5 s, then ramped to a gentle braking (0.3 a, far
 /// within the front edge's limit) until the tray is at rest; position (m)
@@ -60,11 +76,7 @@ fn rapier_tips_the_worst_vertex_where_the_robust_limit_says() {
             ..Uncertainty::default()
         })
         .unwrap();
-    let exact = LimitSettings {
-        margin: 1.0,
-        gravity: GRAVITY,
-        ..LimitSettings::default()
-    };
+    let exact = exact();
     let robust = uncertain
         .limits([1.0, 0.0], &exact)
         .unwrap()
@@ -102,16 +114,8 @@ fn rapier_tips_the_worst_vertex_where_the_robust_limit_says() {
 
 #[test]
 fn rapier_agrees_with_every_object_of_the_shipped_tray() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/robots/trays/two-glasses-and-block.json"
-    );
-    let tray = waiter::tray::Tray::load(std::path::Path::new(path)).unwrap();
-    let exact = LimitSettings {
-        margin: 1.0,
-        gravity: GRAVITY,
-        ..LimitSettings::default()
-    };
+    let tray = shipped("two-glasses-and-block.json");
+    let exact = exact();
     // along the tray's x: each object at its own static limit there
     let report = tray.limits([1.0, 0.0], &exact).unwrap();
     for (object, judged) in tray.objects.iter().zip(&report.objects) {
@@ -183,11 +187,7 @@ fn placed_set(tray: &waiter::tray::Tray, block_scale: f64) -> Vec<Placed> {
 /// whatever stands on it) does not, and the others stay.
 fn stack_agrees(text: &str, folder: &std::path::Path, rule: CoefficientCombineRule, binding: &str) {
     let tray = waiter::tray::Tray::from_json(text, folder).unwrap();
-    let exact = LimitSettings {
-        margin: 1.0,
-        gravity: GRAVITY,
-        ..LimitSettings::default()
-    };
+    let exact = exact();
     let report = tray.limits([1.0, 0.0], &exact).unwrap();
     assert_eq!(report.binding_speed_up, binding, "{report:?}");
     let limit = report.limits.speed_up;
@@ -248,11 +248,7 @@ fn rapier_agrees_with_the_stacks() {
     let text = r#"{"objects": [{"name": "pedestal", "payload": "pedestal.json", "position": [0, 0]},
         {"name": "cap", "payload": "cap.json", "on": "pedestal", "position": [0, 0]}]}"#;
     let tray = waiter::tray::Tray::from_json(text, &folder).unwrap();
-    let exact = LimitSettings {
-        margin: 1.0,
-        gravity: GRAVITY,
-        ..LimitSettings::default()
-    };
+    let exact = exact();
     let pedestal = &tray.limits([1.0, 0.0], &exact).unwrap().objects[0];
     assert!((pedestal.report.limits.speed_up - GRAVITY * 0.02 / 0.1825).abs() < 1e-9);
     stack_agrees(text, &folder, CoefficientCombineRule::Min, "pedestal");
@@ -261,11 +257,7 @@ fn rapier_agrees_with_the_stacks() {
 
 #[test]
 fn rapier_carries_the_shipped_tray_on_its_tilting_plan_and_agrees_on_a_level_one() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/robots/trays/two-glasses-and-block.json"
-    );
-    let tray = waiter::tray::Tray::load(std::path::Path::new(path)).unwrap();
+    let tray = shipped("two-glasses-and-block.json");
     let robot = waiter::robot::Robot::panda().unwrap();
     let request = waiter::plan::PlanRequest {
         tray: Some(tray.clone()),
@@ -388,8 +380,7 @@ fn faster_plan_agrees(
     stays_up_to: f64,
     goes_from: f64,
 ) {
-    let path = format!("{}/robots/trays/{file}", env!("CARGO_MANIFEST_DIR"));
-    let tray = waiter::tray::Tray::load(std::path::Path::new(&path)).unwrap();
+    let tray = shipped(file);
     let robot = waiter::robot::Robot::panda().unwrap();
     let request = waiter::plan::PlanRequest {
         tray: Some(tray.clone()),
@@ -402,11 +393,7 @@ fn faster_plan_agrees(
     };
     let plan = waiter::plan::plan(&robot, &request, &Default::default()).unwrap();
     assert_eq!(plan.tilt.is_some(), tilt);
-    let exact = LimitSettings {
-        margin: 1.0,
-        gravity: GRAVITY,
-        ..LimitSettings::default()
-    };
+    let exact = exact();
     let carried = tray.carried(&exact).unwrap();
     let most = |s: f64| {
         faster_usages(&plan, &carried, s)

@@ -97,55 +97,13 @@ pub fn carry_with_jump(
     jump: Option<(f64, waiter::simulate::RigidMotion)>,
     stop_early: bool,
 ) -> (Outcome, f64, f64) {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
-    world.integration_parameters.dt = 5e-4;
-    world.integration_parameters.length_unit = LENGTH_UNIT;
+    let mut world = world(5e-4);
     let dt = world.integration_parameters.dt as f64;
     let (p0, r0) = pose(0.0);
-    let (tray, _) = world.insert(
-        RigidBodyBuilder::kinematic_position_based()
-            .pose(Pose::from_parts(to_glam(&p0), to_rotation(&r0))),
-        ColliderBuilder::cuboid(0.3, 0.3, 0.01)
-            .translation(Vector::new(0.0, 0.0, -0.01))
-            .friction(mu as f32)
-            .restitution(0.0),
-    );
+    let tray = kinematic_tray(&mut world, (p0, r0), 0.3, mu, None);
     // the payload frame in the world at the start
     let frame = r0 * in_tray;
-    let (collider, centre) = match body {
-        Body::Block {
-            rear,
-            front,
-            side,
-            height,
-        } => {
-            let (lx, ly, lz) = (rear + front, 2.0 * side, 2.0 * height);
-            let centre_x = 0.5 * (front - rear);
-            let mass = 0.1f32;
-            let inertia = Vector::new(
-                (mass as f64 * (ly * ly + lz * lz) / 12.0) as f32,
-                (mass as f64 * (lx * lx + lz * lz) / 12.0) as f32,
-                (mass as f64 * (lx * lx + ly * ly) / 12.0) as f32,
-            );
-            (
-                ColliderBuilder::cuboid((0.5 * lx) as f32, (0.5 * ly) as f32, (0.5 * lz) as f32)
-                    .mass_properties(MassProperties::new(
-                        Vector::new(-centre_x as f32, 0.0, 0.0),
-                        mass,
-                        inertia,
-                    )),
-                Vector3::new(centre_x, 0.0, height),
-            )
-        }
-        Body::Cylinder { radius, height } => (
-            // rapier's cylinders stand along their y axis: turned to z
-            ColliderBuilder::cylinder((0.5 * height) as f32, radius as f32)
-                .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                .density(500.0),
-            Vector3::new(0.0, 0.0, 0.5 * height),
-        ),
-    };
+    let (collider, centre) = collider(body, None);
     let (object, _) = world.insert(
         RigidBodyBuilder::dynamic()
             .pose(Pose::from_parts(
@@ -156,13 +114,7 @@ pub fn carry_with_jump(
         collider.friction(mu as f32).restitution(0.0),
     );
     let base = -to_glam(&centre);
-    let relative = |world: &PhysicsWorld| {
-        let t = &world.bodies[tray];
-        let o = &world.bodies[object];
-        let rotation = t.rotation().inverse() * *o.rotation();
-        let offset = t.rotation().inverse() * (o.translation() - t.translation());
-        (rotation, offset)
-    };
+    let relative = |world: &PhysicsWorld| relative(world, tray, object);
     let steps = ((SETTLE + duration + AFTER) / dt).ceil() as usize;
     let mut start = None;
     let (mut largest_turn, mut largest_slip) = (0.0f64, 0.0f64);
@@ -186,11 +138,12 @@ pub fn carry_with_jump(
             move_body(&mut world.bodies[tray]);
             move_body(&mut world.bodies[object]);
         }
-        let (p, r) = pose((time - SETTLE).clamp(0.0, duration));
-        world.bodies[tray]
-            .set_next_kinematic_position(Pose::from_parts(to_glam(&p), to_rotation(&r)));
-        world.step();
-        if time < SETTLE {
+        if !step_tray(
+            &mut world,
+            tray,
+            pose((time - SETTLE).clamp(0.0, duration)),
+            time,
+        ) {
             continue;
         }
         let (rotation, offset) = relative(&world);
@@ -283,9 +236,73 @@ pub struct Placed {
     pub heading: f64,
 }
 
-/// The collider of `body` of `mass` (its centre of mass at the collider's
-/// origin) and the offset of that centre from the body's base centre.
-fn collider(body: Body, mass: f64) -> (ColliderBuilder, Vector3<f64>) {
+/// `object`'s rotation and offset in the frame of `tray`.
+fn relative(
+    world: &PhysicsWorld,
+    tray: RigidBodyHandle,
+    object: RigidBodyHandle,
+) -> (Rotation, Vector) {
+    let t = &world.bodies[tray];
+    let o = &world.bodies[object];
+    let rotation = t.rotation().inverse() * *o.rotation();
+    let offset = t.rotation().inverse() * (o.translation() - t.translation());
+    (rotation, offset)
+}
+
+/// Move the kinematic `tray` to `pose` and step the world; `false` while
+/// the contact is settling (before [`SETTLE`]).
+fn step_tray(
+    world: &mut PhysicsWorld,
+    tray: RigidBodyHandle,
+    pose: (Vector3<f64>, Matrix3<f64>),
+    time: f64,
+) -> bool {
+    world.bodies[tray]
+        .set_next_kinematic_position(Pose::from_parts(to_glam(&pose.0), to_rotation(&pose.1)));
+    world.step();
+    time >= SETTLE
+}
+
+/// A world with gravity along `-z` at rapier's [`LENGTH_UNIT`], stepping
+/// at `dt` (s).
+fn world(dt: f64) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
+    world.integration_parameters.dt = dt as f32;
+    world.integration_parameters.length_unit = LENGTH_UNIT;
+    world
+}
+
+/// The kinematic tray at `pose`: a slab of half-width `half` (m) with its
+/// top at the tray frame's origin, friction `mu` (combined by `rule`).
+fn kinematic_tray(
+    world: &mut PhysicsWorld,
+    pose: (Vector3<f64>, Matrix3<f64>),
+    half: f32,
+    mu: f64,
+    rule: Option<CoefficientCombineRule>,
+) -> RigidBodyHandle {
+    let collider = ColliderBuilder::cuboid(half, half, 0.01)
+        .translation(Vector::new(0.0, 0.0, -0.01))
+        .friction(mu as f32)
+        .restitution(0.0);
+    let collider = match rule {
+        Some(rule) => collider.friction_combine_rule(rule),
+        None => collider,
+    };
+    world
+        .insert(
+            RigidBodyBuilder::kinematic_position_based()
+                .pose(Pose::from_parts(to_glam(&pose.0), to_rotation(&pose.1))),
+            collider,
+        )
+        .0
+}
+
+/// The collider of `body` of `mass` (kg; `None`: a block of 0.1 kg, a
+/// cylinder of density 500 kg/m^3), and the offset of its centre of mass
+/// from the body's base centre.
+fn collider(body: Body, mass: Option<f64>) -> (ColliderBuilder, Vector3<f64>) {
     match body {
         Body::Block {
             rear,
@@ -293,6 +310,7 @@ fn collider(body: Body, mass: f64) -> (ColliderBuilder, Vector3<f64>) {
             side,
             height,
         } => {
+            let mass = mass.unwrap_or(0.1f32 as f64);
             let (lx, ly, lz) = (rear + front, 2.0 * side, 2.0 * height);
             let centre_x = 0.5 * (front - rear);
             let inertia = Vector::new(
@@ -313,9 +331,10 @@ fn collider(body: Body, mass: f64) -> (ColliderBuilder, Vector3<f64>) {
         Body::Cylinder { radius, height } => {
             let volume = std::f64::consts::PI * radius * radius * height;
             (
+                // rapier's cylinders stand along their y axis: turned to z
                 ColliderBuilder::cylinder((0.5 * height) as f32, radius as f32)
                     .rotation(Vector::new(std::f32::consts::FRAC_PI_2, 0.0, 0.0))
-                    .density((mass / volume) as f32),
+                    .density(mass.map_or(500.0, |m| (m / volume) as f32)),
                 Vector3::new(0.0, 0.0, 0.5 * height),
             )
         }
@@ -335,31 +354,21 @@ pub fn carry_set(
     duration: f64,
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<(Outcome, f64, f64)> {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
     // 0.1 ms: at 0.5 ms a flute 1.6 cm off the axis a tilting tray turns
     // about rocks off at 0.85 of its static limit, where at 0.2 and 0.1 ms
     // it stays (turning 4 mrad) and tips at 1.01
-    world.integration_parameters.dt = SET_STEP as f32;
-    world.integration_parameters.length_unit = LENGTH_UNIT;
+    let mut world = world(SET_STEP);
     let dt = world.integration_parameters.dt as f64;
     let (p0, r0) = pose(0.0);
-    let (tray, _) = world.insert(
-        RigidBodyBuilder::kinematic_position_based()
-            .pose(Pose::from_parts(to_glam(&p0), to_rotation(&r0))),
-        ColliderBuilder::cuboid(0.5, 0.5, 0.01)
-            .translation(Vector::new(0.0, 0.0, -0.01))
-            .friction(if rule == CoefficientCombineRule::Max {
-                0.0
-            } else {
-                10.0
-            })
-            .friction_combine_rule(rule)
-            .restitution(0.0),
-    );
+    let tray_mu = if rule == CoefficientCombineRule::Max {
+        0.0
+    } else {
+        10.0
+    };
+    let tray = kinematic_tray(&mut world, (p0, r0), 0.5, tray_mu, Some(rule));
     let mut objects = Vec::with_capacity(set.len());
     for o in set {
-        let (collider, centre) = collider(o.body, o.mass);
+        let (collider, centre) = collider(o.body, Some(o.mass));
         let frame = r0
             * Matrix3::from(nalgebra::Rotation3::from_axis_angle(
                 &Vector3::z_axis(),
@@ -379,23 +388,18 @@ pub fn carry_set(
         );
         objects.push((handle, -to_glam(&centre)));
     }
-    let relative = |world: &PhysicsWorld, object: RigidBodyHandle| {
-        let t = &world.bodies[tray];
-        let o = &world.bodies[object];
-        let rotation = t.rotation().inverse() * *o.rotation();
-        let offset = t.rotation().inverse() * (o.translation() - t.translation());
-        (rotation, offset)
-    };
+    let relative = |world: &PhysicsWorld, object| relative(world, tray, object);
     let steps = ((SETTLE + duration + AFTER) / dt).ceil() as usize;
     let mut start = vec![None; set.len()];
     let mut results = vec![(Outcome::Stays, 0.0f64, 0.0f64); set.len()];
     for k in 0..steps {
         let time = (k + 1) as f64 * dt;
-        let (p, r) = pose((time - SETTLE).clamp(0.0, duration));
-        world.bodies[tray]
-            .set_next_kinematic_position(Pose::from_parts(to_glam(&p), to_rotation(&r)));
-        world.step();
-        if time < SETTLE {
+        if !step_tray(
+            &mut world,
+            tray,
+            pose((time - SETTLE).clamp(0.0, duration)),
+            time,
+        ) {
             continue;
         }
         for (i, (handle, base)) in objects.iter().enumerate() {

@@ -6,18 +6,9 @@ mod common;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{json, run_with_deadline, success_json, temp, track, waiter};
+use common::{json, run_with_deadline, stderr, success_json, temp, track, waiter, LIMITS, URDF};
 
 const READY: &str = "0,-0.785398,0,-2.356194,0,1.570796,0.785398";
-const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/panda.urdf");
-const LIMITS: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../robots/panda/limits.json"
-);
-
-fn stderr(out: &std::process::Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 /// Exit `code`, and standard error containing every one of `texts`.
 fn refused(args: &[&str], code: i32, texts: &[&str]) -> String {

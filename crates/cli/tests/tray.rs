@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{json, success_json, temp, waiter};
+use common::{json, stderr, success_json, temp, waiter, LIMITS, URDF};
 
 const TRAY: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -15,15 +15,6 @@ const STACK: &str = concat!(
     "/../../robots/trays/cup-on-saucer.json"
 );
 const PAYLOADS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/payloads");
-const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/panda.urdf");
-const LIMITS: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../robots/panda/limits.json"
-);
-
-fn stderr(out: &std::process::Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 #[test]
 fn plan_tray_judges_every_object_and_names_the_binding_one() {

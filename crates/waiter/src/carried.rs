@@ -199,6 +199,21 @@ impl Carried {
     }
 }
 
+/// The smallest level-tray acceleration (m/s^2, per unit of the effective
+/// gravity `(g + a_z) / g`) that reaches the static limit of `balance` in
+/// any direction: its smallest support line's critical value, or `g mu`
+/// when sliding comes first.
+pub fn smallest_limit(balance: &BalanceCondition, gravity: f64) -> f64 {
+    let tipping = balance
+        .region()
+        .lines()
+        .iter()
+        .map(|l| l.critical)
+        .fold(f64::INFINITY, f64::min);
+    let sliding = balance.friction().map_or(f64::INFINITY, |mu| mu * gravity);
+    tipping.min(sliding)
+}
+
 /// The rotation about the tray normal by `heading` (rad).
 pub fn heading_matrix(heading: f64) -> Matrix3<f64> {
     *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), heading).matrix()

@@ -377,20 +377,11 @@ impl PathLimits<'_> {
                 .min(self.overrides.1.unwrap_or(f64::INFINITY));
             return (self.gravity * angle.tan()).min(overrides) * (1.0 - 1e-6);
         }
-        let mut radius = f64::INFINITY;
-        for object in self.objects {
-            let balance = &object.carried.balance;
-            let tipping = balance
-                .region()
-                .lines()
-                .iter()
-                .map(|l| l.critical)
-                .fold(f64::INFINITY, f64::min);
-            let sliding = balance
-                .friction()
-                .map_or(f64::INFINITY, |mu| mu * self.gravity);
-            radius = radius.min(tipping.min(sliding));
-        }
+        let radius = self
+            .objects
+            .iter()
+            .map(|o| crate::carried::smallest_limit(&o.carried.balance, self.gravity))
+            .fold(f64::INFINITY, f64::min);
         self.margin * radius * (1.0 - 1e-6)
     }
 

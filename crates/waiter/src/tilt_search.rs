@@ -123,17 +123,10 @@ pub fn residual_angle(request: &PlanRequest) -> Result<f64> {
         None => vec![request.payload.balance(&settings)?],
     };
     let g = settings.gravity;
-    let mut smallest = f64::INFINITY;
-    for balance in &balances {
-        let tipping = balance
-            .region()
-            .lines()
-            .iter()
-            .map(|l| l.critical)
-            .fold(f64::INFINITY, f64::min);
-        let sliding = balance.friction().map_or(f64::INFINITY, |mu| mu * g);
-        smallest = smallest.min(tipping.min(sliding));
-    }
+    let smallest = balances
+        .iter()
+        .map(|b| crate::carried::smallest_limit(b, g))
+        .fold(f64::INFINITY, f64::min);
     Ok(PAYLOAD_SHARE * (settings.margin * smallest / g).atan())
 }
 

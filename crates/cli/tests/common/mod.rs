@@ -10,6 +10,18 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
+/// The compiled-in Panda's URDF and its limits file.
+pub const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/panda/panda.urdf");
+pub const LIMITS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../robots/panda/limits.json"
+);
+
+/// What a run wrote on standard error.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// Run the `waiter` binary with `args`.
 pub fn waiter(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_waiter"))
