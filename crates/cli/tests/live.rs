@@ -555,3 +555,35 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["error"].as_str().unwrap().contains("--velocity"), "{v}");
 }
+
+/// A 0.08 rad bump on joint 1 of a move fitted to the closed loop's 90% of
+/// the joints: the correction needs more than the joints give, and chasing
+/// the path ran 111 mm off and lost the payload (tipping 7.37). After
+/// `JOINT_LIMITED_TICKS` of it the tracker stops; the tray comes to rest on
+/// its path with the payload kept (tipping 0.77).
+#[test]
+fn a_bump_the_joints_cannot_correct_is_stopped_safely() {
+    for push in ["0.08", "-0.08"] {
+        let v = success_json(&[
+            "simulate",
+            "--fit",
+            "--move",
+            "0.4,0",
+            "--push-at",
+            "1",
+            "--push",
+            push,
+            "--push-joint",
+            "1",
+            "--json",
+        ]);
+        let closed = &v["closed"];
+        assert_eq!(closed["done"], true, "{push}: {closed}");
+        assert!(
+            closed["final_reference_error_m"].as_f64().unwrap() <= 1e-3,
+            "{push}: {closed}"
+        );
+        let usage = closed["payload"]["max_tipping_usage"].as_f64().unwrap();
+        assert!(usage <= 0.85, "{push}: {usage}");
+    }
+}

@@ -219,6 +219,16 @@ pub struct Maneuver {
 
 pub use checks::{PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
 
+/// Ticks in a row of [`FilterMode::JointLimited`] (the joints cannot give
+/// the correction) after which the tracker stops a level plan's motion: 20
+/// (20 ms). (A tilting plan's filter holds its joints on their own for
+/// longer in normal tracking, and its stop from a tilted state is not
+/// payload-safe there: it is not stopped so.)
+/// Chasing the path from there was seen to run 0.1-0.5 m off and lose the
+/// payload (a 0.08 rad bump on joint 1 of a move fitted to 90% of the
+/// joints).
+pub const JOINT_LIMITED_TICKS: usize = 20;
+
 /// Within this distance of the end (m) after the reference has ended, a
 /// tracker reports `done`.
 pub const DONE_TOLERANCE: f64 = 1e-3;
@@ -299,6 +309,8 @@ pub struct Tracker<'a> {
     reference: Reference,
     /// The reference is a stop.
     stopping: bool,
+    /// Ticks in a row the filter held the joints on their own.
+    joint_limited: usize,
     /// The position correction velocity `c` (m/s).
     correction: Vector3<f64>,
     /// Its rate of change (m/s^2).
@@ -369,6 +381,7 @@ impl<'a> Tracker<'a> {
             rest,
             reference: Reference::Plan,
             stopping: false,
+            joint_limited: 0,
             correction: Vector3::zeros(),
             rate_of_correction: Vector3::zeros(),
             spin: Vector3::zeros(),
@@ -586,6 +599,20 @@ impl<'a> Tracker<'a> {
         self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - reference.velocity;
         self.rate_of_correction = (self.correction - previous_correction) / dt;
         self.spin = Vector3::new(emitted[3], emitted[4], emitted[5]) - reference.angular_velocity;
+        // the joints cannot give what the correction asks: after
+        // JOINT_LIMITED_TICKS of it, stop (the reference slows, which frees
+        // the joints for the correction) rather than chase the path
+        if filtered.mode == FilterMode::JointLimited {
+            self.joint_limited += 1;
+        } else {
+            self.joint_limited = 0;
+        }
+        if self.joint_limited >= JOINT_LIMITED_TICKS
+            && !self.stopping
+            && self.plan.tilt_reference.is_none()
+        {
+            self.stop(t)?;
+        }
         Ok(TrackStatus {
             position_error: distance,
             orientation_error: angle,
