@@ -538,17 +538,42 @@ fn plan<'py>(
 
 /// The payload's limits along `direction` (payload frame, any sequence of
 /// two numbers) with `margin`: the dict `waiter stability --json` prints.
+/// With `tray` (a tray file's path or its dict, instead of `payload`):
+/// every object's limits along `direction` in the tray frame, the tightest
+/// and the binding objects, as `waiter stability --tray --json`.
 #[pyfunction]
 #[pyo3(
-    signature = (payload = None, direction = None, margin = None),
-    text_signature = "(payload=None, direction=(1.0, 0.0), margin=None)"
+    signature = (payload = None, direction = None, margin = None, tray = None),
+    text_signature = "(payload=None, direction=(1.0, 0.0), margin=None, tray=None)"
 )]
 fn stability<'py>(
     py: Python<'py>,
     payload: Option<&Bound<'py, PyAny>>,
     direction: Option<&Bound<'py, PyAny>>,
     margin: Option<&Bound<'py, PyAny>>,
+    tray: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(tray) = tray_from(tray)? {
+        if payload.is_some_and(|p| !p.is_none()) {
+            return Err(PyValueError::new_err(
+                "payload with tray: the tray gives every object",
+            ));
+        }
+        let direction = match direction.filter(|d| !d.is_none()) {
+            Some(d) => {
+                let v = convert::vector("direction", d, Some(2))?;
+                convert::finite("direction", &v)?;
+                [v[0], v[1]]
+            }
+            None => [1.0, 0.0],
+        };
+        let mut settings = waiter_stability::LimitSettings::default();
+        if let Some(m) = convert::optional("margin", margin)? {
+            settings.margin = m;
+        }
+        let report = tray.limits(direction, &settings).map_err(to_py)?;
+        return to_python(py, &waiter::tray::tray_json(&report));
+    }
     let payload = payload_from(payload)?;
     let direction = match direction.filter(|d| !d.is_none()) {
         Some(d) => {

@@ -111,6 +111,11 @@ def test_a_tray_as_a_file_or_a_dict_equals_the_command_line():
         waiter.plan(tray={"objects": []})
     with pytest.raises(waiter.Infeasible, match="object `flute`"):
         waiter.plan(tray=shipped, accel=2.2, decel=2.2)
+    # waiter.stability(tray=...) is waiter stability --tray --json
+    assert waiter.stability(tray=shipped, direction=(0, 1)) == cli("stability", "--tray", str(shipped), "--direction", "0,1")[1]
+    assert waiter.stability(tray=stack, margin=0.5) == cli("stability", "--tray", str(trays / "cup-on-saucer.json"), "--margin", "0.5")[1]
+    with pytest.raises(ValueError, match="payload with tray"):
+        waiter.stability(payload=str(ROOT / "robots" / "payloads" / "cup.json"), tray=stack)
     # the tracker judges one payload at the origin: a set is refused
     with pytest.raises(ValueError, match="not tracked yet"):
         waiter.Tracker(by_file)
