@@ -225,27 +225,47 @@ impl PlanArgs {
             (None, Some(inline)) => waiter_stability::Payload::from_json(&inline.to_string())?,
             (None, None) => waiter::stability::load_payload(None)?,
         };
-        let tray = match &self.tray {
-            Some(path) => {
-                for (given, name) in [
-                    (task.payload.is_some(), "payload"),
-                    (task.payload_yaw.is_some(), "payload_yaw"),
-                    (task.friction.is_some(), "friction"),
-                ] {
-                    if given {
-                        return Err(WaiterError::InvalidArgument {
-                            name: "tray",
-                            value: format!("with the task's `{name}`"),
-                            reason: "a tray file gives every object, its heading and its \
-                                     friction: drop the task's payload fields or --tray"
-                                .into(),
-                        });
-                    }
-                }
-                Some(waiter::tray::Tray::load(path)?)
+        // the tray: --tray, else the task's (a path relative to the task
+        // file, or the tray itself)
+        let task_folder = self
+            .task
+            .as_deref()
+            .and_then(std::path::Path::parent)
+            .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
+        let tray = match (&self.tray, &task.tray) {
+            (Some(path), _) => Some(waiter::tray::Tray::load(path)?),
+            (None, Some(serde_json::Value::String(file))) => {
+                Some(waiter::tray::Tray::load(&task_folder.join(file))?)
             }
-            None => None,
+            (None, Some(inline)) => Some(waiter::tray::Tray::from_json(
+                &inline.to_string(),
+                &task_folder,
+            )?),
+            (None, None) => None,
         };
+        if tray.is_some() {
+            for (given, name) in [
+                (task.payload.is_some() || self.payload.is_some(), "payload"),
+                (
+                    task.payload_yaw.is_some() || self.payload_yaw.is_some(),
+                    "payload_yaw",
+                ),
+                (
+                    task.friction.is_some() || self.friction.is_some(),
+                    "friction",
+                ),
+            ] {
+                if given {
+                    return Err(WaiterError::InvalidArgument {
+                        name: "tray",
+                        value: format!("with `{name}`"),
+                        reason: "a tray gives every object, its heading and its friction: \
+                                 drop the payload fields or the tray"
+                            .into(),
+                    });
+                }
+            }
+        }
         let payload = match self.friction.or(task.friction) {
             Some(mu) => payload
                 .with_friction(mu)

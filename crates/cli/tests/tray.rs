@@ -270,3 +270,31 @@ fn a_tray_names_its_entries_and_its_files_in_every_refusal() {
         stderr(&out)
     );
 }
+
+#[test]
+fn a_task_file_may_carry_a_tray() {
+    // by path, relative to the task file
+    let folder = temp("task-tray");
+    std::fs::create_dir_all(&folder).unwrap();
+    let text = std::fs::read_to_string(TRAY)
+        .unwrap()
+        .replace("../payloads/", &format!("{PAYLOADS}/"));
+    std::fs::write(folder.join("set.json"), &text).unwrap();
+    let task = folder.join("task.json");
+    std::fs::write(&task, r#"{"tray": "set.json", "velocity": 0.3}"#).unwrap();
+    let by_task = success_json(&["plan", "--task", task.to_str().unwrap(), "--json"]);
+    let by_flag = success_json(&["plan", "--tray", TRAY, "--json"]);
+    assert_eq!(by_task["objects"], by_flag["objects"]);
+    assert_eq!(by_task["duration"], by_flag["duration"]);
+    // inline, its payload paths relative to the task file
+    let inline = folder.join("inline.json");
+    std::fs::write(&inline, format!(r#"{{"tray": {text}}}"#)).unwrap();
+    let by_inline = success_json(&["plan", "--task", inline.to_str().unwrap(), "--json"]);
+    assert_eq!(by_inline["objects"], by_flag["objects"]);
+    // with a payload field beside it: refused
+    let both = folder.join("both.json");
+    std::fs::write(&both, r#"{"tray": "set.json", "friction": 0.4}"#).unwrap();
+    let out = waiter(&["plan", "--task", both.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("friction"), "{}", stderr(&out));
+}

@@ -47,6 +47,10 @@ pub struct Task {
     pub friction: Option<f64>,
     /// Yaw of the payload's `+x` from the first segment (rad).
     pub payload_yaw: Option<f64>,
+    /// The tray: a tray file's path (relative to the task file) or the tray
+    /// file's JSON itself (its payload paths then relative to the task
+    /// file); instead of `payload`, `friction` and `payload_yaw`.
+    pub tray: Option<Value>,
     /// Start configuration (rad).
     pub start: Option<Vec<f64>>,
     /// The largest start tilt accepted (rad).
