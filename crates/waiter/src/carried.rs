@@ -1,5 +1,5 @@
 //! What a plan carries: one payload at the tray's origin, or every object
-//! of a [`Tray`], each at its place and heading and judged on its own
+//! of a [`Tray`](crate::tray::Tray), each at its place and heading and judged on its own
 //! (issue 26). A plan's limits along a segment are the tightest over the
 //! objects ([`Carried::limits`]); its verification replays each object's
 //! own motion, the tray's at the object's place (`a + al x r + w x (w x

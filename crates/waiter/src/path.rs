@@ -299,7 +299,7 @@ impl PathLimits<'_> {
     /// The speed-up and braking caps along 3D unit direction `u` (see the
     /// module documentation), before the fit scale; `first` for the first
     /// segment with a horizontal part (its payload direction is
-    /// [`PathLimits::first_direction`]).
+    /// [`PathObject::first_direction`]).
     pub fn along(&self, u: &Vector3<f64>, first: bool) -> Result<TrayLimits> {
         self.along_segment(u, first, None)
     }

@@ -245,7 +245,7 @@ struct Problem<'a> {
 /// Solved by SQP: each quadratic subproblem (the Lagrangian's exact
 /// Hessian, convexified, and the constraints linearised, both from the
 /// closed-form quantities of `waiter-scurve`'s
-/// [`quantities_with_hessians`]) goes to Clarabel, in its elastic form when
+/// [`quantities_with_hessians`](waiter_scurve::quantities_with_hessians)) goes to Clarabel, in its elastic form when
 /// the linearisation is inconsistent; steps are accepted by an l1 merit
 /// function with a second-order correction and backtracking. The start is
 /// the paper's `x0 = [A1peak, A2peak, 0.1, ...]` (plus `v_c = V`), first

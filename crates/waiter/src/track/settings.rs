@@ -1,0 +1,97 @@
+//! The settings of a [`Tracker`](super::Tracker).
+
+use waiter_kinematics::ResolvedRateSettings;
+
+use crate::error::{Result, WaiterError};
+
+/// Settings of a [`Tracker`](super::Tracker); plain data with documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackerSettings {
+    /// Tray position feedback gain `K_p` (1/s). Default 50: near the path an
+    /// error decays by `exp(-50 t)`, to 1/e in 20 ms.
+    pub position_gain: f64,
+    /// Tray orientation feedback gain `K_o` (1/s). Default 50.
+    pub orientation_gain: f64,
+    /// The payload usage the commanded tray acceleration (reference plus
+    /// correction) may reach, as a fraction of the static tipping and
+    /// sliding limits. Default 0.8: the plan's own motion keeps its margin
+    /// (0.7 by default), a correction may use the rest up to 0.8 (the lag
+    /// and dropped cycles of a real arm add a few percent on top).
+    pub payload_bound: f64,
+    /// The largest angular acceleration of the orientation correction
+    /// (rad/s^2). Default 1: a step of it in one tick asks the wrist for
+    /// about 1,000 rad/s^3 of joint jerk, against the Panda's 7,500.
+    pub max_angular_acceleration: f64,
+    /// The largest jerk of the position correction (m/s^3). Default 50: a
+    /// few hundred rad/s^3 of joint jerk on the Panda.
+    pub max_correction_jerk: f64,
+    /// The resolved rate's damping (the posture gain is 0, as in the plan).
+    pub resolved_rate: ResolvedRateSettings,
+    /// The longest time between two measurements (s) before a measurement
+    /// is refused as implausible. Default 0.1 (100 periods at 1 kHz); a
+    /// measurement less than half a period after the last is refused too.
+    pub max_time_step: f64,
+    /// How far a measured joint may be outside its position limits (rad or
+    /// m) before the measurement is refused. Default 0.01.
+    pub joint_tolerance: f64,
+    /// How far a measured joint may be from where the last measurement and
+    /// the commands since put it (rad or m) before the measurement is
+    /// refused. Default 0.1: five times the largest bump the tracker is
+    /// tested against. A jump the next measurements confirm (each within
+    /// this of the one before, [`super::REANCHOR_MEASUREMENTS`] in a row) that
+    /// leaves the tray within [`super::REANCHOR_TURN`] of its orientation is taken
+    /// as the arm's: the tracker, braking since the first, brings the tray
+    /// to rest from there.
+    pub max_joint_jump: f64,
+}
+
+impl Default for TrackerSettings {
+    fn default() -> Self {
+        Self {
+            position_gain: 50.0,
+            orientation_gain: 50.0,
+            payload_bound: 0.8,
+            max_angular_acceleration: 1.0,
+            max_correction_jerk: 1000.0,
+            resolved_rate: ResolvedRateSettings {
+                posture_gain: 0.0,
+                ..ResolvedRateSettings::default()
+            },
+            max_time_step: 0.1,
+            joint_tolerance: 0.01,
+            max_joint_jump: 0.1,
+        }
+    }
+}
+
+impl TrackerSettings {
+    /// Check every field.
+    ///
+    /// # Errors
+    /// [`WaiterError::InvalidArgument`] naming the setting.
+    pub fn validate(&self) -> Result<()> {
+        crate::error::positive("position_gain", self.position_gain)?;
+        crate::error::positive("orientation_gain", self.orientation_gain)?;
+        crate::error::positive("max_angular_acceleration", self.max_angular_acceleration)?;
+        crate::error::positive("max_correction_jerk", self.max_correction_jerk)?;
+        crate::error::positive("payload_bound", self.payload_bound)?;
+        crate::error::positive("max_time_step", self.max_time_step)?;
+        crate::error::positive("max_joint_jump", self.max_joint_jump)?;
+        if !(self.joint_tolerance.is_finite() && self.joint_tolerance >= 0.0) {
+            return Err(WaiterError::InvalidArgument {
+                name: "joint_tolerance",
+                value: crate::error::short(self.joint_tolerance),
+                reason: "must be finite and >= 0".into(),
+            });
+        }
+        if self.payload_bound > 1.0 {
+            return Err(WaiterError::InvalidArgument {
+                name: "payload_bound",
+                value: crate::error::short(self.payload_bound),
+                reason: "must be at most 1 (the static tipping limit)".into(),
+            });
+        }
+        self.resolved_rate.validate()?;
+        Ok(())
+    }
+}
