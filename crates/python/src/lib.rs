@@ -553,28 +553,6 @@ fn stability<'py>(
     margin: Option<&Bound<'py, PyAny>>,
     tray: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(tray) = tray_from(tray)? {
-        if payload.is_some_and(|p| !p.is_none()) {
-            return Err(PyValueError::new_err(
-                "payload with tray: the tray gives every object",
-            ));
-        }
-        let direction = match direction.filter(|d| !d.is_none()) {
-            Some(d) => {
-                let v = convert::vector("direction", d, Some(2))?;
-                convert::finite("direction", &v)?;
-                [v[0], v[1]]
-            }
-            None => [1.0, 0.0],
-        };
-        let mut settings = waiter_stability::LimitSettings::default();
-        if let Some(m) = convert::optional("margin", margin)? {
-            settings.margin = m;
-        }
-        let report = tray.limits(direction, &settings).map_err(to_py)?;
-        return to_python(py, &waiter::tray::tray_json(&report));
-    }
-    let payload = payload_from(payload)?;
     let direction = match direction.filter(|d| !d.is_none()) {
         Some(d) => {
             let v = convert::vector("direction", d, Some(2))?;
@@ -583,6 +561,20 @@ fn stability<'py>(
         }
         None => [1.0, 0.0],
     };
+    if let Some(tray) = tray_from(tray)? {
+        if payload.is_some_and(|p| !p.is_none()) {
+            return Err(PyValueError::new_err(
+                "payload with tray: the tray gives every object",
+            ));
+        }
+        let mut settings = waiter_stability::LimitSettings::default();
+        if let Some(m) = convert::optional("margin", margin)? {
+            settings.margin = m;
+        }
+        let report = tray.limits(direction, &settings).map_err(to_py)?;
+        return to_python(py, &waiter::tray::tray_json(&report));
+    }
+    let payload = payload_from(payload)?;
     let margin = convert::optional("margin", margin)?;
     let report = waiter::stability::limits(&payload, direction, margin).map_err(to_py)?;
     to_python(py, &waiter::stability::stability_json(&report))
