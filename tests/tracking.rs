@@ -378,3 +378,49 @@ fn a_confirmed_jump_is_taken_and_the_tray_recovers_on_its_target() {
         .collect();
     assert_eq!(answers, [false, false, true]);
 }
+
+/// A stop of a tilting plan at any time: along its own path, its time
+/// slowed smoothly to rest (the tilt follows as smoothly as in the plan).
+/// A jerk-limited line stop stepped the tilt's angular velocity at its
+/// corners: from 0.1 to 0.4 s (speeding up, tilting) the payload lifted off
+/// and the tray ran 0.15-0.6 m off.
+#[test]
+fn a_tilting_plan_stops_within_the_payload_at_any_time() {
+    let robot = Robot::panda().unwrap();
+    let request = PlanRequest {
+        order: 5,
+        tilt: Some(waiter::tilt::Tilt {
+            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+            ..waiter::tilt::Tilt::default()
+        }),
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    assert!(planned.tilt.is_some());
+    let mut worst = 0.0f64;
+    for k in 0..18 {
+        let at = 0.05 + 0.1 * k as f64;
+        let settings = SimulationSettings {
+            event: Some(Event::Stop { at }),
+            ..SimulationSettings::default()
+        };
+        let closed = simulate(&robot, &planned, &settings, true).unwrap();
+        assert!(closed.done, "stop at {at}");
+        assert!(
+            closed.final_reference_error_m <= 1e-3,
+            "stop at {at}: {closed:?}"
+        );
+        assert!(
+            closed.payload.stable && closed.payload.max_tipping_usage <= 0.85,
+            "stop at {at}: {:?}",
+            closed.payload
+        );
+        worst = worst.max(closed.payload.max_tipping_usage);
+        let maneuver = closed.maneuver.expect("a stop");
+        assert!(
+            maneuver.duration > 0.0 && maneuver.duration < 2.0,
+            "{maneuver:?}"
+        );
+    }
+    eprintln!("worst tipping usage over the stops: {worst:.3}");
+}

@@ -535,12 +535,48 @@ impl<'a> Tracker<'a> {
     /// and accelerating), the time-optimal jerk-limited stop along its
     /// direction of motion, within the payload's limits along it at the
     /// plan's margin and the plan's jerk cap. Closed-form, allocation-free;
-    /// later ticks follow it and then hold its end.
+    /// later ticks follow it and then hold its end. A tilting plan instead
+    /// slows along its own path (its time warped smoothly to rest, within
+    /// the plan's acceleration, jerk and snap caps: a search over about a
+    /// thousand path evaluations, allocation-free), so that its tilt stays
+    /// as smooth as the plan's.
     ///
     /// # Errors
     /// [`WaiterError::InvalidArgument`] for a non-finite time.
     pub fn stop(&mut self, t: f64) -> Result<Maneuver> {
         self.check_maneuver_time(t)?;
+        if let (Some(_), Reference::Plan) = (&self.plan.tilt_reference, &self.reference) {
+            // a tilting plan slows along its own path, as smoothly as it
+            // moves (its tilt follows)
+            let tau = reference::path_time(self.plan, t);
+            let duration = reference::warp_duration(
+                self.plan,
+                tau,
+                self.plan.limits.braking,
+                self.plan.jerk_cap,
+                self.plan
+                    .tilt
+                    .as_ref()
+                    .map_or(self.plan.jerk_cap * 10.0, |r| r.snap),
+            );
+            // (the path ends at rest: a stop never runs past it)
+            let remaining = (self.plan.path.duration() - tau) / self.plan.time_scale;
+            let duration = duration.min(2.0 * remaining).max(self.plan.period);
+            let from = self.plan.path.position(tau);
+            self.reference = Reference::Warp {
+                start_time: t,
+                tau,
+                duration,
+            };
+            self.stopping = true;
+            let to = self.reference_at(t + duration).level.position;
+            return Ok(Maneuver {
+                start_time: t,
+                duration,
+                distance: (to - from).norm(),
+                limits: (self.plan.limits.speed_up, self.plan.limits.braking),
+            });
+        }
         let now = self.reference_at(t).level;
         let speed = now.velocity.norm();
         let direction = if speed > 0.0 {

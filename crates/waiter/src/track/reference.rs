@@ -25,6 +25,78 @@ pub(super) enum Reference {
         start_time: f64,
         profile: StateTrajectory,
     },
+    /// A tilting plan's stop: its own path, its time slowed smoothly from
+    /// the plan's rate to rest over `duration` (s of stream time) from
+    /// `start_time`, where the path time was `tau`. The rate is
+    /// `1 - S(u)`, `S` the quintic smoothstep, so the tray's acceleration
+    /// and its tilt move as smoothly as the plan's (a jerk-limited line
+    /// would step the tilt's angular velocity at its jerk's corners).
+    Warp {
+        start_time: f64,
+        tau: f64,
+        duration: f64,
+    },
+}
+
+/// The quintic smoothstep `S(u) = 10u^3 - 15u^4 + 6u^5` on `[0, 1]`, its
+/// integral from 0 and its first derivative.
+fn smoothstep(u: f64) -> (f64, f64, f64) {
+    let u = u.clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    (
+        u3 * (10.0 - 15.0 * u + 6.0 * u2),
+        u3 * u * (2.5 - 3.0 * u + u2),
+        30.0 * u2 * (1.0 - 2.0 * u + u2),
+    )
+}
+
+/// The stream time a tilting plan's warped stop from path time `tau` takes
+/// to rest: the shortest of a geometric series of durations (from one
+/// period, by 1.25) whose motion, sampled at 64 points, keeps its
+/// acceleration within `braking` (or the start's own), its jerk within
+/// `jerk` and its snap within `snap` (m/s^2, m/s^3, m/s^4). Allocation-free;
+/// about a thousand path evaluations.
+pub(super) fn warp_duration(plan: &Plan, tau: f64, braking: f64, jerk: f64, snap: f64) -> f64 {
+    let k = plan.time_scale;
+    let motion = |duration: f64, local: f64| {
+        let u = (local / duration).clamp(0.0, 1.0);
+        let (step, integral, slope) = smoothstep(u);
+        path_motion(
+            plan,
+            tau + k * duration * (u - integral),
+            k * (1.0 - step),
+            if u < 1.0 { -k * slope / duration } else { 0.0 },
+            u >= 1.0,
+        )
+        .acceleration
+    };
+    let start = motion(1.0, 0.0).norm();
+    let fits = |duration: f64| {
+        let h = duration / 64.0;
+        (0..=64).all(|i| {
+            let t = i as f64 * h;
+            let (a0, a1, a2, a3) = (
+                motion(duration, t),
+                motion(duration, t + h),
+                motion(duration, t + 2.0 * h),
+                motion(duration, t + 3.0 * h),
+            );
+            let j = (a1 - a0) / h;
+            let sn = (a2 - a1 * 2.0 + a0) / (h * h);
+            let _ = a3;
+            a0.norm() <= braking.max(start) * (1.0 + 1e-9)
+                && j.norm() <= jerk * 1.05
+                && sn.norm() <= snap * 1.1
+        })
+    };
+    let mut duration = plan.period.max(0.05);
+    for _ in 0..40 {
+        if fits(duration) {
+            break;
+        }
+        duration *= 1.25;
+    }
+    duration
 }
 
 /// The reference point's motion as if the tray stayed level (the path's,
@@ -83,6 +155,26 @@ pub(super) fn level_at(plan: &Plan, reference: &Reference, t: f64) -> LevelState
                 ended: tau >= path.duration(),
             }
         }
+        Reference::Warp {
+            start_time,
+            tau,
+            duration,
+        } => {
+            let k = plan.time_scale;
+            let local = (t - start_time).max(0.0);
+            let u = local / duration;
+            let (step, integral, slope) = smoothstep(u);
+            if u >= 1.0 {
+                return path_motion(plan, tau + k * duration * 0.5, 0.0, 0.0, true);
+            }
+            path_motion(
+                plan,
+                tau + k * duration * (u - integral),
+                k * (1.0 - step),
+                -k * slope / duration,
+                false,
+            )
+        }
         Reference::Line {
             origin,
             direction,
@@ -98,6 +190,19 @@ pub(super) fn level_at(plan: &Plan, reference: &Reference, t: f64) -> LevelState
                 ended: local >= profile.duration(),
             }
         }
+    }
+}
+
+/// The path's motion in stream time at path time `tau`, its rate `rate`
+/// (path time per stream time, including the plan's time scale) and the
+/// rate's derivative `slowing` (1/s).
+fn path_motion(plan: &Plan, tau: f64, rate: f64, slowing: f64, ended: bool) -> LevelState {
+    let state = plan.path.state_at(tau.min(plan.path.duration()));
+    LevelState {
+        position: state.position,
+        velocity: state.velocity * rate,
+        acceleration: state.acceleration * (rate * rate) + state.velocity * slowing,
+        ended,
     }
 }
 
