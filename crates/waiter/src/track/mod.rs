@@ -131,12 +131,11 @@ pub use checks::{PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
 
 /// Ticks in a row of [`FilterMode::JointLimited`] (the joints cannot give
 /// the correction) after which the tracker stops a level plan's motion: 20
-/// (20 ms). (A tilting plan's filter holds its joints on their own for
-/// longer in normal tracking, and its stop from a tilted state is not
-/// payload-safe there: it is not stopped so.)
-/// Chasing the path from there was seen to run 0.1-0.5 m off and lose the
-/// payload (a 0.08 rad bump on joint 1 of a move fitted to 90% of the
-/// joints).
+/// (20 ms). Chasing the path from there was seen to run 0.1-0.5 m off and
+/// lose the payload (a 0.08 rad bump on joint 1 of a move fitted to 90% of
+/// the joints). A tilting plan's filter holds its joints on their own for
+/// longer in normal tracking: stopping it so took the tilted bump matrix
+/// from 2 to 175 cases out of bounds, so it is not stopped so.
 pub const JOINT_LIMITED_TICKS: usize = 20;
 
 /// Within this distance of the end (m) after the reference has ended, a
