@@ -192,11 +192,6 @@ impl Carried {
         block.validate()?;
         Ok(block)
     }
-
-    /// Its frame's axes in the base frame for the tray at `tray_rotation`.
-    pub fn frame(&self, tray_rotation: &Matrix3<f64>) -> Matrix3<f64> {
-        tray_rotation * self.in_tray
-    }
 }
 
 /// The smallest level-tray acceleration (m/s^2, per unit of the effective

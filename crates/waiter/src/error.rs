@@ -232,9 +232,8 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64> {
 /// `error`, when a payload known along one axis is asked for another
 /// direction, as invalid input naming the payload, the segment (when one
 /// is known) and how far off its axis the move runs; any other error as it
-/// is.
-/// For object `tray_entry` of a tray file the error names the tray's
-/// entry (turned by its `yaw`); `None` for a plan's one payload.
+/// is. For object `tray_entry` of a tray file it names the tray's entry
+/// (whose `yaw` turns it); `None` for a plan's one payload.
 pub(crate) fn name_uncovered_in(
     error: WaiterError,
     payload: &waiter_stability::Payload,

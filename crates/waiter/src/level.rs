@@ -164,7 +164,7 @@ pub(crate) fn plan_from_stage(
         .iter()
         .map(|o| o.first_limits(&limit_settings))
         .collect::<Result<Vec<_>>>()?;
-    let (nominal_limits, nominals) = nominal_limits(&objects, &limit_settings)?;
+    let (nominal_limits, nominals) = nominal_limits(&objects, &reports, &limit_settings)?;
     let solution = path.segments()[0].solution.clone();
     let caps = path.segments()[0].limits;
 
@@ -303,10 +303,12 @@ pub(crate) fn plan_from_stage(
 }
 
 /// For uncertain objects, the limits along the first segment at their
-/// nominal values: the tightest over the objects (`None` when none is
-/// uncertain), and each object's (`None` for a known one).
+/// nominal values: the tightest over the objects, a known object counting
+/// with its `reports` entry (`None` when none is uncertain), and each
+/// object's (`None` for a known one).
 fn nominal_limits(
     objects: &[Placed],
+    reports: &[waiter_stability::LimitReport],
     settings: &LimitSettings,
 ) -> Result<(
     Option<waiter_stability::TrayLimits>,
@@ -332,11 +334,9 @@ fn nominal_limits(
         speed_up: f64::INFINITY,
         braking: f64::INFINITY,
     };
-    for (o, nominal) in objects.iter().zip(&each) {
-        let limits = match nominal {
-            Some(limits) => *limits,
-            None => o.first_limits(settings)?.limits,
-        };
+    for (report, nominal) in reports.iter().zip(&each) {
+        // a known object's own limits along the first segment
+        let limits = nominal.unwrap_or(report.limits);
         tightest.speed_up = tightest.speed_up.min(limits.speed_up);
         tightest.braking = tightest.braking.min(limits.braking);
     }
