@@ -3,11 +3,14 @@
 //! whose centre of mass may sit anywhere in `c +- [dx, dy, dz]`, carried at
 //! its worst vertex: it stays, then tips; the nominal box stays at 1.1x),
 //! and every object of the shipped tray at the limit the tray judges it by
-//! (each stays at 0.9x and tips or slides at 1.1x).
+//! (each stays at 0.9x and tips or slides at 1.1x). Then the shipped trays
+//! on their own plans, level and tilting, played faster to 0.9x and 1.1x
+//! (brief overloads: rocking and slipping count, and a brief slip is the
+//! one a rigid object makes), and under a held load on a tilted tray.
 
 mod common;
 
-use common::rapier::{carry, carry_set, scaled, Body, Outcome, Placed, GRAVITY};
+use common::rapier::{carry, carry_set, scaled, Body, Outcome, Placed, GRAVITY, ROCKED, SLIPPED};
 use nalgebra::{Matrix3, Vector3};
 use rapier3d::prelude::CoefficientCombineRule;
 use waiter_stability::{LimitSettings, Payload, Uncertainty};
@@ -166,6 +169,10 @@ fn body_of(payload: &Payload, block_scale: f64) -> Body {
     }
 }
 
+/// The friction rapier gives an object whose payload states none (the
+/// plywood block: its trials measured tipping, not sliding).
+const UNKNOWN_FRICTION: f64 = 1.5;
+
 /// Every object of `tray` as rapier carries it.
 fn placed_set(tray: &waiter::tray::Tray, block_scale: f64) -> Vec<Placed> {
     tray.carried(&LimitSettings::default())
@@ -174,7 +181,7 @@ fn placed_set(tray: &waiter::tray::Tray, block_scale: f64) -> Vec<Placed> {
         .map(|c| Placed {
             body: body_of(&c.payload, block_scale),
             mass: c.payload.geometry().unwrap().mass(),
-            mu: c.payload.friction().unwrap_or(1.5),
+            mu: c.payload.friction().unwrap_or(UNKNOWN_FRICTION),
             at: c.offset,
             heading: c.heading,
         })
@@ -328,16 +335,15 @@ fn faster(plan: &waiter::plan::Plan, s: f64) -> impl Fn(f64) -> (Vector3<f64>, M
 }
 
 /// The model's largest usage (tipping or sliding, of the static limits) of
-/// each object of `carried` over `faster(plan, s)`, rotation terms
-/// included, at 1 kHz.
-fn faster_usages(
-    plan: &waiter::plan::Plan,
+/// each object of `carried` over the tray poses `pose` for `duration` s,
+/// rotation terms included, at 1 kHz.
+fn usages(
     carried: &[waiter::carried::Carried],
-    s: f64,
+    duration: f64,
+    pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<f64> {
     let dt = 1e-3;
-    let ticks = (plan.path.duration() / s / dt).ceil() as usize + 2;
-    let pose = faster(plan, s);
+    let ticks = (duration / dt).ceil() as usize + 2;
     let poses: Vec<_> = (0..=ticks).map(|k| pose(k as f64 * dt)).collect();
     carried
         .iter()
@@ -366,12 +372,184 @@ fn faster_usages(
         .collect()
 }
 
-/// The shipped set's plan (`tilt`: tilting), played faster until its most
-/// loaded object's model usage reaches each of `targets`, carried by rapier
-/// (cylinders as their square-footed equivalents: rapier's cylinder on a
-/// box gives way at 0.8 of the static limit under the load reversals of a
-/// real plan, where the square foot agrees at 0.95 and 1.1): each object
-/// at or below `stays_up_to` stays, each at or above `goes_from` does not.
+/// How far (m) each object of `carried` would slip on its support over the
+/// tray poses `pose` for `duration` s if it were rigid with Coulomb friction
+/// (its balance condition's friction; the contact force the model asks of
+/// its support at 1 kHz, explicit Euler): where the asked shear exceeds
+/// `mu f_z` the object slides, braked by `mu f_z` against its slip, until
+/// its slip speed returns to zero under a shear it can hold.
+fn rigid_slips(
+    carried: &[waiter::carried::Carried],
+    duration: f64,
+    pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
+) -> Vec<f64> {
+    use nalgebra::Vector2;
+    let dt = 1e-3;
+    let ticks = (duration / dt).ceil() as usize + 2;
+    let poses: Vec<_> = (0..=ticks).map(|k| pose(k as f64 * dt)).collect();
+    carried
+        .iter()
+        .map(|c| {
+            let mu = c.balance.friction().unwrap_or(UNKNOWN_FRICTION);
+            let positions: Vec<Vector3<f64>> =
+                poses.iter().map(|(p, r)| p + r * c.offset).collect();
+            let rotations: Vec<Matrix3<f64>> = poses.iter().map(|(_, r)| *r).collect();
+            let (mut speed, mut slip, mut most) = (Vector2::zeros(), Vector2::zeros(), 0.0f64);
+            waiter::verify::for_each_balance_state(
+                &positions,
+                &rotations,
+                dt,
+                &c.balance,
+                &c.in_tray,
+                GRAVITY,
+                |_, state| {
+                    let f = state.contact_force;
+                    let asked = Vector2::new(f[0], f[1]);
+                    let hold = mu * f[2].max(0.0);
+                    let relative = if speed.norm() == 0.0 {
+                        if asked.norm() <= hold {
+                            Vector2::zeros()
+                        } else {
+                            -(asked.norm() - hold) * asked / asked.norm()
+                        }
+                    } else {
+                        -hold * speed / speed.norm() - asked
+                    };
+                    let next: Vector2<f64> = speed + relative * dt;
+                    speed = if speed.norm() > 0.0 && next.dot(&speed) <= 0.0 && asked.norm() <= hold
+                    {
+                        Vector2::zeros()
+                    } else {
+                        next
+                    };
+                    slip += speed * dt;
+                    most = most.max(slip.norm());
+                    Ok(())
+                },
+            )
+            .unwrap();
+            most
+        })
+        .collect()
+}
+
+/// A tray motion: its pose at time `t`.
+type Motion<'a> = Box<dyn Fn(f64) -> (Vector3<f64>, Matrix3<f64>) + 'a>;
+
+/// A family of tray motions, `k` its severity: the motion's duration (s)
+/// and its pose at time `t`.
+type Family<'a> = dyn Fn(f64) -> (f64, Motion<'a>) + 'a;
+
+/// Every object of `tray` (the plywood block at `block_scale`, cylinders
+/// as their square-footed equivalents: rapier's cylinder on a box gives way
+/// at 0.8 of the static limit under the load reversals of a real plan,
+/// where the square foot agrees at 0.95 and 1.1) carried by rapier over
+/// the member of `family` whose most loaded object's model usage reaches
+/// each of `targets`: each object at or below `stays_up_to` stays (turns
+/// below [`ROCKED`], slips below [`SLIPPED`]), each at or above `goes_from`
+/// does not. With `brief`, an overload lasts a few milliseconds (a plan
+/// played faster): rocking or slipping past those counts as going;
+/// otherwise (a held load) only tipping or sliding over ([`Outcome`]).
+#[allow(clippy::too_many_arguments)]
+fn family_agrees(
+    what: &str,
+    tray: &waiter::tray::Tray,
+    block_scale: f64,
+    family: &Family<'_>,
+    targets: &[f64],
+    stays_up_to: f64,
+    goes_from: f64,
+    brief: bool,
+) {
+    let exact = exact();
+    let carried = tray.carried(&exact).unwrap();
+    let model = |k: f64| {
+        let (duration, pose) = family(k);
+        usages(&carried, duration, pose)
+    };
+    let set: Vec<Placed> = placed_set(tray, block_scale)
+        .into_iter()
+        .map(|mut p| {
+            if let Body::Cylinder { radius, height } = p.body {
+                p.body = Body::Block {
+                    rear: radius,
+                    front: radius,
+                    side: radius,
+                    height: 0.5 * height,
+                };
+            }
+            p
+        })
+        .collect();
+    // the tray's friction is 10 under `Min`: each object has its own
+    let rule = CoefficientCombineRule::Min;
+    for &target in targets {
+        // the severity at which the most loaded object reaches the target
+        let (mut lo, mut hi) = (0.0, 1.0);
+        while model(hi).into_iter().fold(0.0, f64::max) < target {
+            (lo, hi) = (hi, 2.0 * hi);
+        }
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if model(mid).into_iter().fold(0.0, f64::max) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let k = 0.5 * (lo + hi);
+        let judged = model(k);
+        let (duration, pose) = family(k);
+        let rigid = rigid_slips(&carried, duration, &pose);
+        let outcome = carry_set(&set, rule, duration, pose);
+        eprintln!("{what}, {target}: severity {k:.4}, model {judged:.3?}, rigid slip {rigid:.6?}, rapier {outcome:.6?}");
+        for (i, c) in carried.iter().enumerate() {
+            let (verdict, turn, slip) = outcome[i];
+            let stays = if brief {
+                turn < ROCKED && slip < SLIPPED
+            } else {
+                verdict == Outcome::Stays
+            };
+            // an object standing on one that goes, goes with it
+            let below_goes = tray.objects[i].on.as_ref().is_some_and(|b| {
+                let j = tray.objects.iter().position(|o| &o.name == b).unwrap();
+                judged[j] >= goes_from - 1e-6
+            });
+            // a brief slip the rigid object makes, rapier makes too (a held
+            // one carries the cup off its saucer, past what the model
+            // describes)
+            if brief && rigid[i] >= SLIPPED {
+                assert!(
+                    (slip - rigid[i]).abs() <= 0.15 * rigid[i] + 5e-5,
+                    "{what}: {} slips {slip} where a rigid one slips {}",
+                    c.name,
+                    rigid[i]
+                );
+            }
+            if judged[i] <= stays_up_to + 1e-6 && !below_goes {
+                assert!(
+                    stays,
+                    "{what}: {} at {}: {:?}",
+                    c.name, judged[i], outcome[i]
+                );
+            } else if judged[i] >= goes_from - 1e-6 {
+                assert!(
+                    !stays,
+                    "{what}: {} at {}: {:?}",
+                    c.name, judged[i], outcome[i]
+                );
+            }
+        }
+        assert!(
+            judged.iter().any(|&u| (u - target).abs() < 1e-3),
+            "{judged:?}"
+        );
+    }
+}
+
+/// The shipped tray `file`'s own plan (tilting or level, V 1, J 30) to
+/// `end`, played faster until its most loaded object reaches each of
+/// `targets` ([`family_agrees`], brief overloads).
 fn faster_plan_agrees(
     file: &str,
     tilt: bool,
@@ -393,64 +571,24 @@ fn faster_plan_agrees(
     };
     let plan = waiter::plan::plan(&robot, &request, &Default::default()).unwrap();
     assert_eq!(plan.tilt.is_some(), tilt);
-    let exact = exact();
-    let carried = tray.carried(&exact).unwrap();
-    let most = |s: f64| {
-        faster_usages(&plan, &carried, s)
-            .into_iter()
-            .fold(0.0, f64::max)
+    let duration = plan.path.duration();
+    let plan = &plan;
+    let family = move |k: f64| {
+        // severity 0 is the plan itself
+        let s = 1.0 + k;
+        let pose: Motion<'_> = Box::new(faster(plan, s));
+        (duration / s, pose)
     };
-    let set: Vec<Placed> = placed_set(&tray, if tilt { 1.0 } else { 3.0 })
-        .into_iter()
-        .map(|mut p| {
-            if let Body::Cylinder { radius, height } = p.body {
-                p.body = Body::Block {
-                    rear: radius,
-                    front: radius,
-                    side: radius,
-                    height: 0.5 * height,
-                };
-            }
-            p
-        })
-        .collect();
-    for &target in targets {
-        // the speed-up at which the most loaded object reaches the target
-        let (mut lo, mut hi) = (0.5, 4.0);
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if most(mid) < target {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let s = 0.5 * (lo + hi);
-        let model = faster_usages(&plan, &carried, s);
-        let outcome = carry_set(
-            &set,
-            CoefficientCombineRule::Min,
-            plan.path.duration() / s,
-            faster(&plan, s),
-        );
-        eprintln!("{file}, tilt {tilt}, {target}: {s:.3}x faster, model {model:.3?}, rapier {outcome:.4?}");
-        for (i, c) in carried.iter().enumerate() {
-            // an object standing on one that goes, goes with it
-            let below_goes = tray.objects[i].on.as_ref().is_some_and(|b| {
-                let j = tray.objects.iter().position(|o| &o.name == b).unwrap();
-                model[j] >= goes_from - 1e-6
-            });
-            if model[i] <= stays_up_to + 1e-6 && !below_goes {
-                assert_eq!(outcome[i].0, Outcome::Stays, "{} at {}", c.name, model[i]);
-            } else if model[i] >= goes_from - 1e-6 {
-                assert_ne!(outcome[i].0, Outcome::Stays, "{} at {}", c.name, model[i]);
-            }
-        }
-        assert!(
-            model.iter().any(|&u| (u - target).abs() < 1e-3),
-            "{model:?}"
-        );
-    }
+    family_agrees(
+        &format!("{file}, tilt {tilt}, played faster"),
+        &tray,
+        if tilt { 1.0 } else { 3.0 },
+        &family,
+        targets,
+        stays_up_to,
+        goes_from,
+        true,
+    );
 }
 
 #[test]
@@ -466,8 +604,8 @@ fn rapier_agrees_on_the_sets_level_plan_played_faster_to_09x_and_11x() {
 }
 
 /// The cup on its saucer on its own plans (level along y and tilting along
-/// x, V 1, J 30) played faster: the stack as the model judges it (the cup slides on the
-/// saucer first).
+/// x, V 1, J 30) played faster: the stack as the model judges it (the cup
+/// slides on the saucer first).
 #[test]
 fn rapier_agrees_on_the_stacks_plans_played_faster_to_09x_and_11x() {
     faster_plan_agrees(
@@ -478,32 +616,126 @@ fn rapier_agrees_on_the_stacks_plans_played_faster_to_09x_and_11x() {
         0.9,
         1.1,
     );
-    // (the level tray is faster along y; along x the tilting one). Its
-    // cup slips on the saucer 1.1 mm at 0.9 (rapier's friction creeps),
-    // 2.9 mm at 1.1 over the tenth of a second its usage is above 1, and
-    // past the 5 mm that counts as sliding from 1.2 on (5.7 mm; 9.9 at 1.3)
+    // the tilting plan's overload is briefer: a rigid cup slips 42 um at
+    // 1.1 (rapier: 21 um, within what it resolves) and 0.90 mm at 1.2
+    // (rapier: 0.94 mm)
     faster_plan_agrees(
         "cup-on-saucer.json",
         true,
         [0.3, 0.0, 0.0],
-        &[0.9, 1.2, 1.3],
+        &[0.9, 1.1, 1.2],
         0.9,
         1.2,
     );
 }
 
-/// On the tilting plan the snap reverses within about 2.5 ms (the search's
-/// crackle, 88,000 m/s^5): rapier tips the flute (square-footed) from a
-/// model usage of 0.88 to 0.9 (at 0.1 to 0.025 ms steps), which the
-/// quasi-static balance condition does not see; at 0.8 it stays.
+/// The set's tilting plan played faster: the flute (the most loaded) turns
+/// below 20 urad at 0.9 and rocks by 4 mrad at 1.1, over the few
+/// milliseconds its zero-moment point is past the edge (it tips over from
+/// 1.2).
 #[test]
-fn rapier_agrees_on_the_sets_tilting_plan_played_faster_to_08x_and_11x() {
+fn rapier_agrees_on_the_sets_tilting_plan_played_faster_to_09x_and_11x() {
     faster_plan_agrees(
         "two-glasses-and-block.json",
         true,
         [0.0, 0.4, 0.0],
-        &[0.8, 1.1],
-        0.8,
+        &[0.9, 1.1],
+        0.9,
         1.1,
     );
+}
+
+/// A held load on a tilted tray: the tray speeds up along world `y` at `a`
+/// (ramped over [`RAMP`], held to 0.9 s), then brakes at `a` to rest,
+/// tilting by half the load's angle about the set's centre of mass as the
+/// set's own plan does (its [`waiter::tilt::TiltReference`] at
+/// compensation 0.5): every object takes the other half at its place.
+/// Every ramp is a smoothstep, slow enough that the tray's turn adds little
+/// (the tilt follows the acceleration: no step).
+fn tilted_speeding_up(
+    reference: waiter::tilt::TiltReference,
+    start: Vector3<f64>,
+    a: f64,
+) -> (f64, Motion<'static>) {
+    let step = 1e-4;
+    let smooth = |u: f64| {
+        let u = u.clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
+    };
+    let (held, b) = (0.9, a);
+    // the braking held long enough to end at rest: a held = b (hold + RAMP)
+    let hold = a * held / b - RAMP;
+    let end = held + RAMP + hold + RAMP;
+    let acceleration = |t: f64| {
+        a * smooth(t / RAMP) - (a + b) * smooth((t - held) / RAMP)
+            + b * smooth((t - held - RAMP - hold) / RAMP)
+    };
+    let (mut y, mut v) = (0.0, 0.0);
+    let steps = (end / step).ceil() as usize + 1;
+    let mut states = Vec::with_capacity(steps);
+    for k in 0..steps {
+        let t = k as f64 * step;
+        let acceleration = if t < end { acceleration(t) } else { 0.0 };
+        states.push(waiter::path::PathState {
+            position: start + Vector3::new(0.0, y, 0.0),
+            velocity: Vector3::new(0.0, v, 0.0),
+            acceleration: Vector3::new(0.0, acceleration, 0.0),
+            jerk: Vector3::zeros(),
+        });
+        v += acceleration * step;
+        y += v * step;
+    }
+    let pose = move |t: f64| {
+        // the nearest state (rounded: 1 kHz samples of the 10 kHz table
+        // stay evenly spaced)
+        let k = ((t / step).round() as usize).min(states.len() - 1);
+        reference.pose(&states[k])
+    };
+    (end, Box::new(pose))
+}
+
+/// [`tilted_speeding_up`]'s ramps (s): at 0.1 s the tray's angular
+/// acceleration as the tilt ramps in loads the flute (10 cm off the axis)
+/// to 0.9 under 0.6 m/s^2.
+const RAMP: f64 = 0.4;
+
+/// Each shipped tray (`file`, its tilting plan to `end`) on a tray tilted
+/// by half its load, under a held load at 0.9x and 1.1x of the most loaded
+/// object's limit ([`tilted_speeding_up`]): everything stays, then that
+/// object (and what stands on it) tips or slides.
+fn held_on_a_tilted_tray_agrees(file: &str, end: [f64; 3]) {
+    let tray = shipped(file);
+    let robot = waiter::robot::Robot::panda().unwrap();
+    let request = waiter::plan::PlanRequest {
+        tray: Some(tray.clone()),
+        tilt: Some(Default::default()),
+        order: 5,
+        velocity: 1.0,
+        jerk: 30.0,
+        points: vec![end],
+        ..waiter::plan::PlanRequest::paper_default().unwrap()
+    };
+    let plan = waiter::plan::plan(&robot, &request, &Default::default()).unwrap();
+    let reference = waiter::tilt::TiltReference {
+        compensation: 0.5,
+        ..plan.tilt_reference.unwrap()
+    };
+    let start = plan.path.position(0.0);
+    let family = move |a: f64| tilted_speeding_up(reference, start, a);
+    family_agrees(
+        &format!("{file} on a tilted tray, held"),
+        &tray,
+        1.0,
+        &family,
+        &[0.9, 1.1],
+        0.9,
+        1.1,
+        false,
+    );
+}
+
+#[test]
+fn rapier_agrees_with_the_shipped_trays_under_a_held_load_on_a_tilted_tray() {
+    held_on_a_tilted_tray_agrees("two-glasses-and-block.json", [0.0, 0.4, 0.0]);
+    held_on_a_tilted_tray_agrees("cup-on-saucer.json", [0.3, 0.0, 0.0]);
 }

@@ -218,6 +218,23 @@ pub fn scaled(k: f64) -> Body {
 
 /// [`carry_set`]'s time step (s): 0.1 ms.
 pub const SET_STEP: f64 = 1e-4;
+/// [`carry_set`]'s contact stiffness, as the natural frequency of rapier's
+/// soft contact (Hz; its default is 30): at 30 Hz a standing object sinks
+/// and leans by up to 1 mrad at rest, as much as a brief overload rocks it
+/// at 1.1x. At 500, 1,000 and 2,000 Hz the set's verdicts are the same and
+/// an object at rest turns below 0.1 mrad.
+pub const SET_CONTACT_HZ: f32 = 1000.0;
+/// [`carry_set`] moves its world back by the tray's position once the tray
+/// is this far (m) from the origin.
+const RECENTRE: f32 = 0.01;
+/// A brief overload (a plan played faster, above its limits for a few
+/// milliseconds) rocks an object without tipping it over: it counts as
+/// rocked past this turn relative to the tray (rad), 50x what it turns at
+/// rest under [`carry_set`]'s contacts (under 20 urad).
+pub const ROCKED: f64 = 1e-3;
+/// ... and as slipped past this slip (m), 5x its largest slip under a load
+/// it holds (under 40 um).
+pub const SLIPPED: f64 = 2e-4;
 
 /// One object of a set carried by [`carry_set`].
 #[derive(Clone, Copy, Debug)]
@@ -354,12 +371,34 @@ pub fn carry_set(
     duration: f64,
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<(Outcome, f64, f64)> {
-    // 0.1 ms: at 0.5 ms a flute 1.6 cm off the axis a tilting tray turns
-    // about rocks off at 0.85 of its static limit, where at 0.2 and 0.1 ms
-    // it stays (turning 4 mrad) and tips at 1.01
+    // 0.1 ms: with rapier's default contacts, at 0.5 ms a flute 1.6 cm off
+    // the axis a tilting tray turns about rocked off at 0.85 of its static
+    // limit, where at 0.2 and 0.1 ms it stayed
     let mut world = world(SET_STEP);
+    // rapier keeps a contact's points while the pair moves less than 0.5 mm
+    // (at the 1 cm length unit): on a tilting tray those stale points rock a
+    // slender object off from 0.88 of its static limit (the flute, in a
+    // plan played faster), where with fresh ones it stays to 1.05 and tips
+    // from 1.2
+    world.integration_parameters.contact_recycling = false;
+    // rapier caps a body's speed at 400 length units per second (4 m/s at
+    // 1 cm): a tray faster than that would leave its objects behind
+    world.integration_parameters.normalized_max_linear_velocity = 1e5;
+    world
+        .integration_parameters
+        .contact_softness
+        .natural_frequency = SET_CONTACT_HZ;
+    world
+        .integration_parameters
+        .static_contact_softness
+        .natural_frequency = SET_CONTACT_HZ;
     let dt = world.integration_parameters.dt as f64;
-    let (p0, r0) = pose(0.0);
+    // the world's origin follows the tray (see the loop): rapier integrates
+    // in f32, whose rounding of every step's displacement drifted objects on
+    // a tray 2 m from the origin by 4 mm in 3 s
+    let mut origin = pose(0.0).0;
+    let (_, r0) = pose(0.0);
+    let p0 = Vector3::zeros();
     let tray_mu = if rule == CoefficientCombineRule::Max {
         0.0
     } else {
@@ -394,12 +433,20 @@ pub fn carry_set(
     let mut results = vec![(Outcome::Stays, 0.0f64, 0.0f64); set.len()];
     for k in 0..steps {
         let time = (k + 1) as f64 * dt;
-        if !step_tray(
-            &mut world,
-            tray,
-            pose((time - SETTLE).clamp(0.0, duration)),
-            time,
-        ) {
+        let (p, r) = pose((time - SETTLE).clamp(0.0, duration));
+        let settled = step_tray(&mut world, tray, (p - origin, r), time);
+        // the world moved back by the tray's position (a translation of
+        // everything: the same physics), to keep every body near the origin
+        let shift = world.bodies[tray].translation();
+        if shift.length() > RECENTRE {
+            for (_, body) in world.bodies.iter_mut() {
+                let moved = body.translation() - shift;
+                let rotation = *body.rotation();
+                body.set_position(Pose::from_parts(moved, rotation), false);
+            }
+            origin += Vector3::new(shift.x as f64, shift.y as f64, shift.z as f64);
+        }
+        if !settled {
             continue;
         }
         for (i, (handle, base)) in objects.iter().enumerate() {
