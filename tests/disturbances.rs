@@ -227,18 +227,20 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
 /// the measurements. Judged at the measured, lagging tilt instead, a lag of
 /// 0.02 s used to leave the tray 0.15-0.38 m behind.
 ///
-/// Two cases with no lag reach 1.00 and 1.13: a +0.02 rad bump on joint 1
-/// or 3 at 1.2 s, while the tray tilts to brake. For a tick or two no
-/// command within the joints' jerk limits is admissible: the filter
-/// reports them `admitted: false`.
+/// A +0.02 rad bump on joint 1 or 3 at 1.2 s with no lag, while the tray
+/// tilts to brake, used to reach 1.00 and 1.13: the reference asked every
+/// joint for a step in its rate that their jerk limits refuse, and the
+/// joints clamped on their own took the tray past the payload's bound. The
+/// filter now falls back on the last command continued at its rate (no
+/// jerk), towards the payload's point: 0.80 and 0.81.
 #[test]
 fn a_tilting_plan_keeps_the_payload_through_every_bump() {
     matrix(
         "tilted",
         &plans()[2].1,
         &[0.0, 0.01, 0.03],
-        2,
-        (1.15, RECOVERY),
+        0,
+        (PAYLOAD_BOUND, RECOVERY),
     );
 }
 

@@ -27,7 +27,10 @@
 //! quantity (an interval each). The filter emits the point of that segment
 //! nearest the tracker's command that passes; when the reference itself
 //! fails from the measured state (a bump turned the tray), the segment
-//! from the hold command to the tracker's.
+//! from the hold command to the tracker's. When the joints refuse that
+//! point (a bump makes the reference ask every joint for a step in its
+//! rate), the point nearest it of the segment from the *continuation*, the
+//! last command continued at its rate (no jerk), towards it.
 //!
 //! [`BalanceCondition::step`]: waiter_stability::BalanceCondition::step
 
@@ -52,8 +55,12 @@ pub enum FilterMode {
     /// command (the payload's bound is already exceeded by the tray's
     /// pose or rotation alone).
     Holding,
-    /// The joint limits left no point the payload admits, or none at all:
-    /// each joint held within its limits on its own.
+    /// The joint limits refused the payload's point of the segment: the
+    /// segment's point nearest it within the joints, or the point nearest
+    /// it from the continuation (the last command continued at its rate),
+    /// whichever the payload admits (the lower tipping usage when neither
+    /// does); each joint held within its limits on its own when no point
+    /// keeps them all.
     JointLimited,
 }
 
@@ -253,48 +260,15 @@ impl Tracker<'_> {
             s *= shrink;
         }
         // the joints: an interval of the segment each
-        let mut allowed = Interval { lo: 0.0, hi: 1.0 };
-        for (i, joint) in self.chain.joints().iter().enumerate() {
-            let l = joint.limits;
-            let (v_max, a_max, j_max) = held_to(&l);
-            let (x, d) = (self.scratch[i], self.delta[i]);
-            let p = self.last_command[i];
-            let ra = self.last_rate[i];
-            allowed.keep(x, d, -v_max, v_max);
-            allowed.keep((x - p) / dt, d / dt, -a_max, a_max);
-            allowed.keep(((x - p) / dt - ra) / dt, d / (dt * dt), -j_max, j_max);
-            // towards a position limit no faster than it can brake
-            let brake = POSITION_BRAKING_SHARE * a_max;
-            let q = self.last_q[i];
-            let up = if l.upper.is_finite() {
-                (2.0 * brake * (l.upper - q).max(0.0)).sqrt()
-            } else {
-                f64::INFINITY
-            };
-            let down = if l.lower.is_finite() {
-                -(2.0 * brake * (q - l.lower).max(0.0)).sqrt()
-            } else {
-                f64::NEG_INFINITY
-            };
-            allowed.keep(x, d, down, up);
-        }
+        let allowed = self.joint_interval(&self.scratch, &self.delta);
         let mut mode = mode;
-        if allowed.lo <= allowed.hi {
-            if s < allowed.lo || s > allowed.hi {
-                mode = FilterMode::JointLimited;
-            }
-            s = s.clamp(allowed.lo, allowed.hi);
+        if allowed.lo <= allowed.hi && s >= allowed.lo && s <= allowed.hi {
             for i in 0..n {
                 dq[i] = self.scratch[i] + s * self.delta[i];
             }
         } else {
-            // no point of the segment keeps every joint within: each joint
-            // on its own
             mode = FilterMode::JointLimited;
-            for i in 0..n {
-                dq[i] = self.scratch[i] + s * self.delta[i];
-            }
-            self.clamp_joints(dq);
+            self.joint_limited(s, allowed, &t_from, &t_command, &before, &bias, &frame, dq)?;
         }
         // the verdict on what leaves
         let emitted = self.rate.twist(dq)?;
@@ -331,6 +305,114 @@ impl Tracker<'_> {
             admitted: payload_ok && joint_usage <= RATE_LIMIT_SHARE * (1.0 + 1e-9),
         };
         Ok((filtered, emitted))
+    }
+
+    /// The interval of `s` on the segment `x + s d` (commands) that keeps
+    /// every joint within [`RATE_LIMIT_SHARE`] of its velocity,
+    /// acceleration and jerk limits (backward differences from the last
+    /// commands), and no faster towards a position limit than it can brake.
+    fn joint_interval(&self, x: &[f64], d: &[f64]) -> Interval {
+        let dt = self.plan.period;
+        let mut allowed = Interval { lo: 0.0, hi: 1.0 };
+        for (i, joint) in self.chain.joints().iter().enumerate() {
+            let l = joint.limits;
+            let (v_max, a_max, j_max) = held_to(&l);
+            let (x, d) = (x[i], d[i]);
+            let p = self.last_command[i];
+            let ra = self.last_rate[i];
+            allowed.keep(x, d, -v_max, v_max);
+            allowed.keep((x - p) / dt, d / dt, -a_max, a_max);
+            allowed.keep(((x - p) / dt - ra) / dt, d / (dt * dt), -j_max, j_max);
+            // towards a position limit no faster than it can brake
+            let brake = POSITION_BRAKING_SHARE * a_max;
+            let q = self.last_q[i];
+            let up = if l.upper.is_finite() {
+                (2.0 * brake * (l.upper - q).max(0.0)).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            let down = if l.lower.is_finite() {
+                -(2.0 * brake * (q - l.lower).max(0.0)).sqrt()
+            } else {
+                f64::NEG_INFINITY
+            };
+            allowed.keep(x, d, down, up);
+        }
+        allowed
+    }
+
+    /// The command (into `dq`) when the payload's point `s` of the segment
+    /// `scratch + s delta` is outside the joints' interval `allowed`. Two
+    /// candidates: the segment's point nearest `s` within `allowed` (when
+    /// there is one), and the point nearest the payload's of the segment
+    /// from the *continuation* (the last command continued at its rate:
+    /// no jerk, so the joints admit it even when a bump has turned the
+    /// tray and the reference asks for a step in every joint's rate)
+    /// towards it. The first the payload admits, the continuation's
+    /// otherwise, or the one of lower tipping usage; each joint on its own
+    /// as the last resort. Allocation-free (`self.anchor` and `self.hold`
+    /// are free by now).
+    #[allow(clippy::too_many_arguments)]
+    fn joint_limited(
+        &mut self,
+        s: f64,
+        allowed: Interval,
+        t_from: &Vector6<f64>,
+        t_command: &Vector6<f64>,
+        before: &Vector6<f64>,
+        bias: &Vector6<f64>,
+        frame: &[[f64; 3]; 3],
+        dq: &mut [f64],
+    ) -> Result<()> {
+        let dt = self.plan.period;
+        let n = dq.len();
+        let bound = self.settings.payload_bound;
+        let judge = |this: &Self, twist: &Vector6<f64>| {
+            this.plan
+                .balance
+                .evaluate(&this.motion(twist, before, bias, frame))
+                .map_or((f64::INFINITY, false), |state| {
+                    (state.tipping_usage, state.within(bound).is_ok())
+                })
+        };
+        // the first candidate (into `dq`): the segment clamped into the
+        // joints' interval, or each joint on its own
+        let first = if allowed.lo <= allowed.hi {
+            let c = s.clamp(allowed.lo, allowed.hi);
+            for i in 0..n {
+                dq[i] = self.scratch[i] + c * self.delta[i];
+            }
+            let (usage, admitted) = judge(self, &(t_from + (t_command - t_from) * c));
+            if admitted {
+                return Ok(());
+            }
+            usage
+        } else {
+            for i in 0..n {
+                dq[i] = self.scratch[i] + s * self.delta[i];
+            }
+            self.clamp_joints(dq);
+            judge(self, &self.rate.twist(dq)?).0
+        };
+        // the second: from the continuation towards the payload's point
+        for i in 0..n {
+            self.anchor[i] = self.scratch[i] + s * self.delta[i];
+            self.hold[i] = self.last_command[i] + dt * self.last_rate[i];
+            self.delta[i] = self.anchor[i] - self.hold[i];
+        }
+        let along = self.joint_interval(&self.hold, &self.delta);
+        if along.lo > along.hi {
+            return Ok(());
+        }
+        let u = along.hi;
+        for i in 0..n {
+            self.scratch[i] = self.hold[i] + u * self.delta[i];
+        }
+        let (usage, admitted) = judge(self, &self.rate.twist(&self.scratch)?);
+        if admitted || usage < first {
+            dq.copy_from_slice(&self.scratch);
+        }
+        Ok(())
     }
 
     /// The hold command into `self.hold`: the tray acceleration its
