@@ -210,16 +210,21 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
     );
 }
 
-/// 168 cases, 16 of them outside the bounds (a gap of the
-/// tracker). Inside the corner the plan's own motion uses most of the
-/// payload's bound. A 0.02 rad bump there is corrected within what is
-/// left, in up to 1.03 s. With a lag of 0.01 s, 7 cases reach 0.89-1.07,
-/// as their open loops do (0.93-1.06): the commands are within the bound,
-/// their lagged execution in the corner is not. A lag of 0.03 s takes the
-/// corner to 1.05 even in the open loop.
+/// 168 cases, 10 of them outside the bounds (a gap of the
+/// tracker), all a 0.02 rad bump on joint 2, 4 or 6, which tilts the tray
+/// by about as much: its gravity alone loads the block by 0.35 of its
+/// braking limit, on top of the plan's 0.7 in the corner (the open loop
+/// reaches 1.05). With no lag the closed loop keeps 0.85 and is back within
+/// 1 mm in 0.54-0.99 s, inside what is left of the payload's bound. With a
+/// lag of 0.01 s it reaches 0.89-1.07, as the open loop does (0.93-1.06):
+/// the filter models the arm as differentiating its commands, so it cannot
+/// lead a lagging arm's response. A lag of 0.03 s takes the corner to 1.05
+/// even in the open loop. (Joint 1, 3 and 5 bumps leaving the corner used
+/// to take 0.84 s: their along-the-path correction, admitted while the
+/// across one was held back, ran the tray off the curving path.)
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
-    matrix("corner", &plans()[1].1, &[0.0, 0.01], 16, (1.1, 1.1));
+    matrix("corner", &plans()[1].1, &[0.0, 0.01], 10, (1.1, 1.1));
 }
 
 /// 252 cases. The filter judges each command at the orientation the arm

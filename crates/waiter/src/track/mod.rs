@@ -462,13 +462,18 @@ impl<'a> Tracker<'a> {
         } else {
             (rate, Vector3::zeros())
         };
-        let across = across * within(&ref_motion, &across);
+        let w_across = within(&ref_motion, &across);
+        let across = across * w_across;
         let mut moved = ref_motion;
         let shift = frame.transpose() * across;
         for (a, d) in moved.acceleration.iter_mut().zip(shift.iter()) {
             *a += d;
         }
-        let along = along * within(&moved, &along);
+        // no faster along the path than across it: on a curving path an
+        // along-the-tangent correction the payload admits while the
+        // across one is held back is across the path a moment later (a
+        // joint-1 bump leaving a corner ran 7.7 mm off to 22.7 mm)
+        let along = along * within(&moved, &along).min(w_across);
         let previous_correction = self.correction;
         self.correction += (across + along) * dt;
 
