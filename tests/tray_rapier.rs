@@ -10,7 +10,9 @@
 
 mod common;
 
-use common::rapier::{carry, carry_set, scaled, Body, Outcome, Placed, GRAVITY, ROCKED, SLIPPED};
+use common::rapier::{
+    carry, carry_set, scaled, Body, Outcome, Placed, GRAVITY, ROCKED, SET_STEP, SLIPPED,
+};
 use nalgebra::{Matrix3, Vector3};
 use rapier3d::prelude::CoefficientCombineRule;
 use waiter_stability::{LimitSettings, Payload, Uncertainty};
@@ -57,8 +59,12 @@ fn speeding_up(a: f64) -> impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>) {
         positions.push(x);
     }
     move |t: f64| {
-        let k = ((t / step) as usize).min(positions.len() - 1);
-        (Vector3::new(positions[k], 0.0, 0.0), Matrix3::identity())
+        // linear between the table's steps (any engine step reads it)
+        let x = (t / step).clamp(0.0, (positions.len() - 1) as f64);
+        let k = (x as usize).min(positions.len() - 2);
+        let u = x - k as f64;
+        let at = positions[k] + u * (positions[k + 1] - positions[k]);
+        (Vector3::new(at, 0.0, 0.0), Matrix3::identity())
     }
 }
 
@@ -336,13 +342,14 @@ fn faster(plan: &waiter::plan::Plan, s: f64) -> impl Fn(f64) -> (Vector3<f64>, M
 
 /// The model's largest usage (tipping or sliding, of the static limits) of
 /// each object of `carried` over the tray poses `pose` for `duration` s,
-/// rotation terms included, at 1 kHz.
+/// rotation terms included, at the engine's step (at 1 kHz the peak of the
+/// cup's tilting plan comes out 3% low).
 fn usages(
     carried: &[waiter::carried::Carried],
     duration: f64,
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<f64> {
-    let dt = 1e-3;
+    let dt = SET_STEP;
     let ticks = (duration / dt).ceil() as usize + 2;
     let poses: Vec<_> = (0..=ticks).map(|k| pose(k as f64 * dt)).collect();
     carried
@@ -375,7 +382,7 @@ fn usages(
 /// How far (m) each object of `carried` would slip on its support over the
 /// tray poses `pose` for `duration` s if it were rigid with Coulomb friction
 /// (its balance condition's friction; the contact force the model asks of
-/// its support at 1 kHz, explicit Euler): where the asked shear exceeds
+/// its support at the engine's step, explicit Euler): where the asked shear exceeds
 /// `mu f_z` the object slides, braked by `mu f_z` against its slip, until
 /// its slip speed returns to zero under a shear it can hold.
 fn rigid_slips(
@@ -384,7 +391,7 @@ fn rigid_slips(
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<f64> {
     use nalgebra::Vector2;
-    let dt = 1e-3;
+    let dt = SET_STEP;
     let ticks = (duration / dt).ceil() as usize + 2;
     let poses: Vec<_> = (0..=ticks).map(|k| pose(k as f64 * dt)).collect();
     carried
@@ -616,9 +623,8 @@ fn rapier_agrees_on_the_stacks_plans_played_faster_to_09x_and_11x() {
         0.9,
         1.1,
     );
-    // the tilting plan's overload is briefer: a rigid cup slips 42 um at
-    // 1.1 (rapier: 21 um, within what it resolves) and 0.90 mm at 1.2
-    // (rapier: 0.94 mm)
+    // the tilting plan's overload is briefer: a rigid cup slips 1 um at
+    // 1.1 (rapier: 7 um, as at rest) and 0.347 mm at 1.2 (rapier: 0.340 mm)
     faster_plan_agrees(
         "cup-on-saucer.json",
         true,
@@ -630,16 +636,17 @@ fn rapier_agrees_on_the_stacks_plans_played_faster_to_09x_and_11x() {
 }
 
 /// The set's tilting plan played faster: the flute (the most loaded) turns
-/// below 20 urad at 0.9 and rocks by 4 mrad at 1.1, over the few
-/// milliseconds its zero-moment point is past the edge (it tips over from
-/// 1.2).
+/// below 20 urad at 0.9 and rocks by 16 mrad at 1.1 and 1.12, over the few
+/// milliseconds its zero-moment point is past the edge; it tips over at
+/// 1.15 (from about 1.0 its turn grows: 19 urad at 1.02, 92 at 1.05, 283
+/// at 1.08).
 #[test]
 fn rapier_agrees_on_the_sets_tilting_plan_played_faster_to_09x_and_11x() {
     faster_plan_agrees(
         "two-glasses-and-block.json",
         true,
         [0.0, 0.4, 0.0],
-        &[0.9, 1.1],
+        &[0.9, 1.1, 1.12, 1.15],
         0.9,
         1.1,
     );
@@ -686,10 +693,18 @@ fn tilted_speeding_up(
         y += v * step;
     }
     let pose = move |t: f64| {
-        // the nearest state (rounded: 1 kHz samples of the 10 kHz table
-        // stay evenly spaced)
-        let k = ((t / step).round() as usize).min(states.len() - 1);
-        reference.pose(&states[k])
+        // linear between the table's states (any engine step and the
+        // model's samples read it)
+        let x = (t / step).clamp(0.0, (states.len() - 1) as f64);
+        let k = (x as usize).min(states.len() - 2);
+        let u = x - k as f64;
+        let (a, b) = (&states[k], &states[k + 1]);
+        reference.pose(&waiter::path::PathState {
+            position: a.position.lerp(&b.position, u),
+            velocity: a.velocity.lerp(&b.velocity, u),
+            acceleration: a.acceleration.lerp(&b.acceleration, u),
+            jerk: Vector3::zeros(),
+        })
     };
     (end, Box::new(pose))
 }

@@ -221,19 +221,23 @@ pub const SET_STEP: f64 = 1e-4;
 /// [`carry_set`]'s contact stiffness, as the natural frequency of rapier's
 /// soft contact (Hz; its default is 30): at 30 Hz a standing object sinks
 /// and leans by up to 1 mrad at rest, as much as a brief overload rocks it
-/// at 1.1x. At 500, 1,000 and 2,000 Hz the set's verdicts are the same and
-/// an object at rest turns below 0.1 mrad.
+/// at 1.1x. From 500 to 5,000 Hz the set's verdicts are the same and an
+/// object at rest turns below 20 urad.
 pub const SET_CONTACT_HZ: f32 = 1000.0;
 /// [`carry_set`] moves its world back by the tray's position once the tray
 /// is this far (m) from the origin.
 const RECENTRE: f32 = 0.01;
 /// A brief overload (a plan played faster, above its limits for a few
 /// milliseconds) rocks an object without tipping it over: it counts as
-/// rocked past this turn relative to the tray (rad), 50x what it turns at
-/// rest under [`carry_set`]'s contacts (under 20 urad).
-pub const ROCKED: f64 = 1e-3;
-/// ... and as slipped past this slip (m), 5x its largest slip under a load
-/// it holds (under 40 um).
+/// rocked past this turn relative to the tray (rad), 10x what it turns at
+/// rest under [`carry_set`]'s contacts (under 20 urad). (The flute on its
+/// tilting plan played faster turns 6 urad at 1.0 of its limit, 76 at
+/// 1.04, 314 at 1.08 and 1-4 mrad from 1.1 until it tips: an erratic
+/// response, which 1 mrad would have cut at 1.12.)
+pub const ROCKED: f64 = 2e-4;
+/// ... and as slipped past this slip (m), 5x the largest slip of a lone
+/// object under a brief load it holds (under 40 um; a stack's lower object
+/// carrying the upper slips up to 0.1 mm on a held load at 0.9).
 pub const SLIPPED: f64 = 2e-4;
 
 /// One object of a set carried by [`carry_set`].
