@@ -126,7 +126,7 @@ fn a_mount_places_the_tray_on_a_urdf_tip() {
 }
 
 #[test]
-fn tray_refuses_what_it_replaces_and_the_tracker_refuses_a_set() {
+fn tray_refuses_what_it_replaces_and_the_tracker_takes_a_set() {
     for extra in [
         ["--payload", TRAY],
         ["--payload-yaw", "0.1"],
@@ -140,9 +140,26 @@ fn tray_refuses_what_it_replaces_and_the_tracker_refuses_a_set() {
     }
     let out = waiter(&["plan", "--tray", "/no/such/tray.json"]);
     assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
-    let out = waiter(&["simulate", "--tray", TRAY]);
-    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("not tracked yet"), "{}", stderr(&out));
+    // every object judged in closed loop too: a bump on joint 4 is
+    // corrected and the set stays
+    let out = waiter(&[
+        "simulate",
+        "--tray",
+        TRAY,
+        "--push-at",
+        "0.8",
+        "--push",
+        "0.02",
+        "--push-joint",
+        "4",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let closed = &summary["closed"];
+    assert_eq!(closed["payload"]["stable"], true, "{closed}");
+    assert!(closed["payload"]["max_tipping_usage"].as_f64().unwrap() <= 0.85);
+    assert!(closed["back_within_1mm_after_s"].as_f64().unwrap() <= 0.5);
 }
 
 fn tray_file(name: &str, text: &str) -> String {
@@ -262,13 +279,6 @@ fn a_tray_names_its_entries_and_its_files_in_every_refusal() {
     let out = waiter(&["plan", "--tray", &low]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("seventh joint"), "{}", stderr(&out));
-    // the tracker's refusal names the tray, not an option that is not there
-    let out = waiter(&["simulate", "--tray", TRAY]);
-    assert!(
-        stderr(&out).contains("--tray is 3 objects"),
-        "{}",
-        stderr(&out)
-    );
 }
 
 #[test]

@@ -116,9 +116,29 @@ def test_a_tray_as_a_file_or_a_dict_equals_the_command_line():
     assert waiter.stability(tray=stack, margin=0.5) == cli("stability", "--tray", str(trays / "cup-on-saucer.json"), "--margin", "0.5")[1]
     with pytest.raises(ValueError, match="payload with tray"):
         waiter.stability(payload=str(ROOT / "robots" / "payloads" / "cup.json"), tray=stack)
-    # the tracker judges one payload at the origin: a set is refused
-    with pytest.raises(ValueError, match="not tracked yet"):
-        waiter.Tracker(by_file)
+    # the tracker judges every object at its place: the set is tracked, by
+    # the same tracker as `waiter track --tray` (an ideal arm, a bump on
+    # joint 4 at 0.8 s)
+    tracker = waiter.Tracker(by_file)
+    q = by_file.q[0].copy()
+    measured, commands = [], []
+    for k in range(len(by_file.t) + 300):
+        if k == 800:
+            q[3] += 0.01
+        measured.append(q.copy())
+        dq = tracker.step(k * by_file.period, q)
+        commands.append(dq.copy())
+        q += dq * by_file.period
+    assert tracker.done
+    lines = "".join(
+        json.dumps({"t": k * by_file.period, "q": list(map(float, m))}) + "\n"
+        for k, m in enumerate(measured)
+    )
+    out = subprocess.run(
+        [binary(), "track", "--tray", str(shipped)], input=lines, capture_output=True, text=True, check=True
+    )
+    rust = np.array([json.loads(line)["dq"] for line in out.stdout.splitlines()])
+    assert np.max(np.abs(rust - np.array(commands))) < 1e-12
 
 
 def test_profile_equals_the_command_line_and_state_at_is_vectorised():

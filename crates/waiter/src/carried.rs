@@ -14,8 +14,9 @@
 //! - A stack is quasi-static: the upper object is judged on the lower's top
 //!   face as if that face moved with the tray (the lower one is checked to
 //!   stay put), and no rocking of one object on the other is simulated.
-//! - Tilting compensates one body: a tray of several objects (or one off
-//!   the tray's origin) is planned level.
+//! - Tilting compensates one body: the tray turns about the set's common
+//!   centre of mass, and each object takes the rest of its load at its
+//!   place.
 
 use nalgebra::{Matrix3, Vector3};
 use waiter_stability::{

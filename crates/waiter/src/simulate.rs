@@ -409,52 +409,75 @@ pub fn simulate(
         }
     }
 
-    // the payload, on either side of the bump
-    let in_tray = start.rotation.transpose() * plan.base_to_payload.transpose();
+    // every object at its place, on either side of the bump
     let split = push_tick.unwrap_or(ticks).min(ticks);
     let mut payload = PayloadReport {
         max_tipping_usage: 0.0,
-        max_sliding_usage: plan.balance.friction().map(|_| 0.0),
+        max_sliding_usage: plan
+            .carried
+            .iter()
+            .any(|c| c.balance.friction().is_some())
+            .then_some(0.0),
         min_normal_load: f64::INFINITY,
         stable: true,
         lifts_off_at_s: None,
     };
-    for (from, to) in [(0, split), (split, ticks)] {
-        if to <= from + 2 {
-            continue;
-        }
-        let judged = for_each_balance_state(
-            &tray[from..to],
-            &rotations[from..to],
-            dt,
-            &plan.balance,
-            &in_tray,
-            plan.balance.region().gravity(),
-            |k, state| {
-                // the poses either side of the bump are judged within
-                // their side: the side's edge pose has no neighbour there
-                // (its state would be a tray at rest, tilted as it was)
-                let edge = (k == 0 && from > 0) || (from + k + 1 == to && to < ticks);
-                if edge {
-                    return Ok(());
-                }
-                payload.min_normal_load = payload.min_normal_load.min(state.contact_force[2]);
-                if state.contact_force[2] > 0.0 {
-                    payload.max_tipping_usage = payload.max_tipping_usage.max(state.tipping_usage);
-                    if let (Some(m), Some(s)) =
-                        (payload.max_sliding_usage.as_mut(), state.sliding_usage)
-                    {
-                        *m = m.max(s);
+    for (index, carried) in plan.carried.iter().enumerate() {
+        // (the first object's frame as the plan states it)
+        let in_tray = if index == 0 {
+            start.rotation.transpose() * plan.base_to_payload.transpose()
+        } else {
+            carried.in_tray
+        };
+        let at_place: Vec<Vector3<f64>> = if carried.offset == Vector3::zeros() {
+            tray.clone()
+        } else {
+            tray.iter()
+                .zip(&rotations)
+                .map(|(p, r)| p + r * carried.offset)
+                .collect()
+        };
+        for (from, to) in [(0, split), (split, ticks)] {
+            if to <= from + 2 {
+                continue;
+            }
+            let judged = for_each_balance_state(
+                &at_place[from..to],
+                &rotations[from..to],
+                dt,
+                &carried.balance,
+                &in_tray,
+                carried.balance.region().gravity(),
+                |k, state| {
+                    // the poses either side of the bump are judged within
+                    // their side: the side's edge pose has no neighbour
+                    // there (its state would be a tray at rest, tilted as
+                    // it was)
+                    let edge = (k == 0 && from > 0) || (from + k + 1 == to && to < ticks);
+                    if edge {
+                        return Ok(());
                     }
-                } else if payload.lifts_off_at_s.is_none() {
-                    payload.lifts_off_at_s = Some((from + k) as f64 * dt);
-                }
-                Ok(())
-            },
-        );
-        if judged.is_err() {
-            // the condition could not be evaluated: not judged stable
-            payload.min_normal_load = payload.min_normal_load.min(0.0);
+                    payload.min_normal_load = payload.min_normal_load.min(state.contact_force[2]);
+                    if state.contact_force[2] > 0.0 {
+                        payload.max_tipping_usage =
+                            payload.max_tipping_usage.max(state.tipping_usage);
+                        if let (Some(m), Some(s)) =
+                            (payload.max_sliding_usage.as_mut(), state.sliding_usage)
+                        {
+                            *m = m.max(s);
+                        }
+                    } else {
+                        let at = (from + k) as f64 * dt;
+                        payload.lifts_off_at_s =
+                            Some(payload.lifts_off_at_s.map_or(at, |t: f64| t.min(at)));
+                    }
+                    Ok(())
+                },
+            );
+            if judged.is_err() {
+                // the condition could not be evaluated: not judged stable
+                payload.min_normal_load = payload.min_normal_load.min(0.0);
+            }
         }
     }
     payload.stable = payload.max_tipping_usage <= 1.0

@@ -253,9 +253,9 @@ pub const REANCHOR_TURN: f64 = 0.02;
 /// another mount's: 1e-9.
 pub const PLAN_FRAME_TOLERANCE: f64 = 1e-9;
 
-/// Can `plan` be tracked on `chain`: one payload at the tray's origin, and
-/// the chain's tray frame at the plan's first configuration the plan's
-/// start (not another robot's or mount's)? The tray frame there.
+/// Can `plan` be tracked on `chain`: the chain's tray frame at the plan's
+/// first configuration the plan's start (not another robot's or mount's)?
+/// The tray frame there. (Every object of a tray is judged at its place.)
 ///
 /// # Errors
 /// [`WaiterError::InvalidArgument`] naming `plan`; kinematics errors.
@@ -263,29 +263,6 @@ pub(super) fn trackable(
     chain: &waiter_kinematics::Chain,
     plan: &crate::plan::Plan,
 ) -> Result<waiter_kinematics::Frame> {
-    // the filter judges one payload at the tray's origin: a tray of
-    // several objects (or one placed off the origin, or a stack) is
-    // refused, not judged by its first object alone
-    if plan.carried.len() != 1
-        || plan.carried[0].offset != nalgebra::Vector3::zeros()
-        || plan.carried[0].stack.is_some()
-    {
-        let what = match plan.carried.len() {
-            1 => format!(
-                "`{}` off the tray's origin",
-                plan.carried.first().map_or("", |c| c.name.as_str())
-            ),
-            n => format!("{n} objects"),
-        };
-        return Err(WaiterError::InvalidArgument {
-            name: "tray",
-            value: what,
-            reason: "the tracker's filter judges one payload at the tray's origin; a tray \
-                     of several objects (or one off the origin) is planned and verified \
-                     off-line (`waiter plan --tray`), not tracked yet"
-                .into(),
-        });
-    }
     let start = chain.tip_frame(plan.position(0))?;
     // the plan's tray frame: a robot whose tray sits elsewhere (another
     // mount) would follow the plan with the wrong frame

@@ -36,7 +36,6 @@
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::Serialize;
-use waiter_stability::TrayMotion;
 
 use super::{Tracker, RATE_LIMIT_SHARE};
 use crate::error::Result;
@@ -140,40 +139,6 @@ impl Interval {
 
 #[allow(clippy::needless_range_loop)] // several buffers indexed together
 impl Tracker<'_> {
-    /// The payload-frame motion of a command whose tray twist is `twist`,
-    /// from the previous command's twist `before` and velocity product
-    /// `bias`, at the tray orientation `frame` (payload frame in the
-    /// world).
-    fn motion(
-        &self,
-        twist: &Vector6<f64>,
-        before: &Vector6<f64>,
-        bias: &Vector6<f64>,
-        frame: &[[f64; 3]; 3],
-    ) -> TrayMotion {
-        let dt = self.plan.period;
-        let a = (twist - before) / dt + bias;
-        let (w, al) = if self.rotation_terms {
-            ([twist[3], twist[4], twist[5]], [a[3], a[4], a[5]])
-        } else {
-            ([0.0; 3], [0.0; 3])
-        };
-        TrayMotion::from_world(
-            frame,
-            [a[0], a[1], a[2]],
-            w,
-            al,
-            self.plan.balance.region().gravity(),
-        )
-    }
-
-    fn admits(&self, motion: &TrayMotion) -> bool {
-        self.plan
-            .balance
-            .evaluate(motion)
-            .is_ok_and(|s| s.within(self.settings.payload_bound).is_ok())
-    }
-
     /// Filter the tracker's command `dq` (in place) at the measured tray
     /// orientation `rotation`, with the reference's tray acceleration
     /// `target` (linear, angular; `None`: the hold command is the
@@ -202,31 +167,16 @@ impl Tracker<'_> {
                 self.anchor.copy_from_slice(&self.hold);
             }
         }
-        let r = rotation * self.plan.in_tray;
-        let frame = [
-            [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
-            [r[(1, 0)], r[(1, 1)], r[(1, 2)]],
-            [r[(2, 0)], r[(2, 1)], r[(2, 2)]],
-        ];
         let t_anchor = self.rate.twist(&self.anchor)?;
         let t_command = self.rate.twist(dq)?;
-        let bound = self.settings.payload_bound;
-        let m_command = self.motion(&t_command, &before, &bias, &frame);
-        // how far along from -> the command the payload admits; `None`
-        // when `from` itself is outside (closed-form at the start's angular
-        // velocity)
-        let along = |from: &TrayMotion| {
-            let mut da = [0.0; 3];
-            let mut dal = [0.0; 3];
-            for i in 0..3 {
-                da[i] = m_command.acceleration[i] - from.acceleration[i];
-                dal[i] = m_command.angular_acceleration[i] - from.angular_acceleration[i];
-            }
-            self.plan.balance.step_within(from, da, dal, bound)
+        // how far along from -> the command every object admits; `None`
+        // when `from` itself puts one outside (closed-form at the start's
+        // angular velocity)
+        let along = |this: &Self, from: &Vector6<f64>| {
+            this.admitted_along(from, &t_command, &before, &bias, rotation)
         };
-        let m_anchor = self.motion(&t_anchor, &before, &bias, &frame);
         // the segment: from -> the command
-        let (mode, t_from, s) = if let Some(s) = along(&m_anchor) {
+        let (mode, t_from, s) = if let Some(s) = along(self, &t_anchor) {
             self.scratch.copy_from_slice(&self.anchor);
             (FilterMode::Tracking, t_anchor, s)
         } else {
@@ -236,8 +186,7 @@ impl Tracker<'_> {
             self.hold_command(rotation, &bias)?;
             self.scratch.copy_from_slice(&self.hold);
             let t_hold = self.rate.twist(&self.hold)?;
-            let m_hold = self.motion(&t_hold, &before, &bias, &frame);
-            match along(&m_hold) {
+            match along(self, &t_hold) {
                 Some(s) => (FilterMode::FromHold, t_hold, s),
                 None => (FilterMode::Holding, t_hold, 0.0),
             }
@@ -254,7 +203,7 @@ impl Tracker<'_> {
         let mut s = s;
         for shrink in SHRINK {
             let twist = t_from + (t_command - t_from) * s;
-            if s == 0.0 || s == 1.0 || self.admits(&self.motion(&twist, &before, &bias, &frame)) {
+            if s == 0.0 || s == 1.0 || self.admits(&twist, &before, &bias, rotation) {
                 break;
             }
             s *= shrink;
@@ -268,22 +217,14 @@ impl Tracker<'_> {
             }
         } else {
             mode = FilterMode::JointLimited;
-            self.joint_limited(s, allowed, &t_from, &t_command, &before, &bias, &frame, dq)?;
+            self.joint_limited(
+                s, allowed, &t_from, &t_command, &before, &bias, rotation, dq,
+            )?;
         }
         // the verdict on what leaves
         let emitted = self.rate.twist(dq)?;
-        let state = self
-            .plan
-            .balance
-            .evaluate(&self.motion(&emitted, &before, &bias, &frame));
-        let (tipping_usage, sliding_usage, payload_ok) = match state {
-            Ok(state) => (
-                state.tipping_usage,
-                state.sliding_usage,
-                state.within(self.settings.payload_bound).is_ok(),
-            ),
-            Err(_) => (f64::INFINITY, None, false),
-        };
+        let (tipping_usage, sliding_usage, payload_ok) =
+            self.judge(&emitted, &before, &bias, rotation);
         let mut joint_usage = 0.0f64;
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
@@ -361,19 +302,14 @@ impl Tracker<'_> {
         t_command: &Vector6<f64>,
         before: &Vector6<f64>,
         bias: &Vector6<f64>,
-        frame: &[[f64; 3]; 3],
+        rotation: &Matrix3<f64>,
         dq: &mut [f64],
     ) -> Result<()> {
         let dt = self.plan.period;
         let n = dq.len();
-        let bound = self.settings.payload_bound;
         let judge = |this: &Self, twist: &Vector6<f64>| {
-            this.plan
-                .balance
-                .evaluate(&this.motion(twist, before, bias, frame))
-                .map_or((f64::INFINITY, false), |state| {
-                    (state.tipping_usage, state.within(bound).is_ok())
-                })
+            let (usage, _, admitted) = this.judge(twist, before, bias, rotation);
+            (usage, admitted)
         };
         // the first candidate (into `dq`): the segment clamped into the
         // joints' interval, or each joint on its own

@@ -41,8 +41,9 @@
 //!
 //! Every command then passes the safety filter (its `filter` module): the tray
 //! motion it makes from the measured joints, as the robot differentiates
-//! commands, is judged by the payload's 3D balance condition (the tray's
-//! measured orientation, its rotation) and every joint's limits before it
+//! commands, is judged by every carried object's 3D balance condition at
+//! its place (the tray's measured orientation, its rotation, the object's
+//! point on the tray) and every joint's limits before it
 //! leaves the tick; a command that fails is drawn back towards the
 //! reference, or towards holding the tray's velocity when a bump left even
 //! the reference inadmissible. Each command is judged at the orientation
@@ -67,12 +68,17 @@
 //!   [`LEAD_STEP`]: a bump of a few milliradians looks like a lag for a
 //!   tick.
 //! - Inside a blended corner the plan's own motion uses most of the bound.
-//!   A 0.02 rad bump there is corrected in up to 1.03 s. An arm lagging by
-//!   0.01 s can take a bumped tray through the corner at up to 1.07 of the
-//!   static limit, as the open loop does: the commands are within the
-//!   bound, their lagged execution is not.
+//!   A 0.02 rad bump that tilts the tray there (joints 2, 4, 6) is
+//!   corrected in up to 0.99 s. An arm lagging by 0.01 s can take such a
+//!   tray through the corner at up to 1.07 of the static limit, as the
+//!   open loop does: the commands are within the bound, their lagged
+//!   execution is not (the filter judges commands as an arm without lag
+//!   executes them, so it cannot lead a lagging one).
 //! - Right after a bump, the joints' jerk limits can leave no admissible
-//!   command for a tick or two. The filter then reports `admitted: false`.
+//!   command for a tick or two. The filter then takes the last command
+//!   continued at its rate towards the payload's point, and reports
+//!   `admitted: false` if even that fails.
+//! - A stack is judged quasi-statically, as the verifier judges it.
 //! - A stop or re-target starts at the next tick: its `t` must be within a
 //!   period before, or `max_time_step` after, the last measurement.
 //! - Inside a blended corner, a stop keeps the motion's direction and drops
@@ -82,13 +88,13 @@
 
 mod checks;
 mod filter;
+mod objects;
 mod reference;
 mod settings;
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{orientation_error, Chain, ResolvedRate};
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
-use waiter_stability::TrayMotion;
 
 pub use filter::{FilterMode, Filtered, POSITION_BRAKING_SHARE};
 use reference::{RefState, Reference};
@@ -191,8 +197,6 @@ pub struct Tracker<'a> {
     settings: TrackerSettings,
     level: Matrix3<f64>,
     rest: Vec<f64>,
-    /// The payload's mass distribution is known: the rotation terms count.
-    rotation_terms: bool,
     /// The last command and its rate (rad/s, rad/s^2), for the filter.
     last_command: Vec<f64>,
     last_rate: Vec<f64>,
@@ -272,7 +276,6 @@ impl<'a> Tracker<'a> {
             probe: resolved_rate(chain, plan.redundancy, settings.resolved_rate)?,
             settings,
             level,
-            rotation_terms: plan.balance.mass_distribution().is_some(),
             last_command: vec![0.0; n],
             last_rate: vec![0.0; n],
             last_time: None,
@@ -323,40 +326,6 @@ impl<'a> Tracker<'a> {
 
     fn reference_at(&self, t: f64) -> RefState {
         reference::state_at(self.plan, &self.reference, &self.level, t)
-    }
-
-    /// The largest level-tray acceleration along the unit `u` (base frame)
-    /// the payload tolerates at usage `bound` (m/s^2).
-    fn limit_along(&self, u: &Vector3<f64>, bound: f64) -> f64 {
-        let p = self.plan.base_to_payload * u * PROBE;
-        PROBE
-            * self
-                .plan
-                .balance
-                .level_step([0.0; 3], [p.x, p.y, p.z], bound)
-    }
-
-    /// The reference's motion as the payload sees it (payload frame
-    /// `frame` in the world), rotation terms when the mass distribution is
-    /// known.
-    fn reference_motion(&self, reference: &RefState, frame: &Matrix3<f64>) -> TrayMotion {
-        let rows = [
-            [frame[(0, 0)], frame[(0, 1)], frame[(0, 2)]],
-            [frame[(1, 0)], frame[(1, 1)], frame[(1, 2)]],
-            [frame[(2, 0)], frame[(2, 1)], frame[(2, 2)]],
-        ];
-        let (w, al) = if self.rotation_terms {
-            (reference.angular_velocity, reference.angular_acceleration)
-        } else {
-            (Vector3::zeros(), Vector3::zeros())
-        };
-        TrayMotion::from_world(
-            &rows,
-            reference.acceleration.into(),
-            w.into(),
-            al.into(),
-            self.plan.balance.region().gravity(),
-        )
     }
 
     /// The joint velocities to command at stream time `t` (s since the
@@ -415,20 +384,29 @@ impl<'a> Tracker<'a> {
 
         // the correction's target: proportional near the path, braking-aware
         // far from it
-        // the reference's own motion in its payload frame: the correction
-        // is shaped within the balance around it (on a tilting plan, around
-        // the tilted tray's)
-        let frame = reference.rotation * self.plan.in_tray;
-        let ref_motion = self.reference_motion(&reference, &frame);
-        let within = |base: &TrayMotion, step: &Vector3<f64>| {
-            let p = frame.transpose() * step;
-            self.plan
-                .balance
-                .step(base, [p.x, p.y, p.z], [0.0; 3], self.settings.payload_bound)
-        };
+        // the reference's own motion at every object's place: the
+        // correction is shaped within their balance around it (on a
+        // tilting plan, around the tilted tray's)
+        let no_shift = Vector3::zeros();
         let wanted = if distance > 0.0 {
             let towards = error / distance;
-            let braking = PROBE * within(&ref_motion, &(towards * -PROBE));
+            // as hard as the payload allows and the joints can: the tray
+            // acceleration along it that takes the first joint to its
+            // share of its acceleration limit (a correction the payload
+            // lets grow faster than the arm can brake it overshoots)
+            let payload = PROBE * self.room(&reference, &no_shift, &(towards * -PROBE));
+            self.rate.pseudo_inverse(
+                &Vector6::new(towards.x, towards.y, towards.z, 0.0, 0.0, 0.0),
+                &mut self.scratch,
+            )?;
+            let joints = self
+                .chain
+                .joints()
+                .iter()
+                .zip(&self.scratch)
+                .map(|(j, per)| RATE_LIMIT_SHARE * j.limits.acceleration / per.abs())
+                .fold(f64::INFINITY, f64::min);
+            let braking = payload.min(joints);
             let speed = (self.settings.position_gain * distance)
                 .min((2.0 * CORRECTION_BRAKING_SHARE * braking * distance).sqrt());
             towards * speed
@@ -462,18 +440,13 @@ impl<'a> Tracker<'a> {
         } else {
             (rate, Vector3::zeros())
         };
-        let w_across = within(&ref_motion, &across);
+        let w_across = self.room(&reference, &no_shift, &across);
         let across = across * w_across;
-        let mut moved = ref_motion;
-        let shift = frame.transpose() * across;
-        for (a, d) in moved.acceleration.iter_mut().zip(shift.iter()) {
-            *a += d;
-        }
         // no faster along the path than across it: on a curving path an
         // along-the-tangent correction the payload admits while the
         // across one is held back is across the path a moment later (a
         // joint-1 bump leaving a corner ran 7.7 mm off to 22.7 mm)
-        let along = along * within(&moved, &along).min(w_across);
+        let along = along * self.room(&reference, &across, &along).min(w_across);
         let previous_correction = self.correction;
         self.correction += (across + along) * dt;
 
@@ -508,6 +481,22 @@ impl<'a> Tracker<'a> {
             Some((reference.acceleration, reference.angular_acceleration)),
             dq,
         )?;
+        if std::env::var("SCRATCH_TRACE").is_ok()
+            && ((t * 1000.0).round() as i64) % 10 == 0
+            && t > 0.79
+            && t < 1.3
+        {
+            eprintln!(
+                "TRK {t:.3} err {:.2} ang {:.4} {:?} s {:.3} tip {:.3} corr {:.4?} want {:.4?}",
+                distance * 1e3,
+                angle,
+                filtered.mode,
+                filtered.scale,
+                filtered.tipping_usage,
+                self.correction.as_slice(),
+                wanted.as_slice()
+            );
+        }
         // the corrections are what was emitted (no wind-up while the filter
         // holds them back)
         self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - reference.velocity;

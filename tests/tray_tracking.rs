@@ -1,0 +1,160 @@
+//! A tray of several objects in closed loop (issues 23 and 26): the
+//! tracker's filter judges every object at its place, so the shipped set is
+//! tracked through a bump on every joint, each object within the tracker's
+//! payload bound as an independent replay of the simulated tray judges it;
+//! one object at the tray's origin is the payload's closed loop to the bit.
+
+use nalgebra::{Matrix3, Vector3};
+use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
+use waiter::robot::Robot;
+use waiter::simulate::{simulate, LoopReport, Push, SimulationSettings};
+use waiter::verify::for_each_balance_state;
+
+fn shipped(file: &str) -> waiter::tray::Tray {
+    let path = format!("{}/robots/trays/{file}", env!("CARGO_MANIFEST_DIR"));
+    waiter::tray::Tray::load(std::path::Path::new(&path)).unwrap()
+}
+
+fn tray_plan(robot: &Robot, tray: waiter::tray::Tray) -> Plan {
+    let request = PlanRequest {
+        tray: Some(tray),
+        ..PlanRequest::paper_default().unwrap()
+    };
+    plan(robot, &request, &PlanSettings::default()).unwrap()
+}
+
+/// Each object's largest usage (tipping or sliding, of its static limits)
+/// over a loop's simulated tray, either side of the bump, replayed here:
+/// the object's point `p + R offset` and its axes `R in_tray`.
+fn object_usages(plan: &Plan, report: &LoopReport, split: usize) -> Vec<f64> {
+    let dt = plan.period;
+    plan.carried
+        .iter()
+        .map(|c| {
+            let points: Vec<Vector3<f64>> =
+                report.tray.iter().map(|(p, r)| p + r * c.offset).collect();
+            let rotations: Vec<Matrix3<f64>> = report.tray.iter().map(|(_, r)| *r).collect();
+            let mut worst = 0.0f64;
+            for (from, to) in [(0, split), (split, points.len())] {
+                for_each_balance_state(
+                    &points[from..to],
+                    &rotations[from..to],
+                    dt,
+                    &c.balance,
+                    &c.in_tray,
+                    c.balance.region().gravity(),
+                    |k, state| {
+                        // the side's edge poses have no neighbour there
+                        if k > 0 && from + k + 1 < to {
+                            assert!(state.contact_force[2] > 0.0, "{} lifts off", c.name);
+                            worst = worst
+                                .max(state.tipping_usage)
+                                .max(state.sliding_usage.unwrap_or(0.0));
+                        }
+                        Ok(())
+                    },
+                )
+                .unwrap();
+            }
+            worst
+        })
+        .collect()
+}
+
+#[test]
+fn one_object_at_the_origin_is_the_payloads_closed_loop_to_the_bit() {
+    let robot = Robot::panda().unwrap();
+    // the payload's x along the first segment (the default move's +y), as
+    // the planner turns it: the object's heading in the tray frame
+    let start = robot
+        .working_chain()
+        .tip_frame(&robot.default_configuration())
+        .unwrap();
+    let along = start.rotation.transpose() * Vector3::new(0.0, 1.0, 0.0);
+    let heading = along.y.atan2(along.x);
+    let text = format!(
+        r#"{{"objects": [{{"name": "block", "payload": "{}/robots/payloads/plywood-block.json", "position": [0, 0], "yaw": {heading:?}}}]}}"#,
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let tray = waiter::tray::Tray::from_json(&text, std::path::Path::new("/")).unwrap();
+    let one = tray_plan(&robot, tray);
+    let payload = plan(
+        &robot,
+        &PlanRequest::paper_default().unwrap(),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    assert_eq!(one.velocities, payload.velocities);
+    let settings = SimulationSettings {
+        push: Some(Push {
+            at: 0.8,
+            joint: 3,
+            angle: 0.02,
+        }),
+        ..SimulationSettings::default()
+    };
+    let a = simulate(&robot, &one, &settings, true).unwrap();
+    let b = simulate(&robot, &payload, &settings, true).unwrap();
+    let first = a.tray.iter().zip(&b.tray).position(|(x, y)| x != y);
+    assert_eq!(first, None, "the loops part at tick {first:?}");
+    assert_eq!(a.payload, b.payload);
+    assert_eq!(a.filter, b.filter);
+}
+
+/// The shipped set (the flute binds, 9 cm off the origin): a 0.02 rad bump
+/// on each joint, both signs, at 0.8 s, with the default lag (0.02 s) and
+/// drops. Every object within 0.85 of its static limits by the replay here,
+/// the commands within 95% of the joints' limits, back within 1 mm of the
+/// path within 0.5 s and on its target at the end.
+#[test]
+fn the_shipped_set_is_tracked_through_a_bump_on_every_joint() {
+    let robot = Robot::panda().unwrap();
+    let plan = tray_plan(&robot, shipped("two-glasses-and-block.json"));
+    assert_eq!(plan.carried.len(), 3);
+    let mut worst = vec![0.0f64; 3];
+    for joint in 0..7 {
+        for angle in [0.02, -0.02] {
+            let settings = SimulationSettings {
+                push: Some(Push {
+                    at: 0.8,
+                    joint,
+                    angle,
+                }),
+                ..SimulationSettings::default()
+            };
+            let closed = simulate(&robot, &plan, &settings, true).unwrap();
+            let case = format!("joint {} {angle:+}", joint + 1);
+            let split = (0.8 / plan.period).round() as usize;
+            let usages = object_usages(&plan, &closed, split);
+            for (i, u) in usages.iter().enumerate() {
+                assert!(*u <= 0.85, "{case}: {} at {u}", plan.carried[i].name);
+                worst[i] = worst[i].max(*u);
+            }
+            // the loop's own verdict is the same replay
+            let most = usages.iter().copied().fold(0.0, f64::max);
+            assert!(
+                (closed
+                    .payload
+                    .max_tipping_usage
+                    .max(closed.payload.max_sliding_usage.unwrap_or(0.0))
+                    - most)
+                    .abs()
+                    < 1e-9,
+                "{case}: {:?} against {most}",
+                closed.payload
+            );
+            let joints = closed
+                .joint_velocity_usage
+                .max(closed.joint_acceleration_usage)
+                .max(closed.joint_jerk_usage);
+            assert!(joints <= 0.95 + 1e-9, "{case}: joints at {joints}");
+            let back = closed.back_within_1mm_after_s.unwrap();
+            assert!(back <= 0.5, "{case}: back after {back} s");
+            assert!(
+                closed.done && closed.final_reference_error_m <= 1e-3,
+                "{case}"
+            );
+        }
+    }
+    eprintln!("the set's worst usage per object: {worst:.3?}");
+}
