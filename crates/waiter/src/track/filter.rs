@@ -153,6 +153,7 @@ impl Tracker<'_> {
         let dt = self.plan.period;
         let n = dq.len();
         let (before, bias) = self.rate.twist_and_velocity_product(&self.last_command)?;
+        self.place_objects(rotation);
         // the reference command: the reference's acceleration
         match target {
             Some((a, al)) => {
@@ -173,7 +174,7 @@ impl Tracker<'_> {
         // when `from` itself puts one outside (closed-form at the start's
         // angular velocity)
         let along = |this: &Self, from: &Vector6<f64>| {
-            this.admitted_along(from, &t_command, &before, &bias, rotation)
+            this.admitted_along(from, &t_command, &before, &bias)
         };
         // the segment: from -> the command
         let (mode, t_from, s) = if let Some(s) = along(self, &t_anchor) {
@@ -203,7 +204,7 @@ impl Tracker<'_> {
         let mut s = s;
         for shrink in SHRINK {
             let twist = t_from + (t_command - t_from) * s;
-            if s == 0.0 || s == 1.0 || self.admits(&twist, &before, &bias, rotation) {
+            if s == 0.0 || s == 1.0 || self.admits(&twist, &before, &bias) {
                 break;
             }
             s *= shrink;
@@ -217,14 +218,11 @@ impl Tracker<'_> {
             }
         } else {
             mode = FilterMode::JointLimited;
-            self.joint_limited(
-                s, allowed, &t_from, &t_command, &before, &bias, rotation, dq,
-            )?;
+            self.joint_limited(s, allowed, &t_from, &t_command, &before, &bias, dq)?;
         }
         // the verdict on what leaves
         let emitted = self.rate.twist(dq)?;
-        let (tipping_usage, sliding_usage, payload_ok) =
-            self.judge(&emitted, &before, &bias, rotation);
+        let (tipping_usage, sliding_usage, payload_ok) = self.judge(&emitted, &before, &bias);
         let mut joint_usage = 0.0f64;
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
@@ -302,13 +300,12 @@ impl Tracker<'_> {
         t_command: &Vector6<f64>,
         before: &Vector6<f64>,
         bias: &Vector6<f64>,
-        rotation: &Matrix3<f64>,
         dq: &mut [f64],
     ) -> Result<()> {
         let dt = self.plan.period;
         let n = dq.len();
         let judge = |this: &Self, twist: &Vector6<f64>| {
-            let (usage, _, admitted) = this.judge(twist, before, bias, rotation);
+            let (usage, _, admitted) = this.judge(twist, before, bias);
             (usage, admitted)
         };
         // the first candidate (into `dq`): the segment clamped into the

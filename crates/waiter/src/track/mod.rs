@@ -208,6 +208,10 @@ pub struct Tracker<'a> {
     /// the re-target replay.
     hold: Vec<f64>,
     anchor: Vec<f64>,
+    /// Each carried object's axes (rows of `R in_tray`) and lever
+    /// (`R offset`, base frame) at the orientation last placed.
+    object_frames: Vec<[[f64; 3]; 3]>,
+    object_levers: Vec<Vector3<f64>>,
     scratch: Vec<f64>,
     delta: Vec<f64>,
     probe_q: Vec<f64>,
@@ -283,6 +287,8 @@ impl<'a> Tracker<'a> {
             last_rotation: level,
             hold: vec![0.0; n],
             anchor: vec![0.0; n],
+            object_frames: vec![[[0.0; 3]; 3]; plan.carried.len()],
+            object_levers: vec![Vector3::zeros(); plan.carried.len()],
             scratch: vec![0.0; n],
             delta: vec![0.0; n],
             probe_q: vec![0.0; n],
@@ -388,6 +394,7 @@ impl<'a> Tracker<'a> {
         // correction is shaped within their balance around it (on a
         // tilting plan, around the tilted tray's)
         let no_shift = Vector3::zeros();
+        self.place_objects(&reference.rotation);
         let wanted = if distance > 0.0 {
             let towards = error / distance;
             // as hard as the payload allows and the joints can: the tray

@@ -5,7 +5,8 @@
 //! judges a plan ([`crate::verify`]). One payload at the tray's origin is
 //! the tray's own motion, to the last bit (`r = 0`).
 //!
-//! Allocation-free: every function loops over the plan's objects.
+//! Allocation-free: every function loops over the plan's objects, placed
+//! once per orientation into buffers the tracker owns.
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_stability::TrayMotion;
@@ -23,29 +24,38 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 impl Tracker<'_> {
-    /// Object `i`'s payload-frame motion when the tray (orientation
-    /// `rotation`, base frame) accelerates at `a` (linear, at the tray's
-    /// origin) and `al`, turning at `w`; the rotation terms are dropped for
-    /// an object whose mass distribution is unknown (as the verifier drops
-    /// them).
+    /// Place every object for the tray orientation `rotation` (base frame):
+    /// its axes `rotation in_tray` and its lever `rotation offset`, read by
+    /// [`Self::carried_motion`] and [`Self::room`] until the next call.
+    pub(super) fn place_objects(&mut self, rotation: &Matrix3<f64>) {
+        for (i, c) in self.plan.carried.iter().enumerate() {
+            self.object_frames[i] = rows(&(rotation * c.in_tray));
+            self.object_levers[i] = rotation * c.offset;
+        }
+    }
+
+    /// Object `i`'s payload-frame motion (as placed by
+    /// [`Self::place_objects`]) when the tray accelerates at `a` (linear,
+    /// at the tray's origin, base frame) and `al`, turning at `w`; the
+    /// rotation terms are dropped for an object whose mass distribution is
+    /// unknown (as the verifier drops them).
     pub(super) fn carried_motion(
         &self,
         i: usize,
-        rotation: &Matrix3<f64>,
         a: &Vector3<f64>,
         w: &Vector3<f64>,
         al: &Vector3<f64>,
     ) -> TrayMotion {
         let c = &self.plan.carried[i];
-        let r = rotation * c.offset;
-        let at = a + al.cross(&r) + w.cross(&w.cross(&r));
+        let r = &self.object_levers[i];
+        let at = a + al.cross(r) + w.cross(&w.cross(r));
         let (w, al) = if c.balance.mass_distribution().is_some() {
             (*w, *al)
         } else {
             (Vector3::zeros(), Vector3::zeros())
         };
         TrayMotion::from_world(
-            &rows(&(rotation * c.in_tray)),
+            &self.object_frames[i],
             at.into(),
             w.into(),
             al.into(),
@@ -55,20 +65,18 @@ impl Tracker<'_> {
 
     /// Object `i`'s motion under a command whose tray twist is `twist`,
     /// from the previous command's twist `before` and velocity product
-    /// `bias` (the robot differentiates commands at the period), at the
-    /// tray orientation `rotation`.
+    /// `bias` (the robot differentiates commands at the period), the
+    /// objects placed by [`Self::place_objects`].
     pub(super) fn command_motion(
         &self,
         i: usize,
         twist: &Vector6<f64>,
         before: &Vector6<f64>,
         bias: &Vector6<f64>,
-        rotation: &Matrix3<f64>,
     ) -> TrayMotion {
         let a = (twist - before) / self.plan.period + bias;
         self.carried_motion(
             i,
-            rotation,
             &Vector3::new(a[0], a[1], a[2]),
             &Vector3::new(twist[3], twist[4], twist[5]),
             &Vector3::new(a[3], a[4], a[5]),
@@ -82,13 +90,12 @@ impl Tracker<'_> {
         twist: &Vector6<f64>,
         before: &Vector6<f64>,
         bias: &Vector6<f64>,
-        rotation: &Matrix3<f64>,
     ) -> bool {
         let bound = self.settings.payload_bound;
         (0..self.plan.carried.len()).all(|i| {
             self.plan.carried[i]
                 .balance
-                .evaluate(&self.command_motion(i, twist, before, bias, rotation))
+                .evaluate(&self.command_motion(i, twist, before, bias))
                 .is_ok_and(|s| s.within(bound).is_ok())
         })
     }
@@ -102,7 +109,6 @@ impl Tracker<'_> {
         twist: &Vector6<f64>,
         before: &Vector6<f64>,
         bias: &Vector6<f64>,
-        rotation: &Matrix3<f64>,
     ) -> (f64, Option<f64>, bool) {
         let bound = self.settings.payload_bound;
         let mut tipping = 0.0f64;
@@ -111,7 +117,7 @@ impl Tracker<'_> {
         for (i, c) in self.plan.carried.iter().enumerate() {
             match c
                 .balance
-                .evaluate(&self.command_motion(i, twist, before, bias, rotation))
+                .evaluate(&self.command_motion(i, twist, before, bias))
             {
                 Ok(state) => {
                     // (NaN propagates: `max` would drop it)
@@ -145,13 +151,12 @@ impl Tracker<'_> {
         to: &Vector6<f64>,
         before: &Vector6<f64>,
         bias: &Vector6<f64>,
-        rotation: &Matrix3<f64>,
     ) -> Option<f64> {
         let bound = self.settings.payload_bound;
         let mut s = 1.0f64;
         for (i, c) in self.plan.carried.iter().enumerate() {
-            let start = self.command_motion(i, from, before, bias, rotation);
-            let end = self.command_motion(i, to, before, bias, rotation);
+            let start = self.command_motion(i, from, before, bias);
+            let end = self.command_motion(i, to, before, bias);
             let mut da = [0.0; 3];
             let mut dal = [0.0; 3];
             for k in 0..3 {
@@ -165,8 +170,9 @@ impl Tracker<'_> {
 
     /// How much of the tray acceleration `step` (base frame, m/s^2; the
     /// same at every point of the tray) every object admits on top of the
-    /// reference's motion plus `shift` (base frame), at the reference's
-    /// orientation: the smallest share over the objects, in `[0, 1]`.
+    /// reference's motion plus `shift` (base frame), the objects placed at
+    /// the reference's orientation ([`Self::place_objects`]): the smallest
+    /// share over the objects, in `[0, 1]`.
     pub(super) fn room(
         &self,
         reference: &RefState,
@@ -178,13 +184,17 @@ impl Tracker<'_> {
         for (i, c) in self.plan.carried.iter().enumerate() {
             let base = self.carried_motion(
                 i,
-                &reference.rotation,
                 &(reference.acceleration + shift),
                 &reference.angular_velocity,
                 &reference.angular_acceleration,
             );
-            let p = (reference.rotation * c.in_tray).transpose() * step;
-            s = s.min(c.balance.step(&base, [p.x, p.y, p.z], [0.0; 3], bound));
+            // R^T step, R's rows as placed
+            let f = &self.object_frames[i];
+            let mut p = [0.0; 3];
+            for (j, pj) in p.iter_mut().enumerate() {
+                *pj = f[0][j] * step.x + f[1][j] * step.y + f[2][j] * step.z;
+            }
+            s = s.min(c.balance.step(&base, p, [0.0; 3], bound));
         }
         s
     }
