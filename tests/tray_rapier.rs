@@ -13,6 +13,7 @@ mod common;
 use common::rapier::{
     carry, carry_set, scaled, Body, Outcome, Placed, GRAVITY, ROCKED, SET_STEP, SLIPPED,
 };
+use common::replay::for_each_object_state;
 use nalgebra::{Matrix3, Vector3};
 use rapier3d::prelude::CoefficientCombineRule;
 use waiter_stability::{LimitSettings, Payload, Uncertainty};
@@ -340,6 +341,16 @@ fn faster(plan: &waiter::plan::Plan, s: f64) -> impl Fn(f64) -> (Vector3<f64>, M
     move |t: f64| plan.tray_pose((s * t).min(duration))
 }
 
+/// The tray poses `pose` over `duration` s (and two steps on) at the
+/// engine's step.
+fn sampled(
+    duration: f64,
+    pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
+) -> Vec<(Vector3<f64>, Matrix3<f64>)> {
+    let ticks = (duration / SET_STEP).ceil() as usize + 2;
+    (0..=ticks).map(|k| pose(k as f64 * SET_STEP)).collect()
+}
+
 /// The model's largest usage (tipping or sliding, of the static limits) of
 /// each object of `carried` over the tray poses `pose` for `duration` s,
 /// rotation terms included, at the engine's step (at 1 kHz the peak of the
@@ -349,31 +360,16 @@ fn usages(
     duration: f64,
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<f64> {
-    let dt = SET_STEP;
-    let ticks = (duration / dt).ceil() as usize + 2;
-    let poses: Vec<_> = (0..=ticks).map(|k| pose(k as f64 * dt)).collect();
+    let (dt, poses) = (SET_STEP, sampled(duration, pose));
     carried
         .iter()
         .map(|c| {
-            let positions: Vec<Vector3<f64>> =
-                poses.iter().map(|(p, r)| p + r * c.offset).collect();
-            let rotations: Vec<Matrix3<f64>> = poses.iter().map(|(_, r)| *r).collect();
             let mut worst = 0.0f64;
-            waiter::verify::for_each_balance_state(
-                &positions,
-                &rotations,
-                dt,
-                &c.balance,
-                &c.in_tray,
-                GRAVITY,
-                |_, state| {
-                    worst = worst
-                        .max(state.tipping_usage)
-                        .max(state.sliding_usage.unwrap_or(0.0));
-                    Ok(())
-                },
-            )
-            .unwrap();
+            for_each_object_state(c, &poses, dt, (0, poses.len()), |_, state| {
+                worst = worst
+                    .max(state.tipping_usage)
+                    .max(state.sliding_usage.unwrap_or(0.0));
+            });
             worst
         })
         .collect()
@@ -391,50 +387,34 @@ fn rigid_slips(
     pose: impl Fn(f64) -> (Vector3<f64>, Matrix3<f64>),
 ) -> Vec<f64> {
     use nalgebra::Vector2;
-    let dt = SET_STEP;
-    let ticks = (duration / dt).ceil() as usize + 2;
-    let poses: Vec<_> = (0..=ticks).map(|k| pose(k as f64 * dt)).collect();
+    let (dt, poses) = (SET_STEP, sampled(duration, pose));
     carried
         .iter()
         .map(|c| {
             let mu = c.balance.friction().unwrap_or(UNKNOWN_FRICTION);
-            let positions: Vec<Vector3<f64>> =
-                poses.iter().map(|(p, r)| p + r * c.offset).collect();
-            let rotations: Vec<Matrix3<f64>> = poses.iter().map(|(_, r)| *r).collect();
             let (mut speed, mut slip, mut most) = (Vector2::zeros(), Vector2::zeros(), 0.0f64);
-            waiter::verify::for_each_balance_state(
-                &positions,
-                &rotations,
-                dt,
-                &c.balance,
-                &c.in_tray,
-                GRAVITY,
-                |_, state| {
-                    let f = state.contact_force;
-                    let asked = Vector2::new(f[0], f[1]);
-                    let hold = mu * f[2].max(0.0);
-                    let relative = if speed.norm() == 0.0 {
-                        if asked.norm() <= hold {
-                            Vector2::zeros()
-                        } else {
-                            -(asked.norm() - hold) * asked / asked.norm()
-                        }
-                    } else {
-                        -hold * speed / speed.norm() - asked
-                    };
-                    let next: Vector2<f64> = speed + relative * dt;
-                    speed = if speed.norm() > 0.0 && next.dot(&speed) <= 0.0 && asked.norm() <= hold
-                    {
+            for_each_object_state(c, &poses, dt, (0, poses.len()), |_, state| {
+                let f = state.contact_force;
+                let asked = Vector2::new(f[0], f[1]);
+                let hold = mu * f[2].max(0.0);
+                let relative = if speed.norm() == 0.0 {
+                    if asked.norm() <= hold {
                         Vector2::zeros()
                     } else {
-                        next
-                    };
-                    slip += speed * dt;
-                    most = most.max(slip.norm());
-                    Ok(())
-                },
-            )
-            .unwrap();
+                        -(asked.norm() - hold) * asked / asked.norm()
+                    }
+                } else {
+                    -hold * speed / speed.norm() - asked
+                };
+                let next: Vector2<f64> = speed + relative * dt;
+                speed = if speed.norm() > 0.0 && next.dot(&speed) <= 0.0 && asked.norm() <= hold {
+                    Vector2::zeros()
+                } else {
+                    next
+                };
+                slip += speed * dt;
+                most = most.max(slip.norm());
+            });
             most
         })
         .collect()

@@ -4,11 +4,13 @@
 //! payload bound as an independent replay of the simulated tray judges it;
 //! one object at the tray's origin is the payload's closed loop to the bit.
 
-use nalgebra::{Matrix3, Vector3};
+mod common;
+
+use common::replay::for_each_object_state;
+use nalgebra::Vector3;
 use waiter::plan::{plan, Plan, PlanRequest, PlanSettings};
 use waiter::robot::Robot;
 use waiter::simulate::{simulate, LoopReport, Push, SimulationSettings};
-use waiter::verify::for_each_balance_state;
 
 fn shipped(file: &str) -> waiter::tray::Tray {
     let path = format!("{}/robots/trays/{file}", env!("CARGO_MANIFEST_DIR"));
@@ -27,34 +29,17 @@ fn tray_plan(robot: &Robot, tray: waiter::tray::Tray) -> Plan {
 /// over a loop's simulated tray, either side of the bump, replayed here:
 /// the object's point `p + R offset` and its axes `R in_tray`.
 fn object_usages(plan: &Plan, report: &LoopReport, split: usize) -> Vec<f64> {
-    let dt = plan.period;
     plan.carried
         .iter()
         .map(|c| {
-            let points: Vec<Vector3<f64>> =
-                report.tray.iter().map(|(p, r)| p + r * c.offset).collect();
-            let rotations: Vec<Matrix3<f64>> = report.tray.iter().map(|(_, r)| *r).collect();
             let mut worst = 0.0f64;
-            for (from, to) in [(0, split), (split, points.len())] {
-                for_each_balance_state(
-                    &points[from..to],
-                    &rotations[from..to],
-                    dt,
-                    &c.balance,
-                    &c.in_tray,
-                    c.balance.region().gravity(),
-                    |k, state| {
-                        // the side's edge poses have no neighbour there
-                        if k > 0 && from + k + 1 < to {
-                            assert!(state.contact_force[2] > 0.0, "{} lifts off", c.name);
-                            worst = worst
-                                .max(state.tipping_usage)
-                                .max(state.sliding_usage.unwrap_or(0.0));
-                        }
-                        Ok(())
-                    },
-                )
-                .unwrap();
+            for side in [(0, split), (split, report.tray.len())] {
+                for_each_object_state(c, &report.tray, plan.period, side, |_, state| {
+                    assert!(state.contact_force[2] > 0.0, "{} lifts off", c.name);
+                    worst = worst
+                        .max(state.tipping_usage)
+                        .max(state.sliding_usage.unwrap_or(0.0));
+                });
             }
             worst
         })
