@@ -143,3 +143,71 @@ fn the_shipped_set_is_tracked_through_a_bump_on_every_joint() {
     }
     eprintln!("the set's worst usage per object: {worst:.3?}");
 }
+
+/// A tilting tray turns about the set's centre of mass. Objects side by
+/// side are beside it and are refused (after a 0.02 rad bump the closed
+/// loop tipped the shipped set where the open loop kept it); a stack, on
+/// the vertical through the pivot, is tracked through the same bumps.
+#[test]
+fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
+    let robot = Robot::panda().unwrap();
+    // planned for the closed loop, as `waiter simulate --tilt` plans it (the
+    // search leaves the tracker room in the joints)
+    let tilting = |tray| PlanRequest {
+        tray: Some(tray),
+        tilt: Some(waiter::tilt::Tilt {
+            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+            ..Default::default()
+        }),
+        order: 5,
+        velocity: 1.5,
+        jerk: 30.0,
+        points: vec![[0.0, 0.6, 0.0]],
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let set = plan(
+        &robot,
+        &tilting(shipped("two-glasses-and-block.json")),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    assert!(set.tilt.is_some());
+    let refused = waiter::track::Tracker::new(&robot, &set, Default::default()).unwrap_err();
+    assert!(
+        matches!(
+            refused,
+            waiter::error::WaiterError::InvalidArgument { name: "tray", .. }
+        ) && refused
+            .to_string()
+            .contains("beside the tilting tray's pivot"),
+        "{refused}"
+    );
+    let stack = plan(
+        &robot,
+        &tilting(shipped("cup-on-saucer.json")),
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    assert!(stack.tilt.is_some());
+    for joint in 0..7 {
+        for angle in [0.02, -0.02] {
+            let settings = SimulationSettings {
+                push: Some(Push {
+                    at: 0.5,
+                    joint,
+                    angle,
+                }),
+                ..SimulationSettings::default()
+            };
+            let closed = simulate(&robot, &stack, &settings, true).unwrap();
+            let split = (0.5 / stack.period).round() as usize;
+            let usages = object_usages(&stack, &closed, split);
+            assert!(
+                usages.iter().all(|u| *u <= 0.85),
+                "joint {} {angle:+}: {usages:?}",
+                joint + 1
+            );
+            assert!(closed.done && closed.final_reference_error_m <= 1e-3);
+        }
+    }
+}

@@ -12,6 +12,8 @@ ArrayLike = Union[Sequence[float], npt.ArrayLike]
 Number = Union[int, float, np.floating, np.integer, npt.NDArray[Any]]
 Point = Union[Tuple[float, float], Tuple[float, float, float], ArrayLike]
 PayloadSpec = Union[None, str, "PathLike[str]", Mapping[str, Any]]
+# a tray file (path) or its JSON as a dict (docs/cli.md, "Tray files")
+TraySpec = Union[None, str, "PathLike[str]", Mapping[str, Any]]
 Method = Literal["minimum-time", "divide-and-concur", "optimize"]
 
 class Infeasible(Exception):
@@ -93,6 +95,7 @@ def plan(
     tilt: bool = False,
     max_tilt: Number = 0.35,
     friction: Optional[Number] = None,
+    tray: TraySpec = None,
 ) -> Plan:
     """Plan, generate and verify a tray move (as `waiter plan`); `tilt`
     tilts the tray to cancel the inertial load (as `--tilt`, up to
@@ -113,8 +116,8 @@ def profile(
 ) -> Profile:
     """The minimum-time rest-to-rest profile (m, m/s, m/s^2, m/s^3)."""
 
-def stability(payload: PayloadSpec = None, direction: ArrayLike = (1.0, 0.0), margin: Optional[Number] = None) -> Dict[str, Any]:
-    """Equal to `waiter stability --json`."""
+def stability(payload: PayloadSpec = None, direction: ArrayLike = (1.0, 0.0), margin: Optional[Number] = None, tray: TraySpec = None) -> Dict[str, Any]:
+    """Equal to `waiter stability --json` (`--tray` with `tray`)."""
 
 def fk(q: ArrayLike) -> Dict[str, Any]:
     """Equal to `waiter fk --json`; q within the joint limits (ValueError otherwise)."""

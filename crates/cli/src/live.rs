@@ -13,6 +13,10 @@ use waiter::track::{Tracker, TrackerSettings};
 use crate::args::{parse_list, planned_with, Numbers, PlanArgs};
 use waiter::task::point;
 
+/// A joint command below this (rad/s) counts as still when standard input
+/// ends: the tracker's hold on a reached target leaves about 1e-13.
+const STILL: f64 = 1e-9;
+
 /// `waiter simulate` options.
 #[derive(Args, Clone, Debug)]
 pub struct SimulateArgs {
@@ -437,7 +441,7 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
             Ok(request) => answer(&mut tracker, &request, start, &mut dq)
                 .unwrap_or_else(|e| braking(&mut tracker, e.to_string(), number + 1, &mut dq)),
         };
-        moving = dq.iter().any(|v| *v != 0.0);
+        moving = dq.iter().any(|v| v.is_nan() || v.abs() > STILL);
         writeln!(out, "{answer}").map_err(io)?;
         out.flush().map_err(io)?;
     }

@@ -253,16 +253,52 @@ pub const REANCHOR_TURN: f64 = 0.02;
 /// another mount's: 1e-9.
 pub const PLAN_FRAME_TOLERANCE: f64 = 1e-9;
 
+/// How far (m, horizontally in the tray frame) an object's centre of mass
+/// may be from a tilting tray's pivot for the plan to be tracked.
+pub const PIVOT_TOLERANCE: f64 = 1e-3;
+
 /// Can `plan` be tracked on `chain`: the chain's tray frame at the plan's
-/// first configuration the plan's start (not another robot's or mount's)?
-/// The tray frame there. (Every object of a tray is judged at its place.)
+/// first configuration the plan's start (not another robot's or mount's),
+/// and, on a tilting plan, every object's centre of mass within
+/// [`PIVOT_TOLERANCE`] of the vertical through the pivot? The tray frame
+/// there.
+/// (Every object of a tray is judged at its place.)
 ///
 /// # Errors
-/// [`WaiterError::InvalidArgument`] naming `plan`; kinematics errors.
+/// [`WaiterError::InvalidArgument`] naming `plan` or `tray`; kinematics
+/// errors.
 pub(super) fn trackable(
     chain: &waiter_kinematics::Chain,
     plan: &crate::plan::Plan,
 ) -> Result<waiter_kinematics::Frame> {
+    // a tilting tray turns about the set's centre of mass: an object beside
+    // it feels the turn's `al x (c_i - c)`, and after a 0.02 rad bump the
+    // closed loop tipped the shipped set (1.00-1.05, the filter predicting
+    // 0.80) where the open loop kept it. Such a plan is refused rather than
+    // tracked on a promise the filter does not keep; objects on the
+    // vertical through the pivot (one object, a stack) are tracked.
+    if let Some(tilt) = &plan.tilt_reference {
+        for c in &plan.carried {
+            let beside = c.balance.mass_distribution().map_or(f64::INFINITY, |m| {
+                let com = c.offset + c.in_tray * nalgebra::Vector3::from(m.centre_of_mass);
+                (com - tilt.centre_of_mass).xy().norm()
+            });
+            if beside.is_nan() || beside > PIVOT_TOLERANCE {
+                return Err(WaiterError::InvalidArgument {
+                    name: "tray",
+                    value: format!(
+                        "`{}` {:.1} mm beside the tilting tray's pivot (the set's centre of mass)",
+                        c.name,
+                        beside * 1e3
+                    ),
+                    reason: "a tilting tray of objects side by side is planned and verified \
+                             off-line, not tracked yet (its closed loop is not payload-safe \
+                             after a bump); track its level plan (without --tilt)"
+                        .into(),
+                });
+            }
+        }
+    }
     let start = chain.tip_frame(plan.position(0))?;
     // the plan's tray frame: a robot whose tray sits elsewhere (another
     // mount) would follow the plan with the wrong frame

@@ -133,7 +133,7 @@ pub struct Maneuver {
     pub limits: (f64, f64),
 }
 
-pub use checks::{PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
+pub use checks::{PIVOT_TOLERANCE, PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
 
 /// Ticks in a row of [`FilterMode::JointLimited`] (the joints cannot give
 /// the correction) after which the tracker stops a level plan's motion: 20
