@@ -8,7 +8,7 @@ use nalgebra::{Cholesky, Matrix6, Matrix6xX, Vector6, U6};
 #[derive(Clone, Debug, Default)]
 pub(crate) struct DampedNormal {
     normal: Matrix6<f64>,
-    /// The factor of the damped matrix of the last [`Self::factor`].
+    /// The factor of the damped matrix of the last [`Self::factor_for`].
     factor: Option<Cholesky<f64, U6>>,
 }
 
@@ -34,14 +34,6 @@ impl DampedNormal {
         }
     }
 
-    /// `sqrt(det(J J^T))`: the product of the Cholesky factor's diagonal (0
-    /// when the matrix is not positive definite).
-    pub(crate) fn manipulability(&self) -> f64 {
-        self.normal
-            .cholesky()
-            .map_or(0.0, |l| l.l_dirty().diagonal().product())
-    }
-
     /// `y` with `(J J^T + damping I) y = rhs`; `y = 0` when the
     /// factorisation fails (only on overflow: the damped matrix is positive
     /// definite), so the caller's step is void rather than NaN.
@@ -49,13 +41,27 @@ impl DampedNormal {
         Self::damped_factor(&self.normal, damping).map_or_else(Vector6::zeros, |l| l.solve(rhs))
     }
 
-    /// Factor the damped matrix once for several [`Self::solve_factored`].
-    pub(crate) fn factor(&mut self, damping: f64) {
-        self.factor = Self::damped_factor(&self.normal, damping);
+    /// The manipulability `sqrt(det(J J^T))` (the product of the Cholesky
+    /// factor's diagonal; 0 when the matrix is not positive definite) and
+    /// the damping `damping_of` gives it, the damped matrix factored for
+    /// [`Self::solve_factored`]: undamped, the manipulability's own factor
+    /// (the same matrix: one factorisation a tick, not two).
+    pub(crate) fn factor_for(&mut self, damping_of: impl Fn(f64) -> f64) -> (f64, f64) {
+        let plain = self.normal.cholesky();
+        let manipulability = plain
+            .as_ref()
+            .map_or(0.0, |l| l.l_dirty().diagonal().product());
+        let damping = damping_of(manipulability);
+        self.factor = if damping == 0.0 {
+            plain
+        } else {
+            Self::damped_factor(&self.normal, damping)
+        };
+        (manipulability, damping)
     }
 
     /// `y` with `(J J^T + damping I) y = rhs` for the damping of the last
-    /// [`Self::factor`] (`y = 0` without a factor).
+    /// [`Self::factor_for`] (`y = 0` without a factor).
     pub(crate) fn solve_factored(&self, rhs: &Vector6<f64>) -> Vector6<f64> {
         self.factor
             .as_ref()

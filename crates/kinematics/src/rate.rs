@@ -221,15 +221,17 @@ impl ResolvedRate {
             None => self.normal.set_gram(&self.jacobian),
             Some(w) => self.normal.set_weighted_gram(&self.jacobian, w),
         }
-        let manipulability = self.normal.manipulability();
         let w0 = self.settings.manipulability_threshold;
-        self.damping = if manipulability < w0 {
-            let lambda = self.settings.max_damping * (1.0 - manipulability / w0);
-            lambda * lambda
-        } else {
-            0.0
-        };
-        self.normal.factor(self.damping);
+        let max_damping = self.settings.max_damping;
+        let (manipulability, damping) = self.normal.factor_for(|manipulability| {
+            if manipulability < w0 {
+                let lambda = max_damping * (1.0 - manipulability / w0);
+                lambda * lambda
+            } else {
+                0.0
+            }
+        });
+        self.damping = damping;
         Ok(RateReport {
             manipulability,
             damping: self.damping,

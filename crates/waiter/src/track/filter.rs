@@ -131,7 +131,8 @@ impl Interval {
             }
             return;
         }
-        let (a, b) = ((low - alpha) / beta, (high - alpha) / beta);
+        let per = 1.0 / beta;
+        let (a, b) = ((low - alpha) * per, (high - alpha) * per);
         self.lo = self.lo.max(a.min(b));
         self.hi = self.hi.min(a.max(b));
     }
@@ -251,7 +252,7 @@ impl Tracker<'_> {
     /// acceleration and jerk limits (backward differences from the last
     /// commands), and no faster towards a position limit than it can brake.
     fn joint_interval(&self, x: &[f64], d: &[f64]) -> Interval {
-        let dt = self.plan.period;
+        let per_dt = 1.0 / self.plan.period;
         let mut allowed = Interval { lo: 0.0, hi: 1.0 };
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
@@ -260,8 +261,9 @@ impl Tracker<'_> {
             let p = self.last_command[i];
             let ra = self.last_rate[i];
             allowed.keep(x, d, -v_max, v_max);
-            allowed.keep((x - p) / dt, d / dt, -a_max, a_max);
-            allowed.keep(((x - p) / dt - ra) / dt, d / (dt * dt), -j_max, j_max);
+            let rate = (x - p) * per_dt;
+            allowed.keep(rate, d * per_dt, -a_max, a_max);
+            allowed.keep((rate - ra) * per_dt, d * per_dt * per_dt, -j_max, j_max);
             // towards a position limit no faster than it can brake
             let brake = POSITION_BRAKING_SHARE * a_max;
             let q = self.last_q[i];

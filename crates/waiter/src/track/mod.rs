@@ -95,6 +95,7 @@ mod settings;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{orientation_error, Chain, ResolvedRate};
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
+use waiter_stability::TrayMotion;
 
 pub use filter::{FilterMode, Filtered, POSITION_BRAKING_SHARE};
 use reference::{RefState, Reference};
@@ -156,6 +157,18 @@ pub const LINE_TOLERANCE: f64 = 1e-3;
 /// plans to brake with (the rest absorbs the arm's lag).
 pub const CORRECTION_BRAKING_SHARE: f64 = 0.5;
 
+/// A tray deceleration (m/s^2) every arm the tracker drives gives along any
+/// direction (the Panda's joints give about ten times it): a correction
+/// whose proportional speed needs no more braking than this does not ask
+/// the joints for theirs.
+pub const JOINT_BRAKING_FLOOR: f64 = 1.0;
+
+/// The joints' braking capacity along the correction's direction serves
+/// this many ticks ...
+pub const JOINT_BRAKING_EVERY: usize = 8;
+/// ... while the direction stays within `acos` of this (about 8 degrees).
+pub const JOINT_BRAKING_ALIGNED: f64 = 0.99;
+
 /// The share of each joint's velocity, acceleration and jerk limits the
 /// tracker's commands are held to.
 pub const RATE_LIMIT_SHARE: f64 = 0.95;
@@ -212,6 +225,12 @@ pub struct Tracker<'a> {
     /// (`R offset`, base frame) at the orientation last placed.
     object_frames: Vec<[[f64; 3]; 3]>,
     object_levers: Vec<Vector3<f64>>,
+    /// ... gravity in its frame, and its motion under the reference alone.
+    object_gravity: Vec<[f64; 3]>,
+    object_base: Vec<TrayMotion>,
+    /// The joints' braking capacity for the correction (m/s^2): along the
+    /// direction, for how many ticks it has served, the capacity.
+    joint_braking: (Vector3<f64>, usize, f64),
     scratch: Vec<f64>,
     delta: Vec<f64>,
     probe_q: Vec<f64>,
@@ -289,6 +308,9 @@ impl<'a> Tracker<'a> {
             anchor: vec![0.0; n],
             object_frames: vec![[[0.0; 3]; 3]; plan.carried.len()],
             object_levers: vec![Vector3::zeros(); plan.carried.len()],
+            object_gravity: vec![[0.0; 3]; plan.carried.len()],
+            joint_braking: (Vector3::zeros(), JOINT_BRAKING_EVERY, f64::INFINITY),
+            object_base: vec![TrayMotion::level([0.0; 3], 0.0); plan.carried.len()],
             scratch: vec![0.0; n],
             delta: vec![0.0; n],
             probe_q: vec![0.0; n],
@@ -394,25 +416,43 @@ impl<'a> Tracker<'a> {
         // correction is shaped within their balance around it (on a
         // tilting plan, around the tilted tray's)
         let no_shift = Vector3::zeros();
-        self.place_objects(&reference.rotation);
+        self.place_reference(&reference);
         let wanted = if distance > 0.0 {
             let towards = error / distance;
             // as hard as the payload allows and the joints can: the tray
             // acceleration along it that takes the first joint to its
             // share of its acceleration limit (a correction the payload
             // lets grow faster than the arm can brake it overshoots)
-            let payload = PROBE * self.room(&reference, &no_shift, &(towards * -PROBE));
-            self.rate.pseudo_inverse(
-                &Vector6::new(towards.x, towards.y, towards.z, 0.0, 0.0, 0.0),
-                &mut self.scratch,
-            )?;
-            let joints = self
-                .chain
-                .joints()
-                .iter()
-                .zip(&self.scratch)
-                .map(|(j, per)| RATE_LIMIT_SHARE * j.limits.acceleration / per.abs())
-                .fold(f64::INFINITY, f64::min);
+            let payload = PROBE * self.room(&no_shift, &(towards * -PROBE));
+            let gain = self.settings.position_gain;
+            // (below this distance the proportional speed needs less braking
+            // than JOINT_BRAKING_FLOOR: the joints are not asked, which
+            // keeps a tick on the path within its time)
+            let joints =
+                if distance * gain * gain <= 2.0 * CORRECTION_BRAKING_SHARE * JOINT_BRAKING_FLOOR {
+                    f64::INFINITY
+                } else if self.joint_braking.1 < JOINT_BRAKING_EVERY
+                    && self.joint_braking.0.dot(&towards) >= JOINT_BRAKING_ALIGNED
+                {
+                    // (the arm's capacity along nearly the same direction, a few
+                    // ticks ago: it changes with the configuration, slowly)
+                    self.joint_braking.1 += 1;
+                    self.joint_braking.2
+                } else {
+                    self.rate.pseudo_inverse(
+                        &Vector6::new(towards.x, towards.y, towards.z, 0.0, 0.0, 0.0),
+                        &mut self.scratch,
+                    )?;
+                    let most = self
+                        .chain
+                        .joints()
+                        .iter()
+                        .zip(&self.scratch)
+                        .map(|(j, per)| RATE_LIMIT_SHARE * j.limits.acceleration / per.abs())
+                        .fold(f64::INFINITY, f64::min);
+                    self.joint_braking = (towards, 1, most);
+                    most
+                };
             let braking = payload.min(joints);
             let speed = (self.settings.position_gain * distance)
                 .min((2.0 * CORRECTION_BRAKING_SHARE * braking * distance).sqrt());
@@ -447,13 +487,13 @@ impl<'a> Tracker<'a> {
         } else {
             (rate, Vector3::zeros())
         };
-        let w_across = self.room(&reference, &no_shift, &across);
+        let w_across = self.room(&no_shift, &across);
         let across = across * w_across;
         // no faster along the path than across it: on a curving path an
         // along-the-tangent correction the payload admits while the
         // across one is held back is across the path a moment later (a
         // joint-1 bump leaving a corner ran 7.7 mm off to 22.7 mm)
-        let along = along * self.room(&reference, &across, &along).min(w_across);
+        let along = along * self.room(&across, &along).min(w_across);
         let previous_correction = self.correction;
         self.correction += (across + along) * dt;
 

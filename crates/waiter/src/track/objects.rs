@@ -25,20 +25,49 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 
 impl Tracker<'_> {
     /// Place every object for the tray orientation `rotation` (base frame):
-    /// its axes `rotation in_tray` and its lever `rotation offset`, read by
-    /// [`Self::carried_motion`] and [`Self::room`] until the next call.
+    /// its axes `rotation in_tray`, its lever `rotation offset` and gravity
+    /// in its frame, read by [`Self::carried_motion`] until the next call.
     pub(super) fn place_objects(&mut self, rotation: &Matrix3<f64>) {
         for (i, c) in self.plan.carried.iter().enumerate() {
-            self.object_frames[i] = rows(&(rotation * c.in_tray));
+            let f = rows(&(rotation * c.in_tray));
+            let g = c.balance.region().gravity();
+            self.object_gravity[i] = [f[2][0] * -g, f[2][1] * -g, f[2][2] * -g];
+            self.object_frames[i] = f;
             self.object_levers[i] = rotation * c.offset;
         }
+    }
+
+    /// [`Self::place_objects`] at the reference's orientation, and every
+    /// object's motion under the reference's alone, which [`Self::room`]
+    /// adds to.
+    pub(super) fn place_reference(&mut self, reference: &RefState) {
+        self.place_objects(&reference.rotation);
+        for i in 0..self.plan.carried.len() {
+            self.object_base[i] = self.carried_motion(
+                i,
+                &reference.acceleration,
+                &reference.angular_velocity,
+                &reference.angular_acceleration,
+            );
+        }
+    }
+
+    /// `R^T v` for object `i`'s placed axes `R`.
+    fn to_object(&self, i: usize, v: &Vector3<f64>) -> [f64; 3] {
+        let f = &self.object_frames[i];
+        let mut out = [0.0; 3];
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = f[0][j] * v.x + f[1][j] * v.y + f[2][j] * v.z;
+        }
+        out
     }
 
     /// Object `i`'s payload-frame motion (as placed by
     /// [`Self::place_objects`]) when the tray accelerates at `a` (linear,
     /// at the tray's origin, base frame) and `al`, turning at `w`; the
     /// rotation terms are dropped for an object whose mass distribution is
-    /// unknown (as the verifier drops them).
+    /// unknown (as the verifier drops them). (As
+    /// [`TrayMotion::from_world`] computes it, to the bit.)
     pub(super) fn carried_motion(
         &self,
         i: usize,
@@ -48,19 +77,26 @@ impl Tracker<'_> {
     ) -> TrayMotion {
         let c = &self.plan.carried[i];
         let r = &self.object_levers[i];
-        let at = a + al.cross(r) + w.cross(&w.cross(r));
-        let (w, al) = if c.balance.mass_distribution().is_some() {
-            (*w, *al)
+        let at = if *r == Vector3::zeros() {
+            *a
         } else {
-            (Vector3::zeros(), Vector3::zeros())
+            a + al.cross(r) + w.cross(&w.cross(r))
         };
-        TrayMotion::from_world(
-            &self.object_frames[i],
-            at.into(),
-            w.into(),
-            al.into(),
-            c.balance.region().gravity(),
-        )
+        let turns = c.balance.mass_distribution().is_some();
+        TrayMotion {
+            gravity: self.object_gravity[i],
+            acceleration: self.to_object(i, &at),
+            angular_velocity: if turns {
+                self.to_object(i, w)
+            } else {
+                [0.0; 3]
+            },
+            angular_acceleration: if turns {
+                self.to_object(i, al)
+            } else {
+                [0.0; 3]
+            },
+        }
     }
 
     /// Object `i`'s motion under a command whose tray twist is `twist`,
@@ -170,31 +206,24 @@ impl Tracker<'_> {
 
     /// How much of the tray acceleration `step` (base frame, m/s^2; the
     /// same at every point of the tray) every object admits on top of the
-    /// reference's motion plus `shift` (base frame), the objects placed at
-    /// the reference's orientation ([`Self::place_objects`]): the smallest
-    /// share over the objects, in `[0, 1]`.
-    pub(super) fn room(
-        &self,
-        reference: &RefState,
-        shift: &Vector3<f64>,
-        step: &Vector3<f64>,
-    ) -> f64 {
+    /// reference's motion plus `shift` (base frame), as placed by
+    /// [`Self::place_reference`]: the smallest share over the objects, in
+    /// `[0, 1]`.
+    pub(super) fn room(&self, shift: &Vector3<f64>, step: &Vector3<f64>) -> f64 {
         let bound = self.settings.payload_bound;
         let mut s = 1.0f64;
         for (i, c) in self.plan.carried.iter().enumerate() {
-            let base = self.carried_motion(
-                i,
-                &(reference.acceleration + shift),
-                &reference.angular_velocity,
-                &reference.angular_acceleration,
-            );
-            // R^T step, R's rows as placed
-            let f = &self.object_frames[i];
-            let mut p = [0.0; 3];
-            for (j, pj) in p.iter_mut().enumerate() {
-                *pj = f[0][j] * step.x + f[1][j] * step.y + f[2][j] * step.z;
+            let mut base = self.object_base[i];
+            if *shift != Vector3::zeros() {
+                let d = self.to_object(i, shift);
+                for (a, d) in base.acceleration.iter_mut().zip(d) {
+                    *a += d;
+                }
             }
-            s = s.min(c.balance.step(&base, p, [0.0; 3], bound));
+            s = s.min(
+                c.balance
+                    .step(&base, self.to_object(i, step), [0.0; 3], bound),
+            );
         }
         s
     }
