@@ -96,6 +96,7 @@ def plan(
     max_tilt: Number = 0.35,
     friction: Optional[Number] = None,
     tray: TraySpec = None,
+    tracked: bool = False,
 ) -> Plan:
     """Plan, generate and verify a tray move (as `waiter plan`); `tilt`
     tilts the tray to cancel the inertial load (as `--tilt`, up to

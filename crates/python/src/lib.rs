@@ -345,8 +345,11 @@ fn method_name(value: Option<&Bound<'_, PyAny>>, default: &str) -> PyResult<Stri
 /// coefficient (without one, sliding is not judged); `start` the start
 /// configuration (7 joints, rad; `None` = the ready pose); `tilt` tilts the
 /// tray to cancel the inertial load (as `waiter plan --tilt`), up to
-/// `max_tilt` (rad), with `order` 5 unless given. Every argument is
-/// checked, used or not. Ctrl-C interrupts a long plan.
+/// `max_tilt` (rad), with `order` 5 unless given; `tracked` plans for
+/// `waiter.Tracker` as `waiter track` does (the commands within 90% of every
+/// joint limit, so the tracker has room to correct; a tilting plan must be
+/// so to be tracked). Every argument is checked, used or not. Ctrl-C
+/// interrupts a long plan.
 ///
 /// Raises TypeError (a wrong kind of argument), ValueError (invalid
 /// input), waiter.Infeasible (unsafe or impossible) or OSError (a file).
@@ -356,9 +359,9 @@ fn method_name(value: Option<&Bound<'_, PyAny>>, default: &str) -> PyResult<Stri
         r#move = None, via = None, blend = None, payload = None, velocity = None, jerk = None,
         accel = None, decel = None, margin = None, order = None, method = None,
         effort_weight = None, payload_yaw = None, start = None, max_start_tilt = None,
-        fit = None, tilt = None, max_tilt = None, friction = None, tray = None
+        fit = None, tilt = None, max_tilt = None, friction = None, tray = None, tracked = None
     ),
-    text_signature = "(move=None, via=None, blend=0.03, payload=None, velocity=0.3, jerk=9.0, accel=None, decel=None, margin=None, order=None, method='minimum-time', effort_weight=None, payload_yaw=0.0, start=None, max_start_tilt=0.001, fit=False, tilt=False, max_tilt=0.35, friction=None, tray=None)"
+    text_signature = "(move=None, via=None, blend=0.03, payload=None, velocity=0.3, jerk=9.0, accel=None, decel=None, margin=None, order=None, method='minimum-time', effort_weight=None, payload_yaw=0.0, start=None, max_start_tilt=0.001, fit=False, tilt=False, max_tilt=0.35, friction=None, tray=None, tracked=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
@@ -383,6 +386,7 @@ fn plan<'py>(
     max_tilt: Option<&Bound<'py, PyAny>>,
     friction: Option<&Bound<'py, PyAny>>,
     tray: Option<&Bound<'py, PyAny>>,
+    tracked: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Plan> {
     let mut via_points = Vec::new();
     if let Some(list) = via.filter(|v| !v.is_none()) {
@@ -407,8 +411,17 @@ fn plan<'py>(
     };
     let tilt_on = convert::flag("tilt", tilt, false)?;
     let fit = convert::flag("fit", fit, false)?;
+    let tracked = convert::flag("tracked", tracked, false)?;
+    // (for the closed loop, as `waiter track` plans: within the tracked
+    // share of every joint limit)
+    let share = if tracked {
+        waiter::tilt::TRACKED_JOINT_SHARE
+    } else {
+        1.0
+    };
     let tilt_settings = waiter::tilt::Tilt {
         max_tilt: convert::or("max_tilt", max_tilt, waiter::tilt::DEFAULT_MAX_TILT)?,
+        joint_share: waiter::tilt::Tilt::default().joint_share.min(share),
         ..waiter::tilt::Tilt::default()
     };
     // checked whether it is used or not
@@ -515,13 +528,15 @@ fn plan<'py>(
         other => other.cloned(),
     };
     arguments.set_item("tray", tray_copy)?;
+    arguments.set_item("tracked", tracked)?;
     // a tray file's mount places the tray frame on the Panda
     let robot = match request.tray.as_ref().and_then(|t| t.mount.as_ref()) {
         Some(mount) => Arc::new(panda()?.with_mount(mount).map_err(to_py)?),
         None => Arc::new(panda()?.clone()),
     };
     let planned = interruptible(py, move || {
-        let settings = PlanSettings::default();
+        let mut settings = PlanSettings::default();
+        settings.verify.joint_share = share;
         if fit {
             plan_fit(&robot, &request, &settings, |_| {})
         } else {

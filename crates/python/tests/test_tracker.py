@@ -123,3 +123,32 @@ def test_a_stop_at_a_stale_or_future_time_is_refused(plan):
     q += tracker.brake() * plan.period
     q += tracker.step(801 * plan.period, q) * plan.period
     assert tracker.stop(802 * plan.period)["duration"] > 0.1
+
+
+def test_a_tilting_plan_is_tracked_when_planned_for_it():
+    # at the joints' full share the fastest tilting plan binds a joint above
+    # the 90% a tracker needs: refused, naming the way to plan for it
+    fast = waiter.plan(tilt=True, velocity=1.0, jerk=30.0)
+    usage = fast.summary["verification"]["joint_limit_usage"]
+    most = max(max(usage[k]) for k in ("velocity", "acceleration", "jerk"))
+    assert most > 0.9
+    with pytest.raises(ValueError, match="tracked=True"):
+        waiter.Tracker(fast)
+    tracked = waiter.plan(tilt=True, velocity=1.0, jerk=30.0, tracked=True)
+    usage = tracked.summary["verification"]["joint_limit_usage"]
+    assert max(max(usage[k]) for k in ("velocity", "acceleration", "jerk")) <= 0.9 + 1e-9
+    # the plan `waiter track --tilt` tracks: the same commands
+    measured, commands = ideal_loop(waiter.Tracker(tracked), tracked, len(tracked.t) + 200)
+    lines = "".join(
+        json.dumps({"t": k * tracked.period, "q": list(map(float, q))}) + "\n"
+        for k, q in enumerate(measured)
+    )
+    out = subprocess.run(
+        [binary(), "track", "--tilt", "--velocity", "1", "--jerk", "30"],
+        input=lines, capture_output=True, text=True, check=True,
+    )
+    rust = np.array([json.loads(line)["dq"] for line in out.stdout.splitlines()])
+    assert np.max(np.abs(rust - commands)) < 1e-12
+    # pickled, it plans again for the tracker
+    import pickle
+    assert pickle.loads(pickle.dumps(tracked)).summary == tracked.summary

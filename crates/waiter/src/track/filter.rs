@@ -87,6 +87,18 @@ pub struct Filtered {
 /// `sqrt(2 a d)` at distance `d`.
 pub const POSITION_BRAKING_SHARE: f64 = 0.5;
 
+/// A tray deceleration (m/s^2) every arm the tracker drives gives along any
+/// direction (the Panda's joints give about ten times it): a correction
+/// whose proportional speed needs no more braking than this does not ask
+/// the joints for theirs.
+pub const JOINT_BRAKING_FLOOR: f64 = 1.0;
+
+/// The joints' braking capacity along the correction's direction serves
+/// this many ticks ...
+pub const JOINT_BRAKING_EVERY: usize = 8;
+/// ... while the direction stays within `acos` of this (about 8 degrees).
+pub const JOINT_BRAKING_ALIGNED: f64 = 0.99;
+
 /// How the filter shrinks a closed-form step that its own angular velocity
 /// puts a hair outside: by a millionth first (the edge moves by that
 /// much), then ever more, to 0 in the end.
@@ -245,6 +257,39 @@ impl Tracker<'_> {
             admitted: payload_ok && joint_usage <= RATE_LIMIT_SHARE * (1.0 + 1e-9),
         };
         Ok((filtered, emitted))
+    }
+
+    /// The tray deceleration (m/s^2) along the unit `towards` (base frame)
+    /// that takes the first joint to [`RATE_LIMIT_SHARE`] of its
+    /// acceleration limit (`J+ u`), for a correction `distance` (m) off:
+    /// infinite while the proportional speed needs less braking than
+    /// [`JOINT_BRAKING_FLOOR`] (the joints are not asked, which keeps a tick
+    /// on the path within its time), else reused for
+    /// [`JOINT_BRAKING_EVERY`] ticks along nearly the same direction (the
+    /// capacity changes with the configuration, slowly).
+    pub(super) fn joint_braking(&mut self, towards: &Vector3<f64>, distance: f64) -> Result<f64> {
+        let gain = self.settings.position_gain;
+        if distance * gain * gain <= 2.0 * super::CORRECTION_BRAKING_SHARE * JOINT_BRAKING_FLOOR {
+            return Ok(f64::INFINITY);
+        }
+        let (along, age, capacity) = self.joint_braking;
+        if age < JOINT_BRAKING_EVERY && along.dot(towards) >= JOINT_BRAKING_ALIGNED {
+            self.joint_braking.1 += 1;
+            return Ok(capacity);
+        }
+        self.rate.pseudo_inverse(
+            &Vector6::new(towards.x, towards.y, towards.z, 0.0, 0.0, 0.0),
+            &mut self.scratch,
+        )?;
+        let most = self
+            .chain
+            .joints()
+            .iter()
+            .zip(&self.scratch)
+            .map(|(j, per)| RATE_LIMIT_SHARE * j.limits.acceleration / per.abs())
+            .fold(f64::INFINITY, f64::min);
+        self.joint_braking = (*towards, 1, most);
+        Ok(most)
     }
 
     /// The interval of `s` on the segment `x + s d` (commands) that keeps

@@ -97,7 +97,10 @@ use waiter_kinematics::{orientation_error, Chain, ResolvedRate};
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
 use waiter_stability::TrayMotion;
 
-pub use filter::{FilterMode, Filtered, POSITION_BRAKING_SHARE};
+pub use filter::{
+    FilterMode, Filtered, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY, JOINT_BRAKING_FLOOR,
+    POSITION_BRAKING_SHARE,
+};
 use reference::{RefState, Reference};
 pub use settings::TrackerSettings;
 
@@ -156,18 +159,6 @@ pub const LINE_TOLERANCE: f64 = 1e-3;
 /// The share of the deceleration the payload allows that the correction
 /// plans to brake with (the rest absorbs the arm's lag).
 pub const CORRECTION_BRAKING_SHARE: f64 = 0.5;
-
-/// A tray deceleration (m/s^2) every arm the tracker drives gives along any
-/// direction (the Panda's joints give about ten times it): a correction
-/// whose proportional speed needs no more braking than this does not ask
-/// the joints for theirs.
-pub const JOINT_BRAKING_FLOOR: f64 = 1.0;
-
-/// The joints' braking capacity along the correction's direction serves
-/// this many ticks ...
-pub const JOINT_BRAKING_EVERY: usize = 8;
-/// ... while the direction stays within `acos` of this (about 8 degrees).
-pub const JOINT_BRAKING_ALIGNED: f64 = 0.99;
 
 /// The share of each joint's velocity, acceleration and jerk limits the
 /// tracker's commands are held to.
@@ -424,35 +415,7 @@ impl<'a> Tracker<'a> {
             // share of its acceleration limit (a correction the payload
             // lets grow faster than the arm can brake it overshoots)
             let payload = PROBE * self.room(&no_shift, &(towards * -PROBE));
-            let gain = self.settings.position_gain;
-            // (below this distance the proportional speed needs less braking
-            // than JOINT_BRAKING_FLOOR: the joints are not asked, which
-            // keeps a tick on the path within its time)
-            let joints =
-                if distance * gain * gain <= 2.0 * CORRECTION_BRAKING_SHARE * JOINT_BRAKING_FLOOR {
-                    f64::INFINITY
-                } else if self.joint_braking.1 < JOINT_BRAKING_EVERY
-                    && self.joint_braking.0.dot(&towards) >= JOINT_BRAKING_ALIGNED
-                {
-                    // (the arm's capacity along nearly the same direction, a few
-                    // ticks ago: it changes with the configuration, slowly)
-                    self.joint_braking.1 += 1;
-                    self.joint_braking.2
-                } else {
-                    self.rate.pseudo_inverse(
-                        &Vector6::new(towards.x, towards.y, towards.z, 0.0, 0.0, 0.0),
-                        &mut self.scratch,
-                    )?;
-                    let most = self
-                        .chain
-                        .joints()
-                        .iter()
-                        .zip(&self.scratch)
-                        .map(|(j, per)| RATE_LIMIT_SHARE * j.limits.acceleration / per.abs())
-                        .fold(f64::INFINITY, f64::min);
-                    self.joint_braking = (towards, 1, most);
-                    most
-                };
+            let joints = self.joint_braking(&towards, distance)?;
             let braking = payload.min(joints);
             let speed = (self.settings.position_gain * distance)
                 .min((2.0 * CORRECTION_BRAKING_SHARE * braking * distance).sqrt());
