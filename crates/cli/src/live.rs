@@ -181,6 +181,13 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
         plan.duration(),
         plan.ticks()
     );
+    if let Some(declined) = &plan.tilt_declined {
+        // (`plan --tilt` says why at length)
+        outln!(
+            "tilt             not used: the level plan is at least as fast ({:.3} s of profile)",
+            declined.level_duration
+        );
+    }
     outln!("                 open loop       closed loop");
     for (name, o, c) in [
         (
@@ -214,6 +221,7 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             verdict(open.payload.stable).into(),
             verdict(closed.payload.stable).into(),
         ),
+        ("most loaded", most_loaded(&open), most_loaded(&closed)),
         (
             "joint acc/jerk",
             format!(
@@ -226,6 +234,10 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             ),
         ),
     ] {
+        // (a row for a tray's objects only)
+        if name == "most loaded" && plan.carried.len() < 2 {
+            continue;
+        }
         outln!("{name:16} {o:15} {c}");
     }
     if let Some(m) = closed.maneuver {
@@ -269,7 +281,18 @@ fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopRep
                         .map_or(String::new(), |s| format!(", sliding usage {s:.3}"))
                 ),
             };
-            format!("{} loop: the payload {how}", report.mode)
+            let which: Vec<String> = report
+                .objects
+                .iter()
+                .filter(|o| !o.payload.stable)
+                .map(|o| format!("`{}`", o.name))
+                .collect();
+            let what = if report.objects.len() > 1 {
+                format!("the tray ({} going)", which.join(", "))
+            } else {
+                "the payload".into()
+            };
+            format!("{} loop: {what} {how}", report.mode)
         })
         .collect();
     if !lost.is_empty() {
@@ -325,6 +348,24 @@ fn back(report: &waiter::simulate::LoopReport) -> String {
         (Some(_), Some(_)) if report.final_path_error_m > 1e-3 => "then left".into(),
         (Some(_), Some(s)) => format!("{s:.3} s"),
     }
+}
+
+/// The object of the largest usage (tipping or sliding) and that usage:
+/// `-` for a plan of one payload.
+fn most_loaded(report: &waiter::simulate::LoopReport) -> String {
+    if report.objects.len() < 2 {
+        return "-".into();
+    }
+    let load = |p: &waiter::simulate::PayloadReport| {
+        p.max_tipping_usage.max(p.max_sliding_usage.unwrap_or(0.0))
+    };
+    report
+        .objects
+        .iter()
+        .max_by(|a, b| load(&a.payload).total_cmp(&load(&b.payload)))
+        .map_or("-".into(), |o| {
+            format!("{} {:.3}", o.name, load(&o.payload))
+        })
 }
 
 fn verdict(stable: bool) -> &'static str {

@@ -160,6 +160,43 @@ fn tray_refuses_what_it_replaces_and_the_tracker_takes_a_set() {
     assert_eq!(closed["payload"]["stable"], true, "{closed}");
     assert!(closed["payload"]["max_tipping_usage"].as_f64().unwrap() <= 0.85);
     assert!(closed["back_within_1mm_after_s"].as_f64().unwrap() <= 0.5);
+    // each object's own usage; the tray's is the largest of them
+    let objects = closed["objects"].as_array().unwrap();
+    let names: Vec<&str> = objects
+        .iter()
+        .map(|o| o["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["block", "glass", "flute"]);
+    let most = objects
+        .iter()
+        .map(|o| o["max_tipping_usage"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(
+        most,
+        closed["payload"]["max_tipping_usage"].as_f64().unwrap()
+    );
+    // the text names the most loaded object, and a lost one by name
+    let out = waiter(&["simulate", "--tray", TRAY]);
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("most loaded      flute"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let out = waiter(&[
+        "simulate",
+        "--tray",
+        TRAY,
+        "--lag",
+        "0",
+        "--drop-every",
+        "50",
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("the tray (`flute` going)"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 fn tray_file(name: &str, text: &str) -> String {

@@ -158,6 +158,16 @@ pub struct PayloadReport {
     pub lifts_off_at_s: Option<f64>,
 }
 
+/// How one object of a tray fared under the simulated motion.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObjectLoopReport {
+    /// Its name in the tray file (the payload's for a plan of one).
+    pub name: String,
+    /// Its usages at its place.
+    #[serde(flatten)]
+    pub payload: PayloadReport,
+}
+
 /// What one loop did.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LoopReport {
@@ -188,8 +198,12 @@ pub struct LoopReport {
     pub joint_acceleration_usage: f64,
     /// See `joint_velocity_usage`.
     pub joint_jerk_usage: f64,
-    /// The payload under the simulated tray motion.
+    /// The payload under the simulated tray motion (a tray: the worst over
+    /// its objects).
     pub payload: PayloadReport,
+    /// Each object of the plan's tray at its place (one for a plan of one
+    /// payload).
+    pub objects: Vec<ObjectLoopReport>,
     /// The tracker reported done at the end (closed loop).
     pub done: bool,
     /// The stop or re-target, when one was asked (closed loop).
@@ -411,17 +425,7 @@ pub fn simulate(
 
     // every object at its place, on either side of the bump
     let split = push_tick.unwrap_or(ticks).min(ticks);
-    let mut payload = PayloadReport {
-        max_tipping_usage: 0.0,
-        max_sliding_usage: plan
-            .carried
-            .iter()
-            .any(|c| c.balance.friction().is_some())
-            .then_some(0.0),
-        min_normal_load: f64::INFINITY,
-        stable: true,
-        lifts_off_at_s: None,
-    };
+    let mut objects = Vec::with_capacity(plan.carried.len());
     for (index, carried) in plan.carried.iter().enumerate() {
         // (the first object's frame as the plan states it)
         let in_tray = if index == 0 {
@@ -436,6 +440,13 @@ pub fn simulate(
                 .zip(&rotations)
                 .map(|(p, r)| p + r * carried.offset)
                 .collect()
+        };
+        let mut own = PayloadReport {
+            max_tipping_usage: 0.0,
+            max_sliding_usage: carried.balance.friction().map(|_| 0.0),
+            min_normal_load: f64::INFINITY,
+            stable: true,
+            lifts_off_at_s: None,
         };
         for (from, to) in [(0, split), (split, ticks)] {
             if to <= from + 2 {
@@ -457,32 +468,49 @@ pub fn simulate(
                     if edge {
                         return Ok(());
                     }
-                    payload.min_normal_load = payload.min_normal_load.min(state.contact_force[2]);
+                    own.min_normal_load = own.min_normal_load.min(state.contact_force[2]);
                     if state.contact_force[2] > 0.0 {
-                        payload.max_tipping_usage =
-                            payload.max_tipping_usage.max(state.tipping_usage);
+                        own.max_tipping_usage = own.max_tipping_usage.max(state.tipping_usage);
                         if let (Some(m), Some(s)) =
-                            (payload.max_sliding_usage.as_mut(), state.sliding_usage)
+                            (own.max_sliding_usage.as_mut(), state.sliding_usage)
                         {
                             *m = m.max(s);
                         }
-                    } else {
-                        let at = (from + k) as f64 * dt;
-                        payload.lifts_off_at_s =
-                            Some(payload.lifts_off_at_s.map_or(at, |t: f64| t.min(at)));
+                    } else if own.lifts_off_at_s.is_none() {
+                        own.lifts_off_at_s = Some((from + k) as f64 * dt);
                     }
                     Ok(())
                 },
             );
             if judged.is_err() {
                 // the condition could not be evaluated: not judged stable
-                payload.min_normal_load = payload.min_normal_load.min(0.0);
+                own.min_normal_load = own.min_normal_load.min(0.0);
             }
         }
+        own.stable = own.max_tipping_usage <= 1.0
+            && own.max_sliding_usage.is_none_or(|s| s <= 1.0)
+            && own.min_normal_load > 0.0;
+        objects.push(ObjectLoopReport {
+            name: carried.name.clone(),
+            payload: own,
+        });
     }
-    payload.stable = payload.max_tipping_usage <= 1.0
-        && payload.max_sliding_usage.is_none_or(|s| s <= 1.0)
-        && payload.min_normal_load > 0.0;
+    // the tray: the worst over its objects
+    let mut payload = objects[0].payload;
+    for o in &objects[1..] {
+        let p = &o.payload;
+        payload.max_tipping_usage = payload.max_tipping_usage.max(p.max_tipping_usage);
+        payload.max_sliding_usage = match (payload.max_sliding_usage, p.max_sliding_usage) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        };
+        payload.min_normal_load = payload.min_normal_load.min(p.min_normal_load);
+        payload.lifts_off_at_s = match (payload.lifts_off_at_s, p.lifts_off_at_s) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        payload.stable &= p.stable;
+    }
 
     let last = ticks - 1;
     let maneuver = maneuver.map(|(kind, m)| {
@@ -510,6 +538,7 @@ pub fn simulate(
         joint_acceleration_usage: ua,
         joint_jerk_usage: uj,
         payload,
+        objects,
         done,
         maneuver,
         tray: tray
