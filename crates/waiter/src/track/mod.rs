@@ -216,8 +216,7 @@ pub struct Tracker<'a> {
     /// (`R offset`, base frame) at the orientation last placed.
     object_frames: Vec<[[f64; 3]; 3]>,
     object_levers: Vec<Vector3<f64>>,
-    /// ... gravity in its frame, and its motion under the reference alone.
-    object_gravity: Vec<[f64; 3]>,
+    /// ... and its motion under the reference alone.
     object_base: Vec<TrayMotion>,
     /// The joints' braking capacity for the correction (m/s^2): along the
     /// direction, for how many ticks it has served, the capacity.
@@ -299,7 +298,6 @@ impl<'a> Tracker<'a> {
             anchor: vec![0.0; n],
             object_frames: vec![[[0.0; 3]; 3]; plan.carried.len()],
             object_levers: vec![Vector3::zeros(); plan.carried.len()],
-            object_gravity: vec![[0.0; 3]; plan.carried.len()],
             joint_braking: (Vector3::zeros(), JOINT_BRAKING_EVERY, f64::INFINITY),
             object_base: vec![TrayMotion::level([0.0; 3], 0.0); plan.carried.len()],
             scratch: vec![0.0; n],

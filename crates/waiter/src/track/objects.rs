@@ -25,14 +25,11 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 
 impl Tracker<'_> {
     /// Place every object for the tray orientation `rotation` (base frame):
-    /// its axes `rotation in_tray`, its lever `rotation offset` and gravity
-    /// in its frame, read by [`Self::carried_motion`] until the next call.
+    /// its axes `rotation in_tray` and its lever `rotation offset`, read by
+    /// [`Self::carried_motion`] until the next call.
     pub(super) fn place_objects(&mut self, rotation: &Matrix3<f64>) {
         for (i, c) in self.plan.carried.iter().enumerate() {
-            let f = rows(&(rotation * c.in_tray));
-            let g = c.balance.region().gravity();
-            self.object_gravity[i] = [f[2][0] * -g, f[2][1] * -g, f[2][2] * -g];
-            self.object_frames[i] = f;
+            self.object_frames[i] = rows(&(rotation * c.in_tray));
             self.object_levers[i] = rotation * c.offset;
         }
     }
@@ -66,8 +63,7 @@ impl Tracker<'_> {
     /// [`Self::place_objects`]) when the tray accelerates at `a` (linear,
     /// at the tray's origin, base frame) and `al`, turning at `w`; the
     /// rotation terms are dropped for an object whose mass distribution is
-    /// unknown (as the verifier drops them). (As
-    /// [`TrayMotion::from_world`] computes it, to the bit.)
+    /// unknown (as the verifier drops them).
     pub(super) fn carried_motion(
         &self,
         i: usize,
@@ -77,26 +73,19 @@ impl Tracker<'_> {
     ) -> TrayMotion {
         let c = &self.plan.carried[i];
         let r = &self.object_levers[i];
-        let at = if *r == Vector3::zeros() {
-            *a
+        let at = a + al.cross(r) + w.cross(&w.cross(r));
+        let (w, al) = if c.balance.mass_distribution().is_some() {
+            (*w, *al)
         } else {
-            a + al.cross(r) + w.cross(&w.cross(r))
+            (Vector3::zeros(), Vector3::zeros())
         };
-        let turns = c.balance.mass_distribution().is_some();
-        TrayMotion {
-            gravity: self.object_gravity[i],
-            acceleration: self.to_object(i, &at),
-            angular_velocity: if turns {
-                self.to_object(i, w)
-            } else {
-                [0.0; 3]
-            },
-            angular_acceleration: if turns {
-                self.to_object(i, al)
-            } else {
-                [0.0; 3]
-            },
-        }
+        TrayMotion::from_world(
+            &self.object_frames[i],
+            at.into(),
+            w.into(),
+            al.into(),
+            c.balance.region().gravity(),
+        )
     }
 
     /// Object `i`'s motion under a command whose tray twist is `twist`,
