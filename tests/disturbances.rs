@@ -70,14 +70,19 @@ fn plans() -> &'static [(&'static str, Plan)] {
     })
 }
 
-/// One case: the closed and the open loop.
+/// One case: the closed and the open loop. The tracker leads the arm's lag
+/// (`TrackerSettings::arm_lag`, the lag simulated) on a level plan; a
+/// tilting plan is tracked without the model (it refuses one).
 fn run(plan: &Plan, lag: f64, drop_every: usize, push: Push) -> (LoopReport, LoopReport) {
-    let settings = SimulationSettings {
+    let mut settings = SimulationSettings {
         lag,
         drop_every,
         push: Some(push),
         ..SimulationSettings::default()
     };
+    if plan.tilt_reference.is_none() {
+        settings.tracker.arm_lag = lag;
+    }
     (
         simulate(robot(), plan, &settings, true).unwrap(),
         simulate(robot(), plan, &settings, false).unwrap(),
@@ -197,37 +202,41 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
     );
 }
 
-/// 252 cases. One is above 0.85: joint 5 +0.02 rad at 0.4 s with a 0.03 s
-/// lag reaches 0.868 (its open loop 0.928).
+/// 252 cases, all within the bounds. (Without the arm's lag modelled, joint
+/// 5 +0.02 rad at 0.4 s with a 0.03 s lag reached 0.868, its open loop
+/// 0.928: the commands were within the bound, their lagged execution not.)
 #[test]
 fn the_default_plan_keeps_the_payload_through_every_bump() {
     matrix(
         "default",
         &plans()[0].1,
         &[0.0, 0.01, 0.03],
-        1,
-        (0.9, RECOVERY),
+        0,
+        (PAYLOAD_BOUND, RECOVERY),
     );
 }
 
-/// 168 cases, 10 of them outside the bounds (a gap of the
-/// tracker), all a 0.02 rad bump on joint 2, 4 or 6, which tilts the tray
-/// by about as much: its gravity alone loads the block by 0.35 of its
-/// braking limit, on top of the plan's 0.7 in the corner (the open loop
-/// reaches 1.05). With no lag the closed loop keeps 0.85 and is back within
-/// 1 mm in 0.54-0.99 s, inside what is left of the payload's bound. With a
-/// lag of 0.01 s it reaches 0.89-1.07, as the open loop does (0.93-1.06):
-/// the filter models the arm as differentiating its commands, so it cannot
-/// lead a lagging arm's response. A lag of 0.03 s takes the corner to 1.05
-/// even in the open loop. (Joint 1, 3 and 5 bumps leaving the corner used
-/// to take 0.84 s: their along-the-path correction, admitted while the
-/// across one was held back, ran the tray off the curving path.)
+/// 168 cases, 7 of them outside the bounds (a gap of the
+/// tracker), all a 0.02 rad bump on joint 2 or 4, which tilts the tray by
+/// about as much: its gravity alone loads the block by 0.35 of its braking
+/// limit, on top of the plan's 0.7 in the corner (the open loop reaches
+/// 1.05). With no lag the closed loop keeps 0.85 and is back within 1 mm in
+/// 0.54-0.99 s, inside what is left of the payload's bound. With a lag of
+/// 0.01 s, the tick after the bump reaches 0.89-0.97 (the open loop
+/// 0.93-1.06): the arm's acceleration then is the lag's, and the command
+/// that changes it is held by the joints' acceleration limit (a change of
+/// `d` in the arm's velocity is commanded as `d lag / dt`). Without the lag
+/// modelled it was 10 cases, up to 1.07. A lag of 0.03 s takes the corner
+/// to 1.05 even in the open loop. (Joint 1, 3 and 5 bumps leaving the
+/// corner used to take 0.84 s: their along-the-path correction, admitted
+/// while the across one was held back, ran the tray off the curving path.)
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
-    matrix("corner", &plans()[1].1, &[0.0, 0.01], 10, (1.1, 1.1));
+    matrix("corner", &plans()[1].1, &[0.0, 0.01], 7, (1.0, 1.0));
 }
 
-/// 252 cases. The filter judges each command at the orientation the arm
+/// 252 cases, tracked without the lag model (a tilting plan refuses it).
+/// The filter judges each command at the orientation the arm
 /// will execute it at: the measured one, turned by the commands' lead over
 /// the measurements. Judged at the measured, lagging tilt instead, a lag of
 /// 0.02 s used to leave the tray 0.15-0.38 m behind.

@@ -424,3 +424,64 @@ fn a_tilting_plan_stops_within_the_payload_at_any_time() {
     }
     eprintln!("worst tipping usage over the stops: {worst:.3}");
 }
+
+/// A lagging arm with its lag modelled (`TrackerSettings::arm_lag`): the
+/// filter's prediction is the simulated tray's balance, and the commands
+/// lead the lag, so the tray keeps to the reference. Without the model the
+/// arm trails by about `lag v`, and the correction catching up runs the
+/// payload at the filter's bound.
+#[test]
+fn a_modelled_lag_is_led_and_its_tray_judged_as_it_moves() {
+    let (robot, plan) = default_plan();
+    let run = |lag: f64, arm_lag: f64| {
+        let settings = SimulationSettings {
+            lag,
+            drop_every: 0,
+            tracker: TrackerSettings {
+                arm_lag,
+                ..TrackerSettings::default()
+            },
+            ..SimulationSettings::default()
+        };
+        simulate(&robot, &plan, &settings, true).unwrap()
+    };
+    for lag in [0.01, 0.02, 0.05] {
+        let led = run(lag, lag);
+        let unled = run(lag, 0.0);
+        let predicted = led.filter.unwrap().max_tipping_usage;
+        assert!(
+            (led.payload.max_tipping_usage - predicted).abs() < 2e-3,
+            "lag {lag}: simulated {} predicted {predicted}",
+            led.payload.max_tipping_usage
+        );
+        // the plan's own 0.7, not the bound's 0.8
+        assert!(led.payload.max_tipping_usage < 0.72, "{lag}: {led:?}");
+        println!(
+            "lag {lag}: led {:.4} (predicted {predicted:.4}), {:.3e} m; unled {:.4}, {:.3e} m",
+            led.payload.max_tipping_usage,
+            led.max_reference_error_m,
+            unled.payload.max_tipping_usage,
+            unled.max_reference_error_m
+        );
+        assert!(unled.payload.max_tipping_usage > 0.75, "{lag}");
+        assert!(
+            led.max_reference_error_m < 0.5 * unled.max_reference_error_m,
+            "lag {lag}: {} against {}",
+            led.max_reference_error_m,
+            unled.max_reference_error_m
+        );
+        assert!(led.done && led.final_reference_error_m < 1e-6);
+        let joints = led
+            .joint_velocity_usage
+            .max(led.joint_acceleration_usage)
+            .max(led.joint_jerk_usage);
+        assert!(
+            joints <= waiter::track::RATE_LIMIT_SHARE + 1e-9,
+            "{lag}: {joints}"
+        );
+    }
+    // without lag the model is the plain filter, to the bit
+    let plain = run(0.0, 0.0);
+    let short = run(0.0, 0.5 * DT);
+    assert_eq!(plain.tray, short.tray);
+}

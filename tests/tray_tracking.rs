@@ -189,25 +189,42 @@ fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
     )
     .unwrap();
     assert!(stack.tilt.is_some());
-    for joint in 0..7 {
-        for angle in [0.02, -0.02] {
+    // every joint, both signs; around the joint-4 bump that ran away (the
+    // plan at 90% of joints 2 and 4's speed, the correction held at 95% of
+    // it for hundreds of ticks while the tray lost its tilt: 0.4-0.95 m
+    // off, up to 778x the limit, in 2-4 of 210 bumps of 0.019-0.021 rad at
+    // 0.499-0.501 s), the tiny perturbations too: such a stuck tilting
+    // plan is now stopped (JOINT_LIMITED_TICKS at its speed limit)
+    let mut cases: Vec<(usize, f64, f64)> = (0..7)
+        .flat_map(|joint| [(joint, 0.02, 0.5), (joint, -0.02, 0.5)])
+        .collect();
+    for angle in [0.019, 0.0199, 0.0201, 0.021] {
+        for at in [0.499, 0.5, 0.501] {
+            cases.push((3, angle, at));
+        }
+    }
+    cases.extend([(3, 0.02, 0.499), (3, 0.02, 0.501)]);
+    for (joint, angle, at) in cases {
+        {
             let settings = SimulationSettings {
-                push: Some(Push {
-                    at: 0.5,
-                    joint,
-                    angle,
-                }),
+                push: Some(Push { at, joint, angle }),
                 ..SimulationSettings::default()
             };
             let closed = simulate(&robot, &stack, &settings, true).unwrap();
-            let split = (0.5 / stack.period).round() as usize;
+            let split = (at / stack.period).round() as usize;
             let usages = object_usages(&stack, &closed, split);
             assert!(
                 usages.iter().all(|u| *u <= 0.85),
-                "joint {} {angle:+}: {usages:?}",
+                "joint {} {angle:+} at {at}: {usages:?}",
                 joint + 1
             );
-            assert!(closed.done && closed.final_reference_error_m <= 1e-3);
+            assert!(
+                closed.done && closed.final_reference_error_m <= 1e-3,
+                "joint {} {angle:+} at {at}: done {} {:.3e} m off",
+                joint + 1,
+                closed.done,
+                closed.final_reference_error_m
+            );
         }
     }
 }

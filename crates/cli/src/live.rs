@@ -52,6 +52,11 @@ pub struct SimulateArgs {
     /// How long to go on after the plan's stream ends (s) [default: 1.5].
     #[arg(long, allow_negative_numbers = true)]
     pub settle: Option<f64>,
+    /// The arm's lag the closed loop leads (s): set it to `--lag` to track
+    /// with a model of the simulated arm (level plans; see `waiter track`)
+    /// [default: 0, the commands judged as an arm without lag runs them].
+    #[arg(long, allow_negative_numbers = true)]
+    pub arm_lag: Option<f64>,
 }
 
 impl SimulateArgs {
@@ -120,7 +125,10 @@ impl SimulateArgs {
             push,
             event,
             settle: self.settle.unwrap_or(defaults.settle),
-            tracker: TrackerSettings::default(),
+            tracker: TrackerSettings {
+                arm_lag: self.arm_lag.unwrap_or(0.0),
+                ..TrackerSettings::default()
+            },
         })
     }
 }
@@ -382,6 +390,12 @@ pub struct TrackArgs {
     /// The move, as for `waiter plan`.
     #[command(flatten)]
     pub plan: PlanArgs,
+    /// The time constant of the arm's first-order velocity lag (s), which
+    /// the filter judges and the commands lead (level plans only; measure
+    /// it on your arm: a longer one than the arm has over-leads)
+    /// [default: 0, an arm that runs its commands as it differentiates them].
+    #[arg(long, allow_negative_numbers = true)]
+    pub arm_lag: Option<f64>,
 }
 
 /// One request line of `waiter track`, parsed.
@@ -451,7 +465,11 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
 pub fn run_track(args: &TrackArgs) -> Result<()> {
     refuse_unused(&args.plan, "track", false)?;
     let (robot, plan) = planned_with(&args.plan, true)?;
-    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default())?;
+    let settings = TrackerSettings {
+        arm_lag: args.arm_lag.unwrap_or(0.0),
+        ..TrackerSettings::default()
+    };
+    let mut tracker = Tracker::new(&robot, &plan, settings)?;
     let start = plan.path.points()[0];
     eprintln!(
         "waiter track: planned {:.3} s ({} ticks); reading {{\"t\": s, \"q\": [..]}} lines",

@@ -17,7 +17,10 @@ use crate::{convert, panda, to_py, to_python, Plan};
 /// limits or far from the last) is a ValueError: send `brake()`'s command
 /// instead. `stop(t)` and `retarget(t, point)` replace the reference
 /// (`point` relative to the tray's start, m; a target the arm cannot
-/// follow is `waiter.Infeasible` and the motion goes on).
+/// follow is `waiter.Infeasible` and the motion goes on). `arm_lag` (s,
+/// default 0) is the time constant of the arm's first-order velocity lag:
+/// the filter then judges the tray the lagging arm moves and the commands
+/// lead it (level plans; a tilting plan refuses it, ValueError).
 ///
 /// ```python
 /// import waiter
@@ -41,8 +44,8 @@ pub(crate) struct Tracker {
 #[pymethods]
 impl Tracker {
     #[new]
-    #[pyo3(text_signature = "(plan)")]
-    fn new(plan: &Bound<'_, PyAny>) -> PyResult<Self> {
+    #[pyo3(signature = (plan, arm_lag = 0.0), text_signature = "(plan, arm_lag=0.0)")]
+    fn new(plan: &Bound<'_, PyAny>, arm_lag: f64) -> PyResult<Self> {
         let plan = plan
             .cast::<Plan>()
             .map_err(|_| {
@@ -62,7 +65,10 @@ impl Tracker {
         let tracker = waiter::track::Tracker::new(
             panda()?,
             borrowed,
-            waiter::track::TrackerSettings::default(),
+            waiter::track::TrackerSettings {
+                arm_lag,
+                ..waiter::track::TrackerSettings::default()
+            },
         )
         .map_err(to_py)?;
         let n = plan.dof();

@@ -152,3 +152,51 @@ def test_a_tilting_plan_is_tracked_when_planned_for_it():
     # pickled, it plans again for the tracker
     import pickle
     assert pickle.loads(pickle.dumps(tracked)).summary == tracked.summary
+
+
+def lagging_loop(tracker, plan, ticks, lag, bump):
+    """A velocity-controlled arm that reaches each command through a
+    first-order lag `lag` (s) after one period; `bump` = (tick, joint,
+    angle)."""
+    q = plan.q[0].copy()
+    velocity, pending = np.zeros(7), np.zeros(7)
+    measured, commands = [], []
+    for k in range(ticks):
+        if k == bump[0]:
+            q[bump[1]] += bump[2]
+        measured.append(q.copy())
+        dq = tracker.step(k * plan.period, q)
+        commands.append(dq.copy())
+        velocity += (pending - velocity) * (plan.period / lag)
+        pending = dq.copy()
+        q += velocity * plan.period
+    return np.array(measured), np.array(commands)
+
+
+def test_the_arms_lag_is_led_as_the_command_line_leads_it(plan):
+    lag = 0.02
+    measured, led = lagging_loop(
+        waiter.Tracker(plan, arm_lag=lag), plan, len(plan.t) + 300, lag, (900, 3, 0.01)
+    )
+    unled, _ = lagging_loop(waiter.Tracker(plan), plan, len(plan.t) + 300, lag, (900, 3, 0.01))
+    # led, the lagging arm keeps to the plan's joints before the bump; not
+    # led, it trails them until the correction catches up
+    behind = lambda q: np.max(np.abs(q[:800] - plan.q[:800]))
+    assert behind(measured) < 0.5 * behind(unled)
+    lines = "".join(
+        json.dumps({"t": k * plan.period, "q": list(map(float, q))}) + "\n"
+        for k, q in enumerate(measured)
+    )
+    out = subprocess.run(
+        [binary(), "track", "--arm-lag", str(lag)],
+        input=lines, capture_output=True, text=True, check=True,
+    )
+    rust = np.array([json.loads(line)["dq"] for line in out.stdout.splitlines()])
+    assert np.max(np.abs(rust - led)) < 1e-12
+    # a tilting plan is tracked without the model: refused, naming it
+    tilted = waiter.plan(tilt=True, tracked=True)
+    with pytest.raises(ValueError, match="arm_lag"):
+        waiter.Tracker(tilted, arm_lag=lag)
+    for bad in (-0.01, float("nan"), 2.0):
+        with pytest.raises(ValueError, match="arm_lag"):
+            waiter.Tracker(plan, arm_lag=bad)

@@ -38,7 +38,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::Serialize;
 
 use super::{Tracker, RATE_LIMIT_SHARE};
-use crate::error::Result;
+use crate::error::{Result, WaiterError};
 
 /// Which segment the filter took its command from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -165,15 +165,29 @@ impl Tracker<'_> {
     ) -> Result<(Filtered, Vector6<f64>)> {
         let dt = self.plan.period;
         let n = dq.len();
-        let (before, bias) = self.rate.twist_and_velocity_product(&self.last_command)?;
+        // the arm's velocity over the coming period: the last command
+        // reached through the arm's lag
+        let gain = self.lag_gain();
+        if gain < 1.0 {
+            for i in 0..n {
+                let v = &mut self.arm_velocity[i];
+                *v += gain * (self.last_command[i] - *v);
+            }
+        } else {
+            self.arm_velocity.copy_from_slice(&self.last_command);
+        }
+        // (a command `c` changes the arm's velocity by `gain (c - v)`)
+        let lead = dt / gain;
+        let (before, bias) = self.rate.twist_and_velocity_product(&self.arm_velocity)?;
         self.place_objects(rotation);
+        self.set_command_bounds();
         // the reference command: the reference's acceleration
         match target {
             Some((a, al)) => {
                 let want = Vector6::new(a.x, a.y, a.z, al.x, al.y, al.z) - bias;
                 self.rate.pseudo_inverse(&want, &mut self.scratch)?;
                 for i in 0..n {
-                    self.anchor[i] = self.last_command[i] + dt * self.scratch[i];
+                    self.anchor[i] = self.arm_velocity[i] + lead * self.scratch[i];
                 }
             }
             None => {
@@ -181,8 +195,8 @@ impl Tracker<'_> {
                 self.anchor.copy_from_slice(&self.hold);
             }
         }
-        let t_anchor = self.rate.twist(&self.anchor)?;
-        let t_command = self.rate.twist(dq)?;
+        let t_anchor = self.executed(&self.anchor, &before, gain)?;
+        let t_command = self.executed(dq, &before, gain)?;
         // how far along from -> the command every object admits; `None`
         // when `from` itself puts one outside (closed-form at the start's
         // angular velocity)
@@ -199,7 +213,7 @@ impl Tracker<'_> {
             // reference is admissible)
             self.hold_command(rotation, &bias)?;
             self.scratch.copy_from_slice(&self.hold);
-            let t_hold = self.rate.twist(&self.hold)?;
+            let t_hold = self.executed(&self.hold, &before, gain)?;
             match along(self, &t_hold) {
                 Some(s) => (FilterMode::FromHold, t_hold, s),
                 None => (FilterMode::Holding, t_hold, 0.0),
@@ -233,12 +247,25 @@ impl Tracker<'_> {
             mode = FilterMode::JointLimited;
             self.joint_limited(s, allowed, &t_from, &t_command, &before, &bias, dq)?;
         }
-        // the verdict on what leaves
-        let emitted = self.rate.twist(dq)?;
-        let (tipping_usage, sliding_usage, payload_ok) = self.judge(&emitted, &before, &bias);
+        // the verdict on what leaves (the twist is affine along the
+        // segment: J dq for a joint-limited point only)
+        let executed = if mode == FilterMode::JointLimited {
+            self.executed(dq, &before, gain)?
+        } else {
+            t_from + (t_command - t_from) * s
+        };
+        let (tipping_usage, sliding_usage, payload_ok) = self.judge(&executed, &before, &bias);
+        // (the command's own twist, which the lag reaches later)
+        let emitted = if gain < 1.0 {
+            self.rate.twist(dq)?
+        } else {
+            executed
+        };
         let mut joint_usage = 0.0f64;
+        let mut at_speed_limit = false;
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
+            at_speed_limit |= dq[i].abs() >= RATE_LIMIT_SHARE * l.velocity * (1.0 - 1e-6);
             let rate = (dq[i] - self.last_command[i]) / dt;
             let jerk = (rate - self.last_rate[i]) / dt;
             joint_usage = joint_usage
@@ -248,6 +275,11 @@ impl Tracker<'_> {
             self.last_rate[i] = rate;
             self.last_command[i] = dq[i];
         }
+        self.at_speed_limit = if at_speed_limit {
+            self.at_speed_limit + 1
+        } else {
+            0
+        };
         let filtered = Filtered {
             scale: s,
             mode,
@@ -292,23 +324,54 @@ impl Tracker<'_> {
         Ok(most)
     }
 
-    /// The interval of `s` on the segment `x + s d` (commands) that keeps
-    /// every joint within [`RATE_LIMIT_SHARE`] of its velocity,
-    /// acceleration and jerk limits (backward differences from the last
-    /// commands), and no faster towards a position limit than it can brake.
-    fn joint_interval(&self, x: &[f64], d: &[f64]) -> Interval {
-        let per_dt = 1.0 / self.plan.period;
-        let mut allowed = Interval { lo: 0.0, hi: 1.0 };
+    /// The arm's lag the commands lead (s): [`TrackerSettings::arm_lag`]
+    /// when longer than a period, else none.
+    ///
+    /// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
+    pub(super) fn modelled_lag(&self) -> f64 {
+        if self.settings.arm_lag > self.plan.period {
+            self.settings.arm_lag
+        } else {
+            0.0
+        }
+    }
+
+    /// How much of the way from its velocity to its command the arm goes in
+    /// a period: `dt / arm_lag`, at most 1 (the arm without lag).
+    fn lag_gain(&self) -> f64 {
+        let lag = self.settings.arm_lag;
+        if lag > self.plan.period {
+            self.plan.period / lag
+        } else {
+            1.0
+        }
+    }
+
+    /// The tray twist the arm moves at over the period after command `dq`:
+    /// `J dq` without lag, else `before + gain (J dq - before)` from the
+    /// arm's twist `before`.
+    fn executed(&self, dq: &[f64], before: &Vector6<f64>, gain: f64) -> Result<Vector6<f64>> {
+        let commanded = self.rate.twist(dq)?;
+        Ok(if gain < 1.0 {
+            before + (commanded - before) * gain
+        } else {
+            commanded
+        })
+    }
+
+    /// Each joint's command bounds for this tick into `self.command_bounds`:
+    /// [`RATE_LIMIT_SHARE`] of its velocity, acceleration and jerk limits
+    /// (backward differences from the last commands), and no faster towards
+    /// a position limit than it can brake. All four bound the same number,
+    /// the joint's command; they change only with the last command and the
+    /// measurement, so once a tick serves every segment the filter tries.
+    fn set_command_bounds(&mut self) {
+        let dt = self.plan.period;
         for (i, joint) in self.chain.joints().iter().enumerate() {
             let l = joint.limits;
             let (v_max, a_max, j_max) = held_to(&l);
-            let (x, d) = (x[i], d[i]);
             let p = self.last_command[i];
             let ra = self.last_rate[i];
-            allowed.keep(x, d, -v_max, v_max);
-            let rate = (x - p) * per_dt;
-            allowed.keep(rate, d * per_dt, -a_max, a_max);
-            allowed.keep((rate - ra) * per_dt, d * per_dt * per_dt, -j_max, j_max);
             // towards a position limit no faster than it can brake
             let brake = POSITION_BRAKING_SHARE * a_max;
             let q = self.last_q[i];
@@ -322,7 +385,26 @@ impl Tracker<'_> {
             } else {
                 f64::NEG_INFINITY
             };
-            allowed.keep(x, d, down, up);
+            // rate (dq - p)/dt within a_max; jerk (rate - ra)/dt within j_max
+            let low = (-v_max)
+                .max(down)
+                .max(p - a_max * dt)
+                .max(p + (ra - j_max * dt) * dt);
+            let high = v_max
+                .min(up)
+                .min(p + a_max * dt)
+                .min(p + (ra + j_max * dt) * dt);
+            self.command_bounds[i] = (low, high);
+        }
+    }
+
+    /// The interval of `s` on the segment `x + s d` (commands) that keeps
+    /// every joint within this tick's command bounds
+    /// ([`Self::set_command_bounds`]).
+    fn joint_interval(&self, x: &[f64], d: &[f64]) -> Interval {
+        let mut allowed = Interval { lo: 0.0, hi: 1.0 };
+        for ((x, d), (low, high)) in x.iter().zip(d).zip(&self.command_bounds) {
+            allowed.keep(*x, *d, *low, *high);
         }
         allowed
     }
@@ -372,7 +454,7 @@ impl Tracker<'_> {
                 dq[i] = self.scratch[i] + s * self.delta[i];
             }
             self.clamp_joints(dq);
-            judge(self, &self.rate.twist(dq)?).0
+            judge(self, &self.executed(dq, before, self.lag_gain())?).0
         };
         // the second: from the continuation towards the payload's point
         for i in 0..n {
@@ -388,7 +470,8 @@ impl Tracker<'_> {
         for i in 0..n {
             self.scratch[i] = self.hold[i] + u * self.delta[i];
         }
-        let (usage, admitted) = judge(self, &self.rate.twist(&self.scratch)?);
+        let executed = self.executed(&self.scratch, before, self.lag_gain())?;
+        let (usage, admitted) = judge(self, &executed);
         if admitted || usage < first {
             dq.copy_from_slice(&self.scratch);
         }
@@ -410,8 +493,9 @@ impl Tracker<'_> {
         };
         let want = Vector6::new(centre.x, centre.y, 0.0, 0.0, 0.0, 0.0) - bias;
         self.rate.pseudo_inverse(&want, &mut self.scratch)?;
+        let lead = dt / self.lag_gain();
         for i in 0..n {
-            self.hold[i] = self.last_command[i] + dt * self.scratch[i];
+            self.hold[i] = self.arm_velocity[i] + lead * self.scratch[i];
         }
         Ok(())
     }
@@ -445,8 +529,16 @@ impl Tracker<'_> {
     /// Allocation-free.
     ///
     /// # Errors
-    /// Kinematics errors (none for a tracker that has stepped).
+    /// [`WaiterError::InvalidArgument`] for a `dq` of the wrong length;
+    /// kinematics errors (none for a tracker that has stepped).
     pub fn brake(&mut self, dq: &mut [f64]) -> Result<Filtered> {
+        if dq.len() != self.last_command.len() {
+            return Err(WaiterError::InvalidArgument {
+                name: "dq",
+                value: format!("{} numbers", dq.len()),
+                reason: format!("the robot has {} joints", self.last_command.len()),
+            });
+        }
         let Some(last_time) = self.last_time else {
             dq.iter_mut().for_each(|v| *v = 0.0);
             return Ok(Filtered {
@@ -459,7 +551,16 @@ impl Tracker<'_> {
             });
         };
         let dt = self.plan.period;
-        let before = self.rate.twist(&self.last_command)?;
+        // (the arm's velocity: the last command reached through the lag)
+        let gain = self.lag_gain();
+        if gain < 1.0 {
+            for i in 0..dq.len() {
+                dq[i] = self.arm_velocity[i] + gain * (self.last_command[i] - self.arm_velocity[i]);
+            }
+        } else {
+            dq.copy_from_slice(&self.last_command);
+        }
+        let before = self.rate.twist(dq)?;
         let v = Vector3::new(before[0], before[1], before[2]);
         let speed = v.norm();
         let factor = if speed > 0.0 {
@@ -468,9 +569,14 @@ impl Tracker<'_> {
         } else {
             0.0
         };
-        for (d, last) in dq.iter_mut().zip(&self.last_command) {
-            *d = last * factor;
-        }
+        // (through the lag: the command that changes the arm's velocity by
+        // as much in one period)
+        let factor = if gain < 1.0 {
+            1.0 + (factor - 1.0) / gain
+        } else {
+            factor
+        };
+        dq.iter_mut().for_each(|d| *d *= factor);
         let rotation = self.last_rotation;
         let (filtered, _) = self.filter(&rotation, None, dq)?;
         self.braked += 1;

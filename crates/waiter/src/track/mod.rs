@@ -57,23 +57,37 @@
 //! accepted. On a tilting plan the orientation reference is the planned
 //! tilt, and a stop or re-target tilts with its own acceleration.
 //!
+//! An arm that reaches its commands through a first-order lag of known
+//! time constant ([`TrackerSettings::arm_lag`], off by default) is modelled:
+//! the filter judges the tray the lagging arm moves (its velocity the last
+//! commands reached through the lag), and the commands lead the lag by the
+//! reference's acceleration times it, so the tray keeps to the reference
+//! and a bump's tilt is countered from the first tick the arm can take.
+//!
 //! # Limitations
-//! - The filter predicts the tray from the commands: an arm that lags
-//!   reaches them late (a weighted average of past commands, inside the
-//!   same convex admissible set for a slowly turning tray), a dropped
-//!   cycle doubles one tick's acceleration; the bound's distance from 1
-//!   absorbs both.
+//! - Without [`TrackerSettings::arm_lag`] the filter predicts the tray from
+//!   the commands: an arm that lags reaches them late (a weighted average
+//!   of past commands, inside the same convex admissible set for a slowly
+//!   turning tray), a dropped cycle doubles one tick's acceleration; the
+//!   bound's distance from 1 absorbs both on the plans tested. A fast
+//!   tilting plan (the plywood block at 1 m/s, 30 m/s^3) through a 0.02 s
+//!   lag reaches 0.91 without a bump (0.98 with a dropped cycle), the
+//!   filter predicting 0.80: its tilt lags its acceleration.
+//! - The lag model is refused on a tilting plan (its reference uses the
+//!   joints' jerk a lead needs), and a model longer than the arm's lag
+//!   over-leads. A dropped cycle is not modelled (the model's velocity
+//!   converges back within the lag).
 //! - The lead of the commands over the measurements (the arm's lag) is
 //!   estimated from the measured motion, a bump's step cut to
 //!   [`LEAD_STEP`]: a bump of a few milliradians looks like a lag for a
 //!   tick.
 //! - Inside a blended corner the plan's own motion uses most of the bound.
-//!   A 0.02 rad bump that tilts the tray there (joints 2, 4, 6) is
-//!   corrected in up to 0.99 s. An arm lagging by 0.01 s can take such a
-//!   tray through the corner at up to 1.07 of the static limit, as the
-//!   open loop does: the commands are within the bound, their lagged
-//!   execution is not (the filter judges commands as an arm without lag
-//!   executes them, so it cannot lead a lagging one).
+//!   A 0.02 rad bump that tilts the tray there (joints 2, 4) is corrected
+//!   in up to 0.99 s. Through an arm lagging by 0.01 s, modelled, the tick
+//!   after such a bump reaches up to 0.97 of the static limit (the open
+//!   loop 1.06): the lagging arm's acceleration then is the lag's, and the
+//!   command that changes it is held by the joints' acceleration limit.
+//!   Unmodelled, up to 1.07.
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command
 //!   continued at its rate towards the payload's point, and reports
@@ -144,8 +158,11 @@ pub use checks::{PIVOT_TOLERANCE, PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, R
 /// (20 ms). Chasing the path from there was seen to run 0.1-0.5 m off and
 /// lose the payload (a 0.08 rad bump on joint 1 of a move fitted to 90% of
 /// the joints). A tilting plan's filter holds its joints on their own for
-/// longer in normal tracking: stopping it so took the tilted bump matrix
-/// from 2 to 175 cases out of bounds, so it is not stopped so.
+/// longer in normal tracking (stopping it so took the tilted bump matrix
+/// from 2 to 175 cases out of bounds); it is stopped after as many ticks
+/// with a joint's command at its speed limit's share, where a fast tilting
+/// plan (at 90% of two joints' speed) chased its path after a 0.02 rad
+/// joint-4 bump and ran 0.4-0.95 m off, its tilt lost.
 pub const JOINT_LIMITED_TICKS: usize = 20;
 
 /// Within this distance of the end (m) after the reference has ended, a
@@ -223,6 +240,11 @@ pub struct Tracker<'a> {
     joint_braking: (Vector3<f64>, usize, f64),
     scratch: Vec<f64>,
     delta: Vec<f64>,
+    /// The arm's joint velocities over the coming period, as its lag
+    /// reaches the commands ([`TrackerSettings::arm_lag`]).
+    arm_velocity: Vec<f64>,
+    /// Each joint's command bounds this tick (filter).
+    command_bounds: Vec<(f64, f64)>,
     probe_q: Vec<f64>,
     /// The last measurement refused for a jump, its time and how many in a
     /// row agree with it.
@@ -235,8 +257,10 @@ pub struct Tracker<'a> {
     reference: Reference,
     /// The reference is a stop.
     stopping: bool,
-    /// Ticks in a row the filter held the joints on their own.
+    /// Ticks in a row the filter held the joints on their own, and in which
+    /// a joint's command was at its speed limit's share.
     joint_limited: usize,
+    at_speed_limit: usize,
     /// The position correction velocity `c` (m/s).
     correction: Vector3<f64>,
     /// Its rate of change (m/s^2).
@@ -280,6 +304,7 @@ impl<'a> Tracker<'a> {
             });
         }
         let start = checks::trackable(chain, plan)?;
+        checks::lag_modelled(plan, &settings)?;
         let rest = plan.position(0).to_vec();
         let level = start.rotation;
         Ok(Self {
@@ -302,6 +327,8 @@ impl<'a> Tracker<'a> {
             object_base: vec![TrayMotion::level([0.0; 3], 0.0); plan.carried.len()],
             scratch: vec![0.0; n],
             delta: vec![0.0; n],
+            command_bounds: vec![(0.0, 0.0); n],
+            arm_velocity: vec![0.0; n],
             probe_q: vec![0.0; n],
             suspect_q: vec![0.0; n],
             suspect: None,
@@ -311,6 +338,7 @@ impl<'a> Tracker<'a> {
             reference: Reference::Plan,
             stopping: false,
             joint_limited: 0,
+            at_speed_limit: 0,
             correction: Vector3::zeros(),
             rate_of_correction: Vector3::zeros(),
             spin: Vector3::zeros(),
@@ -373,12 +401,15 @@ impl<'a> Tracker<'a> {
         if let Some(last) = self.last_time {
             let gap = t - last;
             let keep = (1.0 - gap / LEAD_MEMORY).max(0.0);
-            for (((lead, command), now), before) in self
-                .lead
-                .iter_mut()
-                .zip(&self.last_command)
-                .zip(q)
-                .zip(&self.last_q)
+            // (with the arm's lag modelled, its modelled velocity is what
+            // moved it: the commands lead that by design)
+            let moved = if self.modelled_lag() > 0.0 {
+                &self.arm_velocity
+            } else {
+                &self.last_command
+            };
+            for (((lead, command), now), before) in
+                self.lead.iter_mut().zip(moved).zip(q).zip(&self.last_q)
             {
                 let step = (command * gap - (now - before)).clamp(-LEAD_STEP, LEAD_STEP);
                 *lead = (*lead + step) * keep;
@@ -478,8 +509,13 @@ impl<'a> Tracker<'a> {
             spin_change
         };
 
-        let linear = reference.velocity + self.correction;
-        let angular = reference.angular_velocity + self.spin;
+        // (an arm that lags by `arm_lag` is led by the reference's
+        // acceleration times it: it then moves at the reference's velocity)
+        let lag = self.modelled_lag();
+        let lead = reference.acceleration * lag;
+        let turn_lead = reference.angular_acceleration * lag;
+        let linear = reference.velocity + lead + self.correction;
+        let angular = reference.angular_velocity + turn_lead + self.spin;
         let twist = Vector6::new(
             linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
         );
@@ -489,27 +525,14 @@ impl<'a> Tracker<'a> {
             Some((reference.acceleration, reference.angular_acceleration)),
             dq,
         )?;
-        if std::env::var("SCRATCH_TRACE").is_ok()
-            && ((t * 1000.0).round() as i64) % 10 == 0
-            && t > 0.79
-            && t < 1.3
-        {
-            eprintln!(
-                "TRK {t:.3} err {:.2} ang {:.4} {:?} s {:.3} tip {:.3} corr {:.4?} want {:.4?}",
-                distance * 1e3,
-                angle,
-                filtered.mode,
-                filtered.scale,
-                filtered.tipping_usage,
-                self.correction.as_slice(),
-                wanted.as_slice()
-            );
-        }
         // the corrections are what was emitted (no wind-up while the filter
         // holds them back)
-        self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - reference.velocity;
+        self.correction =
+            Vector3::new(emitted[0], emitted[1], emitted[2]) - reference.velocity - lead;
         self.rate_of_correction = (self.correction - previous_correction) / dt;
-        self.spin = Vector3::new(emitted[3], emitted[4], emitted[5]) - reference.angular_velocity;
+        self.spin = Vector3::new(emitted[3], emitted[4], emitted[5])
+            - reference.angular_velocity
+            - turn_lead;
         // the joints cannot give what the correction asks: after
         // JOINT_LIMITED_TICKS of it, stop (the reference slows, which frees
         // the joints for the correction) rather than chase the path
@@ -518,10 +541,14 @@ impl<'a> Tracker<'a> {
         } else {
             self.joint_limited = 0;
         }
-        if self.joint_limited >= JOINT_LIMITED_TICKS
-            && !self.stopping
-            && self.plan.tilt_reference.is_none()
-        {
+        // (a tilting plan's, when a joint's command is held at its speed:
+        // its reference runs within 90% of it)
+        let stuck = if self.plan.tilt_reference.is_none() {
+            self.joint_limited
+        } else {
+            self.at_speed_limit
+        };
+        if stuck >= JOINT_LIMITED_TICKS && !self.stopping {
             self.stop(t)?;
         }
         Ok(TrackStatus {

@@ -43,6 +43,17 @@ pub struct TrackerSettings {
     /// as the arm's: the tracker, braking since the first, brings the tray
     /// to rest from there.
     pub max_joint_jump: f64,
+    /// The arm's velocity response (s): each joint reaches its command
+    /// through a first-order lag of this time constant after one period,
+    /// `v <- v + (c - v) dt / arm_lag`. Default 0: an arm without lag, the
+    /// commands judged as the robot differentiates them. With the lag of
+    /// the arm driven, the filter judges the tray the lagging arm moves,
+    /// and the commands lead the lag (a change of the arm's velocity by
+    /// `d` is commanded as `d arm_lag / dt`; the joints' limits hold the
+    /// commands themselves). A lag longer than the arm's makes the commands
+    /// lead too far: the tray's acceleration changes by up to
+    /// `arm_lag / lag` of what the filter judged.
+    pub arm_lag: f64,
 }
 
 impl Default for TrackerSettings {
@@ -60,6 +71,7 @@ impl Default for TrackerSettings {
             max_time_step: 0.1,
             joint_tolerance: 0.01,
             max_joint_jump: 0.1,
+            arm_lag: 0.0,
         }
     }
 }
@@ -82,6 +94,13 @@ impl TrackerSettings {
                 name: "joint_tolerance",
                 value: crate::error::short(self.joint_tolerance),
                 reason: "must be finite and >= 0".into(),
+            });
+        }
+        if !(self.arm_lag.is_finite() && (0.0..=1.0).contains(&self.arm_lag)) {
+            return Err(WaiterError::InvalidArgument {
+                name: "arm_lag",
+                value: crate::error::short(self.arm_lag),
+                reason: "must be in [0, 1] s".into(),
             });
         }
         if self.payload_bound > 1.0 {
