@@ -94,6 +94,35 @@ fn bench_plan(c: &mut Criterion) {
     c.bench_function("plan/one closed-loop Tracker tick, correcting", |b| {
         b.iter(&mut off_path)
     });
+    // the arm's lag modelled (TrackerSettings::arm_lag): the same tick with
+    // the lagging arm's velocity, its twist and the lead
+    let lagged_fresh = waiter::track::Tracker::new(
+        &robot,
+        &planned,
+        waiter::track::TrackerSettings {
+            arm_lag: 0.02,
+            ..Default::default()
+        },
+    )
+    .expect("tracker of the default plan, lag modelled");
+    let mut lagged = lagged_fresh.clone();
+    let mut lagged_tick = 0usize;
+    let mut dq3 = [0.0; 7];
+    let mut with_lag = || {
+        lagged_tick = (lagged_tick + 1) % planned.ticks();
+        if lagged_tick == 0 {
+            lagged = lagged_fresh.clone();
+        }
+        let t = lagged_tick as f64 * planned.period;
+        black_box(
+            lagged
+                .step(t, black_box(planned.position(lagged_tick)), &mut dq3)
+                .ok(),
+        );
+    };
+    c.bench_function("plan/one closed-loop Tracker tick, arm lag modelled", |b| {
+        b.iter(&mut with_lag)
+    });
     // a safe stop planned inside a tick (target <= 10 us); a re-target,
     // replayed on the kinematics over its whole motion before it is
     // accepted (issue 23), takes about half a microsecond per tick of it
@@ -155,6 +184,7 @@ fn bench_plan(c: &mut Criterion) {
     };
     let closed = per_call(100_000, &mut on_path);
     let correcting = per_call(100_000, &mut off_path);
+    let led = per_call(100_000, &mut with_lag);
     let open = per_call(1_000_000, &mut open_tick);
     let peer = per_call(100_000, &mut k_step);
     let maneuver = |retarget: bool| {
@@ -171,11 +201,12 @@ fn bench_plan(c: &mut Criterion) {
     };
     let (stop, retarget) = (maneuver(false), maneuver(true));
     println!(
-        "closed-loop tick: {:.2} us on the path, {:.2} us correcting (with the safety filter, target <= 2 us); open-loop tick {:.1} ns; \
+        "closed-loop tick: {:.2} us on the path, {:.2} us correcting, {:.2} us with the arm's lag modelled (with the safety filter, target <= 2 us); open-loop tick {:.1} ns; \
          k Jacobian + pseudo-inverse {:.2} us = {:.1}x the closed-loop tick; safe stop planned in {:.2} us, \
          re-target replayed on the kinematics in {:.2} us (target <= 10 us for the stop)",
         closed * 1e6,
         correcting * 1e6,
+        led * 1e6,
         open * 1e9,
         peer * 1e6,
         peer / closed,

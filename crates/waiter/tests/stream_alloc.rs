@@ -112,23 +112,36 @@ fn zero_allocations_per_closed_loop_tick() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let robot = Robot::panda().unwrap();
     let plan = default_plan();
-    let mut tracker =
-        waiter::track::Tracker::new(&robot, &plan, waiter::track::TrackerSettings::default())
-            .unwrap();
-    let mut dq = [0.0f64; 7];
-    let before = allocations();
-    let mut moved = 0.0;
-    for k in 0..plan.ticks() {
-        // the planned joints as the measurement: the tracker follows them
-        let status = tracker
-            .step(k as f64 * plan.period, plan.position(k), &mut dq)
-            .unwrap();
-        assert!(status.position_error < 1e-3, "tick {k}: {status:?}");
-        moved += dq[3].abs();
+    // without and with the arm's lag modelled (its own buffers)
+    for arm_lag in [0.0, 0.02] {
+        let settings = waiter::track::TrackerSettings {
+            arm_lag,
+            ..waiter::track::TrackerSettings::default()
+        };
+        let mut tracker = waiter::track::Tracker::new(&robot, &plan, settings).unwrap();
+        let mut dq = [0.0f64; 7];
+        let before = allocations();
+        let mut moved = 0.0;
+        for k in 0..plan.ticks() {
+            // the planned joints as the measurement: the tracker follows them
+            let status = tracker
+                .step(k as f64 * plan.period, plan.position(k), &mut dq)
+                .unwrap();
+            assert!(status.position_error < 1e-3, "tick {k}: {status:?}");
+            moved += dq[3].abs();
+        }
+        // a measurement refused: the braking command, inside the loop too
+        let brake = tracker.brake(&mut dq).unwrap();
+        assert!(brake.admitted, "{brake:?}");
+        let after = allocations();
+        assert_eq!(
+            after - before,
+            0,
+            "{arm_lag}: {} allocations",
+            after - before
+        );
+        assert!(moved > 0.0);
     }
-    let after = allocations();
-    assert_eq!(after - before, 0, "{} allocations", after - before);
-    assert!(moved > 0.0);
 }
 
 #[test]
