@@ -113,10 +113,17 @@ fn judge(closed: &LoopReport, bound: f64, recovery: f64) -> Option<String> {
         Some(s) if s <= recovery => {}
         other => wrong.push(format!("back within 1 mm after {other:?}")),
     }
-    if !(closed.done && closed.final_reference_error_m <= 1e-3) {
+    // (on its target: a tracker that stopped on its own ends off it)
+    if !(closed.done
+        && closed.final_reference_error_m <= 1e-3
+        && closed.final_target_error_m <= 1e-3)
+    {
         wrong.push(format!(
-            "ends {:.3} mm off",
-            closed.final_reference_error_m * 1e3
+            "ends {:.3} mm off its target{}",
+            closed.final_target_error_m * 1e3,
+            closed
+                .stopped_itself
+                .map_or(String::new(), |why| format!(" ({why})"))
         ));
     }
     (!wrong.is_empty()).then(|| wrong.join(", "))

@@ -326,7 +326,8 @@ fn maneuvers_at_the_next_tick_and_no_lockout_after_a_repeated_line() {
 /// the vertical (joint 1) or the tray normal (joint 7) used to leave the
 /// tracker braking blind, every later measurement refused, and ending
 /// 17-150 mm off its target. A bump that tilts the tray beyond
-/// `REANCHOR_TURN` is still braked blind.
+/// `REANCHOR_TURN` is still braked blind. Either way the tray comes to
+/// rest short of the plan's end, and the tracker says why.
 #[test]
 fn a_confirmed_jump_is_taken_and_the_tray_recovers_on_its_target() {
     let (robot, plan) = default_plan();
@@ -341,11 +342,22 @@ fn a_confirmed_jump_is_taken_and_the_tray_recovers_on_its_target() {
         };
         let closed = simulate(&robot, &plan, &settings, true).unwrap();
         assert!(closed.done, "joint {} {angle}", joint + 1);
+        // at rest where its braking took it, and saying so: short of the
+        // plan's end
         assert!(
             closed.final_reference_error_m <= 1e-3,
             "joint {} {angle}: {} m",
             joint + 1,
             closed.final_reference_error_m
+        );
+        assert_eq!(
+            closed.stopped_itself,
+            Some(waiter::track::MEASUREMENT_REFUSED)
+        );
+        assert!(
+            closed.final_target_error_m > 0.01,
+            "{}",
+            closed.final_target_error_m
         );
         assert!(
             closed.payload.stable && closed.payload.max_tipping_usage <= 0.85,
@@ -407,7 +419,7 @@ fn a_tilting_plan_stops_within_the_payload_at_any_time() {
         let closed = simulate(&robot, &planned, &settings, true).unwrap();
         assert!(closed.done, "stop at {at}");
         assert!(
-            closed.final_reference_error_m <= 1e-3,
+            closed.final_reference_error_m <= 1e-3 && closed.final_target_error_m <= 1e-3,
             "stop at {at}: {closed:?}"
         );
         assert!(

@@ -136,8 +136,9 @@ fn the_shipped_set_is_tracked_through_a_bump_on_every_joint() {
             let back = closed.back_within_1mm_after_s.unwrap();
             assert!(back <= 0.5, "{case}: back after {back} s");
             assert!(
-                closed.done && closed.final_reference_error_m <= 1e-3,
-                "{case}"
+                closed.done && closed.final_target_error_m <= 1e-3,
+                "{case}: {:?}",
+                closed.stopped_itself
             );
         }
     }
@@ -219,11 +220,58 @@ fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
                 joint + 1
             );
             assert!(
-                closed.done && closed.final_reference_error_m <= 1e-3,
-                "joint {} {angle:+} at {at}: done {} {:.3e} m off",
+                closed.done && closed.final_target_error_m <= 1e-3,
+                "joint {} {angle:+} at {at}: done {} {:.3e} m off, {:?}",
                 joint + 1,
                 closed.done,
-                closed.final_reference_error_m
+                closed.final_target_error_m,
+                closed.stopped_itself
+            );
+        }
+    }
+}
+
+/// The commands stay within 95% of every joint limit whatever the bump, even
+/// where the tracker cannot keep the path: the fast tilting stack (at 90%
+/// of two joints' speed) through 0.08 rad bumps on every joint, both signs,
+/// and 0.02 rad at 0.8 s. A command brought to its speed limit at full
+/// rate had no jerk left to turn that rate (its bounds contradicted each
+/// other, and the clamp between them took neither): the jerk reached 1.1-1.9
+/// of the limit in 8 of these 28 runs.
+#[test]
+fn a_bump_never_takes_the_commands_past_the_joint_limits() {
+    let robot = Robot::panda().unwrap();
+    let request = PlanRequest {
+        tray: Some(shipped("cup-on-saucer.json")),
+        tilt: Some(waiter::tilt::Tilt {
+            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+            ..Default::default()
+        }),
+        order: 5,
+        velocity: 1.5,
+        jerk: 30.0,
+        points: vec![[0.0, 0.6, 0.0]],
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let stack = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    for joint in 0..7 {
+        for (angle, at) in [(0.08, 0.5), (-0.08, 0.5), (0.02, 0.8), (-0.02, 0.8)] {
+            let settings = SimulationSettings {
+                push: Some(Push { at, joint, angle }),
+                ..SimulationSettings::default()
+            };
+            let closed = simulate(&robot, &stack, &settings, true).unwrap();
+            let most = closed
+                .joint_velocity_usage
+                .max(closed.joint_acceleration_usage)
+                .max(closed.joint_jerk_usage);
+            assert!(
+                most <= waiter::track::RATE_LIMIT_SHARE * (1.0 + 1e-9),
+                "joint {} {angle:+} at {at}: {:.3}/{:.3}/{:.3}",
+                joint + 1,
+                closed.joint_velocity_usage,
+                closed.joint_acceleration_usage,
+                closed.joint_jerk_usage
             );
         }
     }

@@ -209,6 +209,11 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             mm(closed.final_path_error_m),
         ),
         (
+            "from the target",
+            mm(open.final_target_error_m),
+            mm(closed.final_target_error_m),
+        ),
+        (
             "at the bump",
             opt_mm(open.path_error_at_push_m),
             opt_mm(closed.path_error_at_push_m),
@@ -247,6 +252,9 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             continue;
         }
         outln!("{name:16} {o:15} {c}");
+    }
+    if let Some(why) = closed.stopped_itself {
+        outln!("closed loop: the tracker stopped on its own ({why})");
     }
     if let Some(m) = closed.maneuver {
         outln!(
@@ -306,7 +314,15 @@ fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopRep
     if !lost.is_empty() {
         return Err(WaiterError::Unsafe(lost.join("; ")));
     }
-    let off = closed.final_reference_error_m;
+    let off = closed
+        .final_reference_error_m
+        .max(closed.final_target_error_m);
+    if let Some(why) = closed.stopped_itself {
+        return Err(WaiterError::Unsafe(format!(
+            "closed loop: ends {:.3} mm from its target: {why}",
+            closed.final_target_error_m * 1e3
+        )));
+    }
     if !closed.done || off > waiter::track::DONE_TOLERANCE {
         return Err(WaiterError::Unsafe(format!(
             "closed loop: ends {:.3} mm off its target (tolerance {} mm)",
@@ -421,10 +437,13 @@ fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String>
             .ok_or_else(|| format!("{what} must be a number, got {v}"))
     };
     let t = number(object.get("t").ok_or("missing \"t\" (s)")?, "t")?;
-    let q = object
-        .get("q")
-        .and_then(Value::as_array)
-        .ok_or("missing \"q\" (an array of joint positions, rad)")?
+    let q = match object.get("q") {
+        None => return Err("missing \"q\" (an array of joint positions, rad)".into()),
+        Some(v) => v
+            .as_array()
+            .ok_or_else(|| format!("q must be an array of joint positions (rad), got {v}"))?,
+    };
+    let q = q
         .iter()
         .enumerate()
         .map(|(i, v)| number(v, &format!("q[{i}]")))
@@ -568,6 +587,9 @@ fn answer(
         if let Some(reason) = refused {
             map.insert("error".into(), reason.into());
             map.insert("refused".into(), true.into());
+        }
+        if let Some(why) = status.stopped_itself {
+            map.insert("stopped_itself".into(), why.into());
         }
     }
     Ok(value)

@@ -121,13 +121,14 @@ fn track_answers_every_line_follows_the_plan_and_survives_bad_lines() {
         "not json\n\n{\"t\": 1.0}\n{\"t\": 1.0, \"q\": [1, 2]}\n{\"t\": \"x\", \"q\": []}\n",
     );
     input.push_str("{\"t\": 1, \"q\": [0,0,0,0,0,0,0], \"colour\": 1}\n");
+    input.push_str("{\"t\": 1, \"q\": \"abc\"}\n");
     // after the end, at the end pose: done
     let (t_end, q_end, _) = rows.last().unwrap();
     input.push_str(&serde_json::json!({"t": t_end + 0.1, "q": q_end}).to_string());
     input.push('\n');
     let (answers, code) = track(&input);
     assert_eq!(code, 0);
-    assert_eq!(answers.len(), rows.len() + 6);
+    assert_eq!(answers.len(), rows.len() + 7);
     // measured on the plan, it commands the plan (to the feedback on the
     // plan's own sub-micrometre tracking error)
     let mut worst = 0.0f64;
@@ -149,6 +150,10 @@ fn track_answers_every_line_follows_the_plan_and_survives_bad_lines() {
         (rows.len() + 2, "7 joints"),
         (rows.len() + 3, "t must be a number"),
         (rows.len() + 4, "unknown field \"colour\""),
+        (
+            rows.len() + 5,
+            "q must be an array of joint positions (rad), got \"abc\"",
+        ),
     ] {
         let e = answers[k]["error"].as_str().unwrap_or_default();
         assert!(e.contains(text), "{k}: {}", answers[k]);
@@ -556,13 +561,57 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
     assert!(v["error"].as_str().unwrap().contains("--velocity"), "{v}");
 }
 
+/// A 0.12 rad bump is more than a tracker believes of a measurement: the
+/// line is refused, answered with the braking command, and the tray comes
+/// to rest short of the target with the payload kept. `simulate` says the
+/// tracker stopped on its own, how far from the target it ends, and exits
+/// 3 (it once said 0 mm from the stop's end and exited 0).
+#[test]
+fn a_stop_the_tracker_makes_itself_is_reported_and_exits_3() {
+    for joint in ["1", "5"] {
+        let args = [
+            "simulate",
+            "--fit",
+            "--move",
+            "0.4,0",
+            "--push-at",
+            "1",
+            "--push",
+            "-0.12",
+            "--push-joint",
+            joint,
+        ];
+        let mut json_args = args.to_vec();
+        json_args.push("--json");
+        let out = waiter(&json_args);
+        assert_eq!(out.status.code(), Some(3), "joint {joint}");
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let closed = &v["closed"];
+        let why = closed["stopped_itself"].as_str().unwrap();
+        assert!(why.contains("refused"), "{why}");
+        assert!(v["error"].as_str().unwrap().contains(why), "{v}");
+        let off = closed["final_target_error_m"].as_f64().unwrap();
+        assert!(off > 0.1, "joint {joint}: {off}");
+        let usage = closed["payload"]["max_tipping_usage"].as_f64().unwrap();
+        assert!(usage <= 0.85, "joint {joint}: {usage}");
+        let text = waiter(&args);
+        assert_eq!(text.status.code(), Some(3));
+        let stdout = String::from_utf8_lossy(&text.stdout);
+        assert!(
+            stdout.contains("stopped on its own") && stdout.contains("from the target"),
+            "{stdout}"
+        );
+    }
+}
+
 /// A 0.08 rad bump on joint 1 of a move fitted to the closed loop's 90% of
 /// the joints: the correction needs more than the joints give, and chasing
-/// the path ran 111 mm off and lost the payload (tipping 7.37). After
-/// `JOINT_LIMITED_TICKS` of it the tracker stops; the tray comes to rest on
-/// its path with the payload kept (tipping 0.77).
+/// the path once ran 111 mm off and lost the payload (tipping 7.37). The
+/// filter holds the correction within the joints and the payload; the
+/// tracker is joint-limited for fewer than `JOINT_LIMITED_TICKS`, so it
+/// does not stop itself and ends on the plan's target.
 #[test]
-fn a_bump_the_joints_cannot_correct_is_stopped_safely() {
+fn a_large_joint_1_bump_is_corrected_within_the_joints_and_the_payload() {
     for push in ["0.08", "-0.08"] {
         let v = success_json(&[
             "simulate",
@@ -583,6 +632,11 @@ fn a_bump_the_joints_cannot_correct_is_stopped_safely() {
             closed["final_reference_error_m"].as_f64().unwrap() <= 1e-3,
             "{push}: {closed}"
         );
+        assert!(
+            closed["final_target_error_m"].as_f64().unwrap() <= 1e-3,
+            "{push}: {closed}"
+        );
+        assert!(closed["stopped_itself"].is_null(), "{push}: {closed}");
         let usage = closed["payload"]["max_tipping_usage"].as_f64().unwrap();
         assert!(usage <= 0.85, "{push}: {usage}");
     }

@@ -39,13 +39,18 @@ pub(crate) struct Tracker {
     dq: Vec<f64>,
     done: bool,
     status: Option<waiter::track::TrackStatus>,
+    arm_lag: f64,
 }
 
 #[pymethods]
 impl Tracker {
     #[new]
-    #[pyo3(signature = (plan, arm_lag = 0.0), text_signature = "(plan, arm_lag=0.0)")]
-    fn new(plan: &Bound<'_, PyAny>, arm_lag: f64) -> PyResult<Self> {
+    #[pyo3(signature = (plan, arm_lag = None), text_signature = "(plan, arm_lag=0.0)")]
+    fn new(plan: &Bound<'_, PyAny>, arm_lag: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let arm_lag = match arm_lag {
+            Some(v) => convert::number("arm_lag", v)?,
+            None => 0.0,
+        };
         let plan = plan
             .cast::<Plan>()
             .map_err(|_| {
@@ -78,6 +83,7 @@ impl Tracker {
             dq: vec![0.0; n],
             done: false,
             status: None,
+            arm_lag,
         })
     }
 
@@ -146,10 +152,19 @@ impl Tracker {
         self.done
     }
 
+    /// Why the tracker stopped the motion on its own (a str), or None: it
+    /// was held at the joints' limits for too long, or `brake()` answered
+    /// a refused measurement. The tray then rests short of the plan's end.
+    #[getter]
+    fn stopped_itself(&self) -> Option<&'static str> {
+        self.tracker.stopped_itself()
+    }
+
     /// What the last `step` measured and what its safety filter found:
     /// `{"position_error": m, "orientation_error": rad, "done": bool,
     /// "filter": {"mode", "scale", "tipping_usage", "joint_usage",
-    /// "admitted"}}`, or None before the first step.
+    /// "admitted"}, "stopped_itself": None or why the tracker stopped the
+    /// motion on its own}`, or None before the first step.
     #[getter]
     fn status<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         match &self.status {
@@ -161,6 +176,7 @@ impl Tracker {
                     "orientation_error": s.orientation_error,
                     "done": s.done,
                     "filter": s.filter,
+                    "stopped_itself": s.stopped_itself,
                 }),
             ),
         }
@@ -168,8 +184,9 @@ impl Tracker {
 
     fn __repr__(&self) -> String {
         format!(
-            "waiter.Tracker(plan of {:.3} s, done={})",
+            "waiter.Tracker(plan of {:.3} s, arm_lag={}, done={})",
             self.plan.duration(),
+            self.arm_lag,
             if self.done { "True" } else { "False" }
         )
     }

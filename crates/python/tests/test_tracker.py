@@ -200,3 +200,34 @@ def test_the_arms_lag_is_led_as_the_command_line_leads_it(plan):
     for bad in (-0.01, float("nan"), 2.0):
         with pytest.raises(ValueError, match="arm_lag"):
             waiter.Tracker(plan, arm_lag=bad)
+
+
+def test_a_stop_the_tracker_makes_itself_is_said(plan):
+    tracker = waiter.Tracker(plan)
+    assert tracker.stopped_itself is None
+    q = plan.q[0].copy()
+    for k in range(600):
+        q += tracker.step(k * plan.period, q) * plan.period
+    assert tracker.stopped_itself is None
+    assert tracker.status["stopped_itself"] is None
+    # a measurement 0.3 s behind is refused; its braking answer stops the
+    # motion, and the tracker says why
+    with pytest.raises(ValueError):
+        tracker.step(300 * plan.period, q)
+    q += tracker.brake() * plan.period
+    assert "refused" in tracker.stopped_itself
+    for k in range(601, 1400):
+        q += tracker.step(k * plan.period, q) * plan.period
+    assert tracker.status["stopped_itself"] == tracker.stopped_itself
+    # at rest short of the plan's end
+    assert np.max(np.abs(q - plan.q[-1])) > 0.01
+
+
+def test_arm_lag_is_a_number_and_is_shown():
+    plan = waiter.plan()
+    with pytest.raises(TypeError, match="arm_lag"):
+        waiter.Tracker(plan, arm_lag=True)
+    with pytest.raises(TypeError, match="arm_lag"):
+        waiter.Tracker(plan, arm_lag="0.02")
+    assert "arm_lag=0.02" in repr(waiter.Tracker(plan, arm_lag=0.02))
+    assert "arm_lag=0" in repr(waiter.Tracker(plan))

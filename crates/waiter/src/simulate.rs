@@ -191,6 +191,13 @@ pub struct LoopReport {
     pub max_reference_error_m: f64,
     /// The distance from the reference's end at the end (m).
     pub final_reference_error_m: f64,
+    /// The distance at the end from the target asked (m): the plan's end,
+    /// a re-target's point, or where an asked stop comes to rest. Above
+    /// `final_reference_error_m` when the tracker stopped on its own.
+    pub final_target_error_m: f64,
+    /// Why the tracker stopped the motion on its own, if it did (closed
+    /// loop; [`crate::track::TrackStatus::stopped_itself`]).
+    pub stopped_itself: Option<&'static str>,
     /// Joint-limit usage of the commands, largest over the joints:
     /// velocity, acceleration and jerk as the robot differentiates them.
     pub joint_velocity_usage: f64,
@@ -295,6 +302,7 @@ pub fn simulate(
     let mut reference = Vec::with_capacity(ticks);
     let mut commands = Vec::with_capacity(ticks * n);
     let mut done = false;
+    let mut stopped_itself = None;
     let mut bump = None;
     let mut filter = FilterReport {
         max_tipping_usage: 0.0,
@@ -343,12 +351,15 @@ pub fn simulate(
             let f = match tracker.step(t, &q, &mut command) {
                 Ok(status) => {
                     done = status.done;
+                    stopped_itself = status.stopped_itself;
                     status.filter
                 }
                 Err(WaiterError::InvalidArgument { .. }) => {
                     filter.refused_ticks += 1;
                     done = false;
-                    tracker.brake(&mut command)?
+                    let f = tracker.brake(&mut command)?;
+                    stopped_itself = tracker.stopped_itself();
+                    f
                 }
                 Err(e) => return Err(e),
             };
@@ -513,6 +524,11 @@ pub fn simulate(
     }
 
     let last = ticks - 1;
+    // the target asked: an asked maneuver's end, else the plan's
+    let target = match &maneuver {
+        Some((_, m)) => tracker.reference_position(m.start_time + m.duration),
+        None => plan.path.position(plan.path.duration()),
+    };
     let maneuver = maneuver.map(|(kind, m)| {
         let end = tracker.reference_position(m.start_time + m.duration);
         ManeuverReport {
@@ -534,6 +550,8 @@ pub fn simulate(
         max_path_error_after_recovery_m: after,
         max_reference_error_m: largest(&reference_error),
         final_reference_error_m: reference_error[last],
+        final_target_error_m: (tray[last] - target).norm(),
+        stopped_itself,
         joint_velocity_usage: uv,
         joint_acceleration_usage: ua,
         joint_jerk_usage: uj,

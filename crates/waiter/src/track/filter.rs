@@ -99,6 +99,10 @@ pub const JOINT_BRAKING_EVERY: usize = 8;
 /// ... while the direction stays within `acos` of this (about 8 degrees).
 pub const JOINT_BRAKING_ALIGNED: f64 = 0.99;
 
+/// Beyond this share of its speed limit a joint's command approaches the
+/// limit no faster than its jerk limit can bring the rate to zero at it.
+pub const VELOCITY_APPROACH: f64 = 0.5;
+
 /// How the filter shrinks a closed-form step that its own angular velocity
 /// puts a hair outside: by a millionth first (the edge moves by that
 /// much), then ever more, to 0 in the end.
@@ -137,6 +141,12 @@ struct Interval {
 impl Interval {
     /// Intersect with `{s : low <= alpha + beta s <= high}`.
     fn keep(&mut self, alpha: f64, beta: f64, low: f64, high: f64) {
+        // (bounds that contradict each other keep nothing: a joint whose
+        // jerk cannot turn its rate before its speed limit)
+        if low > high || low.is_nan() || high.is_nan() {
+            self.lo = f64::INFINITY;
+            return;
+        }
         if beta.abs() <= 1e-300 {
             if !(alpha >= low && alpha <= high) {
                 self.lo = f64::INFINITY;
@@ -386,14 +396,27 @@ impl Tracker<'_> {
                 f64::NEG_INFINITY
             };
             // rate (dq - p)/dt within a_max; jerk (rate - ra)/dt within j_max
-            let low = (-v_max)
+            let mut low = (-v_max)
                 .max(down)
                 .max(p - a_max * dt)
                 .max(p + (ra - j_max * dt) * dt);
-            let high = v_max
+            let mut high = v_max
                 .min(up)
                 .min(p + a_max * dt)
                 .min(p + (ra + j_max * dt) * dt);
+            // towards the speed limit no faster than the jerk can bring the
+            // rate to zero there (a command held at it by the bound alone
+            // turned its rate at once: twice the jerk limit)
+            // (a step `x` of the command is a rate `x / dt` that the jerk
+            // brings to zero over `x^2 / (2 j dt^2) + x / 2` more: within
+            // the limit, `x <= (sqrt(9/4 + 2 D) - 3/2) j dt^2` for `D` the
+            // room to the limit in units of `j dt^2`)
+            if p.abs() > VELOCITY_APPROACH * v_max {
+                let unit = j_max * dt * dt;
+                let step = |room: f64| ((2.25 + 2.0 * room.max(0.0) / unit).sqrt() - 1.5) * unit;
+                high = high.min(p + step(v_max - p));
+                low = low.max(p - step(v_max + p));
+            }
             self.command_bounds[i] = (low, high);
         }
     }
@@ -500,12 +523,19 @@ impl Tracker<'_> {
         Ok(())
     }
 
-    /// Hold each joint's command within [`RATE_LIMIT_SHARE`] of its
-    /// velocity, acceleration and jerk limits on its own (the filter's
-    /// last resort; the tray's motion is then judged as it comes).
+    /// Hold each joint's command within this tick's bounds on its own (the
+    /// filter's last resort; the tray's motion is then judged as it
+    /// comes); a joint whose bounds contradict each other within
+    /// [`RATE_LIMIT_SHARE`] of its jerk and acceleration limits first, then
+    /// its velocity's.
     fn clamp_joints(&self, dq: &mut [f64]) {
         let dt = self.plan.period;
         for (i, joint) in self.chain.joints().iter().enumerate() {
+            let (low, high) = self.command_bounds[i];
+            if low <= high {
+                dq[i] = dq[i].clamp(low, high);
+                continue;
+            }
             let l = joint.limits;
             let (v_max, a_max, j_max) = held_to(&l);
             let previous = self.last_command[i];
@@ -582,6 +612,7 @@ impl Tracker<'_> {
         self.braked += 1;
         if !self.stopping {
             self.stop(last_time + self.braked as f64 * dt)?;
+            self.stopped_itself = Some(super::MEASUREMENT_REFUSED);
         }
         Ok(filtered)
     }

@@ -105,6 +105,7 @@ mod filter;
 mod objects;
 mod reference;
 mod settings;
+mod status;
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{orientation_error, Chain, ResolvedRate};
@@ -113,57 +114,20 @@ use waiter_stability::TrayMotion;
 
 pub use filter::{
     FilterMode, Filtered, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY, JOINT_BRAKING_FLOOR,
-    POSITION_BRAKING_SHARE,
+    POSITION_BRAKING_SHARE, VELOCITY_APPROACH,
 };
 use reference::{RefState, Reference};
 pub use settings::TrackerSettings;
+pub use status::{
+    Maneuver, TrackStatus, JOINTS_AT_SPEED, JOINTS_CANNOT_CORRECT, JOINT_LIMITED_TICKS,
+    MEASUREMENT_REFUSED,
+};
 
 use crate::error::{Result, WaiterError};
 use crate::plan::{resolved_rate, Plan};
 use crate::robot::Robot;
 
-/// What one tick of a [`Tracker`] measured.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TrackStatus {
-    /// Distance of the measured tray from the reference at this time (m).
-    pub position_error: f64,
-    /// Angle of the measured tray from the reference orientation (rad).
-    pub orientation_error: f64,
-    /// The reference has ended (the plan, a stop or a re-target) and the
-    /// tray is within [`DONE_TOLERANCE`] of its end.
-    pub done: bool,
-    /// What the safety filter found for the command emitted.
-    pub filter: Filtered,
-}
-
-/// What [`Tracker::stop`] or [`Tracker::retarget`] planned.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Maneuver {
-    /// Stream time it starts at (s).
-    pub start_time: f64,
-    /// Its duration (s).
-    pub duration: f64,
-    /// Distance from the reference's position when it started to where it
-    /// comes to rest (m).
-    pub distance: f64,
-    /// The acceleration limits along the line of motion it used:
-    /// (speed-up, braking), m/s^2.
-    pub limits: (f64, f64),
-}
-
 pub use checks::{PIVOT_TOLERANCE, PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
-
-/// Ticks in a row of [`FilterMode::JointLimited`] (the joints cannot give
-/// the correction) after which the tracker stops a level plan's motion: 20
-/// (20 ms). Chasing the path from there was seen to run 0.1-0.5 m off and
-/// lose the payload (a 0.08 rad bump on joint 1 of a move fitted to 90% of
-/// the joints). A tilting plan's filter holds its joints on their own for
-/// longer in normal tracking (stopping it so took the tilted bump matrix
-/// from 2 to 175 cases out of bounds); it is stopped after as many ticks
-/// with a joint's command at its speed limit's share, where a fast tilting
-/// plan (at 90% of two joints' speed) chased its path after a 0.02 rad
-/// joint-4 bump and ran 0.4-0.95 m off, its tilt lost.
-pub const JOINT_LIMITED_TICKS: usize = 20;
 
 /// Within this distance of the end (m) after the reference has ended, a
 /// tracker reports `done`.
@@ -261,6 +225,8 @@ pub struct Tracker<'a> {
     /// a joint's command was at its speed limit's share.
     joint_limited: usize,
     at_speed_limit: usize,
+    /// Why the tracker stopped the motion on its own, if it did.
+    stopped_itself: Option<&'static str>,
     /// The position correction velocity `c` (m/s).
     correction: Vector3<f64>,
     /// Its rate of change (m/s^2).
@@ -339,6 +305,7 @@ impl<'a> Tracker<'a> {
             stopping: false,
             joint_limited: 0,
             at_speed_limit: 0,
+            stopped_itself: None,
             correction: Vector3::zeros(),
             rate_of_correction: Vector3::zeros(),
             spin: Vector3::zeros(),
@@ -367,6 +334,13 @@ impl<'a> Tracker<'a> {
     /// it has nothing newer.
     pub fn last_command(&self) -> &[f64] {
         &self.last_command
+    }
+
+    /// Why the tracker stopped the motion on its own, if it did: the
+    /// same as the last [`TrackStatus::stopped_itself`], and set by
+    /// [`Self::brake`] too, which answers refused measurements.
+    pub fn stopped_itself(&self) -> Option<&'static str> {
+        self.stopped_itself
     }
 
     fn reference_at(&self, t: f64) -> RefState {
@@ -550,12 +524,18 @@ impl<'a> Tracker<'a> {
         };
         if stuck >= JOINT_LIMITED_TICKS && !self.stopping {
             self.stop(t)?;
+            self.stopped_itself = Some(if self.plan.tilt_reference.is_none() {
+                JOINTS_CANNOT_CORRECT
+            } else {
+                JOINTS_AT_SPEED
+            });
         }
         Ok(TrackStatus {
             position_error: distance,
             orientation_error: angle,
             done: reference.level.ended && distance <= DONE_TOLERANCE,
             filter: filtered,
+            stopped_itself: self.stopped_itself,
         })
     }
 

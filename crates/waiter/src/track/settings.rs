@@ -52,7 +52,11 @@ pub struct TrackerSettings {
     /// `d` is commanded as `d arm_lag / dt`; the joints' limits hold the
     /// commands themselves). A lag longer than the arm's makes the commands
     /// lead too far: the tray's acceleration changes by up to
-    /// `arm_lag / lag` of what the filter judged.
+    /// `arm_lag / lag` of what the filter judged (a 0.02 s model of an arm
+    /// without lag tipped the default plan's block to 1.11 after a 0.02 rad
+    /// bump): measure it, and when in doubt model less. From 0 to 1 s; at
+    /// or below one period the arm reaches a command within the period, so
+    /// the tracker models no lag.
     pub arm_lag: f64,
 }
 
