@@ -317,7 +317,13 @@ fn judge(open: &waiter::simulate::LoopReport, closed: &waiter::simulate::LoopRep
     let off = closed
         .final_reference_error_m
         .max(closed.final_target_error_m);
-    if let Some(why) = closed.stopped_itself {
+    // (a stop the tracker made on its own may still end on the target: a
+    // tilting plan's stop slows along its own path, and near its end
+    // reaches it)
+    if let Some(why) = closed
+        .stopped_itself
+        .filter(|_| off > waiter::track::DONE_TOLERANCE)
+    {
         return Err(WaiterError::Unsafe(format!(
             "closed loop: ends {:.3} mm from its target: {why}",
             closed.final_target_error_m * 1e3

@@ -604,6 +604,50 @@ fn a_stop_the_tracker_makes_itself_is_reported_and_exits_3() {
     }
 }
 
+/// A tilting plan's stop slows along its own path: when the tracker stops
+/// on its own near the end (a joint of the fast cup on its saucer held at
+/// its speed limit after a -0.02 rad joint-2 bump), the stop reaches the
+/// target, and `simulate` says so without failing (it exited 3 with "ends
+/// 0.000 mm from its target").
+#[test]
+fn a_stop_the_tracker_makes_on_its_own_that_reaches_the_target_passes() {
+    let v = success_json(&[
+        "simulate",
+        "--tray",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/trays/cup-on-saucer.json"
+        ),
+        "--tilt",
+        "--velocity",
+        "1.5",
+        "--jerk",
+        "30",
+        "--move",
+        "0,0.6",
+        "--push-at",
+        "0.8",
+        "--push",
+        "-0.02",
+        "--push-joint",
+        "2",
+        "--json",
+    ]);
+    let closed = &v["closed"];
+    assert!(
+        closed["stopped_itself"]
+            .as_str()
+            .unwrap()
+            .contains("speed limit"),
+        "{closed}"
+    );
+    assert!(
+        closed["final_target_error_m"].as_f64().unwrap() <= 1e-3,
+        "{closed}"
+    );
+    assert_eq!(closed["done"], true, "{closed}");
+}
+
 /// A 0.08 rad bump on joint 1 of a move fitted to the closed loop's 90% of
 /// the joints: the correction needs more than the joints give, and chasing
 /// the path once ran 111 mm off and lost the payload (tipping 7.37). The

@@ -22,8 +22,11 @@ pub struct TrackerSettings {
     /// (rad/s^2). Default 1: a step of it in one tick asks the wrist for
     /// about 1,000 rad/s^3 of joint jerk, against the Panda's 7,500.
     pub max_angular_acceleration: f64,
-    /// The largest jerk of the position correction (m/s^3). Default 50: a
-    /// few hundred rad/s^3 of joint jerk on the Panda.
+    /// The largest jerk of the position correction (m/s^3). Default 1000:
+    /// its acceleration may change by 1 m/s^2 in a tick, so a bump is
+    /// countered from the first; the safety filter then holds the
+    /// commands within [`super::RATE_LIMIT_SHARE`] of every joint's jerk
+    /// limit, and the tray within the payload bound.
     pub max_correction_jerk: f64,
     /// The resolved rate's damping (the posture gain is 0, as in the plan).
     pub resolved_rate: ResolvedRateSettings,
