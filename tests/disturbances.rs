@@ -223,23 +223,32 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
     );
 }
 
-/// 168 cases, 7 of them outside the bounds (a gap of the
+/// 168 cases, 6 of them outside the bounds (a gap of the
 /// tracker), all a 0.02 rad bump on joint 2 or 4, which tilts the tray by
 /// about as much: its gravity alone loads the block by 0.35 of its braking
 /// limit, on top of the plan's 0.7 in the corner (the open loop reaches
-/// 1.05). With no lag the closed loop keeps 0.85 and is back within 1 mm in
-/// 0.54-0.99 s, inside what is left of the payload's bound. With a lag of
-/// 0.01 s, the tick after the bump reaches 0.89-0.97 (the open loop
-/// 0.93-1.06): the arm's acceleration then is the lag's, and the command
-/// that changes it is held by the joints' acceleration limit (a change of
-/// `d` in the arm's velocity is commanded as `d lag / dt`). Without the lag
-/// modelled it was 10 cases, up to 1.07. A lag of 0.03 s takes the corner
-/// to 1.05 even in the open loop. (Joint 1, 3 and 5 bumps leaving the
-/// corner used to take 0.84 s: their along-the-path correction, admitted
-/// while the across one was held back, ran the tray off the curving path.)
+/// 1.05). The closed loop keeps 0.85, but while the tray is levelled the
+/// payload has no room to follow the corner: the tray falls behind and
+/// across by 50-80 mm/s, which the 0.1 left between the plan's margin and
+/// the filter's bound removes in 0.53-0.99 s (a plan at margin 0.6 still
+/// took 0.56-0.62 s). With a lag of 0.01 s, the tick after the bump reached
+/// 0.89-0.97 while the filter, held by the joints, kept the tracker's
+/// command: it now also tries the command the measured tilt compensates
+/// (as far as the joints admit) and takes the least loading (0.850 at
+/// most). Without the lag modelled it was 10 cases, up to 1.07. A lag of
+/// 0.03 s takes the corner to 1.05 even in the open loop. (Joint 1, 3 and 5
+/// bumps leaving the corner used to take 0.84 s: their along-the-path
+/// correction, admitted while the across one was held back, ran the tray
+/// off the curving path.)
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
-    matrix("corner", &plans()[1].1, &[0.0, 0.01], 7, (1.0, 1.0));
+    matrix(
+        "corner",
+        &plans()[1].1,
+        &[0.0, 0.01],
+        6,
+        (PAYLOAD_BOUND + 1e-3, 1.0),
+    );
 }
 
 /// 252 cases, tracked without the lag model (a tilting plan refuses it).
@@ -339,7 +348,9 @@ fn rapier_keeps_the_block_up_through_the_bumps_in_closed_loop() {
             closed.payload.max_tipping_usage,
             open.payload.max_tipping_usage
         );
-        assert!(closed.payload.max_tipping_usage <= 0.95); // (the corner case: 0.906)
+        // (the corner case reached 0.906 before the filter tried the
+        // command the tilt compensates: 0.847)
+        assert!(closed.payload.max_tipping_usage <= PAYLOAD_BOUND);
         assert_eq!(outcome, Outcome::Stays, "{name}");
     }
     // the engine tells: the default move 1.5x faster (2.25x the

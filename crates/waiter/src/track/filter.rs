@@ -255,7 +255,9 @@ impl Tracker<'_> {
             }
         } else {
             mode = FilterMode::JointLimited;
-            self.joint_limited(s, allowed, &t_from, &t_command, &before, &bias, dq)?;
+            self.joint_limited(
+                s, allowed, rotation, &t_from, &t_command, &before, &bias, dq,
+            )?;
         }
         // the verdict on what leaves (the twist is affine along the
         // segment: J dq for a joint-limited point only)
@@ -448,6 +450,7 @@ impl Tracker<'_> {
         &mut self,
         s: f64,
         allowed: Interval,
+        rotation: &Matrix3<f64>,
         t_from: &Vector6<f64>,
         t_command: &Vector6<f64>,
         before: &Vector6<f64>,
@@ -497,6 +500,33 @@ impl Tracker<'_> {
         let (usage, admitted) = judge(self, &executed);
         if admitted || usage < first {
             dq.copy_from_slice(&self.scratch);
+        }
+        if admitted {
+            return Ok(());
+        }
+        let best = usage.min(first);
+        // the third: from the continuation towards the hold command (the
+        // payload's own best: the acceleration the measured tilt
+        // compensates), as far as the joints admit; taken when it loads
+        // the payload less (a bump that tilts the tray on a lagging arm:
+        // the first two keep the tracker's command, which the tilt has
+        // made the payload's worst)
+        self.hold_command(rotation, bias)?;
+        for i in 0..n {
+            self.scratch[i] = self.last_command[i] + dt * self.last_rate[i];
+            self.delta[i] = self.hold[i] - self.scratch[i];
+        }
+        let along = self.joint_interval(&self.scratch, &self.delta);
+        if along.lo > along.hi {
+            return Ok(());
+        }
+        for i in 0..n {
+            self.anchor[i] = self.scratch[i] + along.hi * self.delta[i];
+        }
+        let executed = self.executed(&self.anchor, before, self.lag_gain())?;
+        let (usage, admitted) = judge(self, &executed);
+        if admitted || usage < best {
+            dq.copy_from_slice(&self.anchor);
         }
         Ok(())
     }
