@@ -83,11 +83,11 @@
 //!   tick.
 //! - Inside a blended corner the plan's own motion uses most of the bound.
 //!   A 0.02 rad bump that tilts the tray there (joints 2, 4) is corrected
-//!   in up to 0.99 s. Through an arm lagging by 0.01 s, modelled, the tick
-//!   after such a bump reaches up to 0.97 of the static limit (the open
-//!   loop 1.06): the lagging arm's acceleration then is the lag's, and the
-//!   command that changes it is held by the joints' acceleration limit.
-//!   Unmodelled, up to 1.07.
+//!   in up to 0.99 s: while the tray is levelled the payload has no room
+//!   to follow the corner, and the 50-80 mm/s it falls behind and across
+//!   is removed within the 0.1 left between the plan's margin (0.7) and
+//!   the filter's bound (0.8). The payload stays within 0.85 (the open
+//!   loop reaches 1.06).
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command
 //!   continued at its rate towards the payload's point, and reports
