@@ -149,12 +149,11 @@ fn the_shipped_set_is_tracked_through_a_bump_on_every_joint() {
 /// side are beside it and are refused (after a 0.02 rad bump the closed
 /// loop tipped the shipped set where the open loop kept it); a stack, on
 /// the vertical through the pivot, is tracked through the same bumps.
-#[test]
-fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
-    let robot = Robot::panda().unwrap();
-    // planned for the closed loop, as `waiter simulate --tilt` plans it (the
-    // search leaves the tracker room in the joints)
-    let tilting = |tray| PlanRequest {
+/// A fast tilting move of `tray` (0.6 m at up to 1.5 m/s, 30 m/s^3),
+/// planned for the closed loop as `waiter simulate --tilt` plans it (the
+/// search leaves the tracker room in the joints).
+fn tilting(tray: waiter::tray::Tray) -> PlanRequest {
+    PlanRequest {
         tray: Some(tray),
         tilt: Some(waiter::tilt::Tilt {
             joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
@@ -165,7 +164,12 @@ fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
         jerk: 30.0,
         points: vec![[0.0, 0.6, 0.0]],
         ..PlanRequest::paper_default().unwrap()
-    };
+    }
+}
+
+#[test]
+fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
+    let robot = Robot::panda().unwrap();
     let set = plan(
         &robot,
         &tilting(shipped("two-glasses-and-block.json")),
@@ -241,18 +245,7 @@ fn a_tilting_tray_is_tracked_when_its_objects_stand_on_its_pivot() {
 #[test]
 fn a_bump_never_takes_the_commands_past_the_joint_limits() {
     let robot = Robot::panda().unwrap();
-    let request = PlanRequest {
-        tray: Some(shipped("cup-on-saucer.json")),
-        tilt: Some(waiter::tilt::Tilt {
-            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
-            ..Default::default()
-        }),
-        order: 5,
-        velocity: 1.5,
-        jerk: 30.0,
-        points: vec![[0.0, 0.6, 0.0]],
-        ..PlanRequest::paper_default().unwrap()
-    };
+    let request = tilting(shipped("cup-on-saucer.json"));
     let stack = plan(&robot, &request, &PlanSettings::default()).unwrap();
     for joint in 0..7 {
         for (angle, at) in [(0.08, 0.5), (-0.08, 0.5), (0.02, 0.8), (-0.02, 0.8)] {

@@ -561,6 +561,23 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
     assert!(v["error"].as_str().unwrap().contains("--velocity"), "{v}");
 }
 
+/// `simulate` of a 0.4 m move fitted to the closed loop's share of the
+/// joints, bumped by `push` rad on `joint` (1-based) at 1 s.
+fn fitted_bump<'a>(push: &'a str, joint: &'a str) -> [&'a str; 10] {
+    [
+        "simulate",
+        "--fit",
+        "--move",
+        "0.4,0",
+        "--push-at",
+        "1",
+        "--push",
+        push,
+        "--push-joint",
+        joint,
+    ]
+}
+
 /// A 0.12 rad bump is more than a tracker believes of a measurement: the
 /// line is refused, answered with the braking command, and the tray comes
 /// to rest short of the target with the payload kept. `simulate` says the
@@ -569,18 +586,7 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
 #[test]
 fn a_stop_the_tracker_makes_itself_is_reported_and_exits_3() {
     for joint in ["1", "5"] {
-        let args = [
-            "simulate",
-            "--fit",
-            "--move",
-            "0.4,0",
-            "--push-at",
-            "1",
-            "--push",
-            "-0.12",
-            "--push-joint",
-            joint,
-        ];
+        let args = fitted_bump("-0.12", joint);
         let mut json_args = args.to_vec();
         json_args.push("--json");
         let out = waiter(&json_args);
@@ -657,19 +663,9 @@ fn a_stop_the_tracker_makes_on_its_own_that_reaches_the_target_passes() {
 #[test]
 fn a_large_joint_1_bump_is_corrected_within_the_joints_and_the_payload() {
     for push in ["0.08", "-0.08"] {
-        let v = success_json(&[
-            "simulate",
-            "--fit",
-            "--move",
-            "0.4,0",
-            "--push-at",
-            "1",
-            "--push",
-            push,
-            "--push-joint",
-            "1",
-            "--json",
-        ]);
+        let mut args = fitted_bump(push, "1").to_vec();
+        args.push("--json");
+        let v = success_json(&args);
         let closed = &v["closed"];
         assert_eq!(closed["done"], true, "{push}: {closed}");
         assert!(
