@@ -497,3 +497,69 @@ fn a_modelled_lag_is_led_and_its_tray_judged_as_it_moves() {
     let short = run(0.0, 0.5 * DT);
     assert_eq!(plain.tray, short.tray);
 }
+
+/// The first measurement is the stream's start, at the plan's first joints:
+/// a first `t` of 1 s used to drive the tray straight at the reference's
+/// point there (275 mm off), a first `q` 1 rad off to start 294 mm away.
+/// A second of refused lines answered with the braking command, which the
+/// arm obeys, does not lock the tracker (600 did): the next good line is expected
+/// where the braking commands took the arm (every later one was refused,
+/// "0.12 from where the last measurement and commands put it"). A
+/// re-target after the stop it made on its own ends that stop, and says so.
+/// An absurd time is named short.
+#[test]
+fn the_first_line_is_the_start_and_a_long_braking_run_does_not_lock_the_tracker() {
+    let (robot, plan) = default_plan();
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    let mut dq = vec![0.0; 7];
+    let e = tracker.step(1.0, &q, &mut dq).unwrap_err().to_string();
+    assert!(e.contains("stream's start"), "{e}");
+    let e = tracker.step(1e300, &q, &mut dq).unwrap_err().to_string();
+    assert!(e.len() < 200, "{e}");
+    let mut off = q.clone();
+    off[1] += 0.5;
+    let e = tracker.step(0.0, &off, &mut dq).unwrap_err().to_string();
+    assert!(e.contains("plan's start") && e.contains("q2"), "{e}");
+    for k in 0..600 {
+        tracker.step(k as f64 * DT, &q, &mut dq).unwrap();
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    }
+    assert!(tracker.stopped_itself().is_none());
+    // a second of lines that cannot be used, each answered with the brake
+    for _ in 0..1000 {
+        tracker.brake(&mut dq).unwrap();
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    }
+    assert_eq!(
+        tracker.stopped_itself(),
+        Some(waiter::track::MEASUREMENT_REFUSED)
+    );
+    // the arm came to rest; the next good lines are taken, and the tray
+    // is brought to the stop's end (braked blind, it ran past it)
+    assert!(dq.iter().all(|v| v.abs() < 1e-6), "{dq:?}");
+    let mut k = 1600;
+    let mut done = false;
+    for _ in 0..2000 {
+        done = tracker.step(k as f64 * DT, &q, &mut dq).unwrap().done;
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+        k += 1;
+    }
+    assert!(done);
+    // a re-target to the plan's end, on the line: the stop is over
+    let end = plan.path.position(plan.path.duration());
+    let here = tracker.reference_position(k as f64 * DT);
+    assert!((end - here).norm() > 0.05);
+    tracker.retarget(k as f64 * DT, end.into()).unwrap();
+    assert!(tracker.stopped_itself().is_none());
+    for _ in 0..3000 {
+        let status = tracker.step(k as f64 * DT, &q, &mut dq).unwrap();
+        assert!(status.stopped_itself.is_none());
+        done = status.done;
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+        k += 1;
+    }
+    assert!(done);
+    let tip = robot.working_chain().tip_frame(&q).unwrap().translation;
+    assert!((tip - end).norm() < 1e-3, "{}", (tip - end).norm());
+}

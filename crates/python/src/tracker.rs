@@ -184,7 +184,7 @@ impl Tracker {
 
     fn __repr__(&self) -> String {
         format!(
-            "waiter.Tracker(plan of {:.3} s, arm_lag={}, done={})",
+            "waiter.Tracker(plan of {:.3} s, arm_lag={:?}, done={})",
             self.plan.duration(),
             self.arm_lag,
             if self.done { "True" } else { "False" }

@@ -76,11 +76,41 @@ impl Tracker<'_> {
             }
         }
         let Some(gap) = gap else {
+            // the first: at the stream's start, at the plan's first joints
+            let dt = self.plan.period;
+            if !(t >= -0.5 * dt && t <= self.settings.max_time_step) {
+                return Err(WaiterError::InvalidArgument {
+                    name: "t",
+                    value: crate::error::short(t),
+                    reason: format!(
+                        "the first measurement is the stream's start: t from 0 to {} s",
+                        crate::error::short(self.settings.max_time_step)
+                    ),
+                });
+            }
+            let start = self.plan.position(0);
+            if let Some(i) =
+                (0..n).find(|&i| (q[i] - start[i]).abs() > self.settings.max_joint_jump)
+            {
+                return Err(WaiterError::InvalidArgument {
+                    name: "q",
+                    value: format!("q{} = {}", i + 1, crate::error::short(q[i])),
+                    reason: format!(
+                        "the first measurement is at the plan's start: {} from its joint {}                          ({}; at most {})",
+                        crate::error::short((q[i] - start[i]).abs()),
+                        i + 1,
+                        crate::error::short(start[i]),
+                        crate::error::short(self.settings.max_joint_jump)
+                    ),
+                });
+            }
             self.suspect = None;
             return Ok(());
         };
+        // (through the braking answers since the last good measurement)
+        let since = gap - self.braked as f64 * self.plan.period;
         let jump = (0..n).find_map(|i| {
-            let expected = self.last_q[i] + self.last_command[i] * gap;
+            let expected = self.last_q[i] + self.braked_motion[i] + self.last_command[i] * since;
             let off = (q[i] - expected).abs();
             (off > self.settings.max_joint_jump).then_some((i, off))
         });

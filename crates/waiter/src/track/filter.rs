@@ -611,6 +611,11 @@ impl Tracker<'_> {
             });
         };
         let dt = self.plan.period;
+        // (the command the arm executed over the last period: where the
+        // next measurement is expected)
+        for (m, c) in self.braked_motion.iter_mut().zip(&self.last_command) {
+            *m += c * dt;
+        }
         // (the arm's velocity: the last command reached through the lag)
         let gain = self.lag_gain();
         if gain < 1.0 {

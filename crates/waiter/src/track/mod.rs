@@ -216,8 +216,10 @@ pub struct Tracker<'a> {
     suspect: Option<(f64, usize)>,
     /// How far the commands lead the measured joints (rad).
     lead: Vec<f64>,
-    /// Braking commands answered since the last good measurement.
+    /// Braking commands answered since the last good measurement, and the
+    /// joints' motion under the commands since then (rad).
     braked: usize,
+    braked_motion: Vec<f64>,
     reference: Reference,
     /// The reference is a stop.
     stopping: bool,
@@ -300,6 +302,7 @@ impl<'a> Tracker<'a> {
             suspect: None,
             lead: vec![0.0; n],
             braked: 0,
+            braked_motion: vec![0.0; n],
             rest,
             reference: Reference::Plan,
             stopping: false,
@@ -354,7 +357,8 @@ impl<'a> Tracker<'a> {
     ///
     /// # Errors
     /// [`WaiterError::InvalidArgument`] for an implausible measurement (a
-    /// time, joints out of range or far from the last: nothing is changed;
+    /// time, joints out of range or far from the last, a first one not at
+    /// the stream's start and the plan's first joints: nothing is changed;
     /// send [`Self::brake`]'s command) or slices of the wrong length;
     /// kinematics errors.
     pub fn step(&mut self, t: f64, q: &[f64], dq: &mut [f64]) -> Result<TrackStatus> {
@@ -398,6 +402,7 @@ impl<'a> Tracker<'a> {
         self.last_q.copy_from_slice(q);
         self.last_time = Some(t);
         self.braked = 0;
+        self.braked_motion.iter_mut().for_each(|m| *m = 0.0);
         self.last_rotation = executed;
         let reference = self.reference_at(t);
         let dt = self.plan.period;
@@ -672,7 +677,11 @@ impl<'a> Tracker<'a> {
                 reason,
             })?;
         let maneuver = self.follow(t, now.position, direction, profile, used);
+        // (a new motion: a stop the tracker made on its own is over)
         self.stopping = false;
+        self.stopped_itself = None;
+        self.joint_limited = 0;
+        self.at_speed_limit = 0;
         Ok(maneuver)
     }
 
@@ -755,7 +764,12 @@ impl<'a> Tracker<'a> {
 
 /// `t` (s) to the millisecond, for messages.
 fn round_ms(t: f64) -> String {
-    format!("{:.3}", t)
+    // (an absurd time short, not in its 300 digits)
+    if t.abs() < 1e6 {
+        format!("{:.3}", t)
+    } else {
+        crate::error::short(t)
+    }
 }
 
 fn check_time(t: f64) -> Result<()> {
