@@ -6,8 +6,12 @@
 //! simulated tray keeps the payload within 0.85 of its static limits (the
 //! 3D balance condition on the simulated tray's motion, either side of the
 //! bump), the commands within 95% of every joint limit, and the tray is
-//! back within 1 mm of its path within 0.5 s and ends on its target. The
-//! open loop of the same case is measured beside it.
+//! back within 1 mm of its path for good (settled, to the end of the run)
+//! within 0.5 s, and ends on its target; the exceptions below are counted
+//! and held to looser bounds. The open loop of the same case is measured
+//! beside it. (Judged at the first return within 1 mm instead, a tray that
+//! came back and left again passed: the default plan's exceptions below
+//! were "back" in 0.15 s.)
 
 mod common;
 
@@ -25,8 +29,11 @@ use waiter::tilt::Tilt;
 const PAYLOAD_BOUND: f64 = 0.85;
 /// The joint-limit share its commands must keep to.
 const JOINT_BOUND: f64 = 0.95;
-/// Back within 1 mm of the path within this time after the bump (s).
+/// Back within 1 mm of the path for good within this time after the bump
+/// (s).
 const RECOVERY: f64 = 0.5;
+/// The exceptions' recovery time (s).
+const LOOSE_RECOVERY: f64 = 1.5;
 
 fn robot() -> &'static Robot {
     static ROBOT: OnceLock<Robot> = OnceLock::new();
@@ -109,9 +116,9 @@ fn judge(closed: &LoopReport, bound: f64, recovery: f64) -> Option<String> {
             closed.joint_velocity_usage, closed.joint_acceleration_usage, closed.joint_jerk_usage
         ));
     }
-    match closed.back_within_1mm_after_s {
+    match closed.settled_within_1mm_after_s {
         Some(s) if s <= recovery => {}
-        other => wrong.push(format!("back within 1 mm after {other:?}")),
+        other => wrong.push(format!("settled within 1 mm after {other:?}")),
     }
     // (on its target: a tracker that stopped on its own ends off it)
     if !(closed.done
@@ -169,7 +176,7 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
                         let (closed, open) = run(plan, lag, drop_every, push);
                         worst.0 = worst.0.max(closed.payload.max_tipping_usage);
                         worst.1 = worst.1.max(open.payload.max_tipping_usage);
-                        worst.2 = worst.2.max(closed.back_within_1mm_after_s.unwrap_or(9.0));
+                        worst.2 = worst.2.max(closed.settled_within_1mm_after_s.unwrap_or(9.0));
                         let case = |wrong: String| {
                             format!(
                                 "{name}: joint {} {:+} rad at {} s, lag {lag}: {wrong} (open loop {:.3})",
@@ -209,45 +216,52 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
     );
 }
 
-/// 252 cases, all within the bounds. (Without the arm's lag modelled, joint
-/// 5 +0.02 rad at 0.4 s with a 0.03 s lag reached 0.868, its open loop
-/// 0.928: the commands were within the bound, their lagged execution not.)
+/// 252 cases, all within the payload's and the joints' bounds (without
+/// the arm's lag modelled, joint 5 +0.02 rad at 0.4 s with a 0.03 s lag
+/// reached 0.868, its open loop 0.928). 15 settle only after 0.85-1.11 s:
+/// a -0.02 rad bump on joints 1, 3, 4, 5 or 6 at 1.2 s, at every lag. The
+/// plan then brakes at its margin (0.7); the bump's tilt takes the braking
+/// the payload has left while the tray is levelled, the tray runs ahead of
+/// its reference on the path, and with the 0.1 between the plan's margin
+/// and the filter's bound it cannot stop at the path's end: up to 14 mm
+/// past it, and back at rest there.
 #[test]
 fn the_default_plan_keeps_the_payload_through_every_bump() {
     matrix(
         "default",
         &plans()[0].1,
         &[0.0, 0.01, 0.03],
-        0,
-        (PAYLOAD_BOUND, RECOVERY),
+        15,
+        (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
     );
 }
 
-/// 168 cases, 6 of them outside the bounds (a gap of the
-/// tracker), all a 0.02 rad bump on joint 2 or 4, which tilts the tray by
-/// about as much: its gravity alone loads the block by 0.35 of its braking
-/// limit, on top of the plan's 0.7 in the corner (the open loop reaches
-/// 1.05). The closed loop keeps 0.85, but while the tray is levelled the
-/// payload has no room to follow the corner: the tray falls behind and
-/// across by 50-80 mm/s, which the 0.1 left between the plan's margin and
-/// the filter's bound removes in 0.53-0.99 s (a plan at margin 0.6 still
-/// took 0.56-0.62 s). With a lag of 0.01 s, the tick after the bump reached
-/// 0.89-0.97 while the filter, held by the joints, kept the tracker's
-/// command: it now also tries the command the measured tilt compensates
-/// (as far as the joints admit) and takes the least loading (0.850 at
-/// most). Without the lag modelled it was 10 cases, up to 1.07. A lag of
-/// 0.03 s takes the corner to 1.05 even in the open loop. (Joint 1, 3 and 5
-/// bumps leaving the corner used to take 0.84 s: their along-the-path
-/// correction, admitted while the across one was held back, ran the tray
-/// off the curving path.)
+/// 168 cases, all within the payload's and the joints' bounds; 16 settle
+/// only after 0.53-1.13 s (a gap of the tracker). 12 are a 0.02 rad bump on
+/// joint 2, 4 or 6, which tilts the tray by about as much: its gravity
+/// alone loads the block by 0.35 of its braking limit, on top of the plan's
+/// 0.7 in the corner (the open loop reaches 1.05). The closed loop keeps
+/// 0.85, but while the tray is levelled the payload has no room to follow
+/// the corner: the tray falls behind and across by 50-80 mm/s, which the
+/// 0.1 left between the plan's margin and the filter's bound removes in
+/// 0.53-1.13 s (a plan at margin 0.6 still took 0.56-0.62 s). The other 4,
+/// +0.02 rad on joints 1 and 3 at 0.8 s, come back at once and leave again
+/// in the corner (0.68-0.73 s). With a lag of 0.01 s, the tick after a
+/// tilting bump reached 0.89-0.97 while the filter, held by the joints,
+/// kept the tracker's command: it now also tries the command the measured
+/// tilt compensates (as far as the joints admit) and takes the least
+/// loading (0.850 at most). A lag of 0.03 s takes the corner to 1.05 even
+/// in the open loop. (Joint 1, 3 and 5 bumps leaving the corner used to
+/// take 0.84 s: their along-the-path correction, admitted while the across
+/// one was held back, ran the tray off the curving path.)
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
     matrix(
         "corner",
         &plans()[1].1,
         &[0.0, 0.01],
-        6,
-        (PAYLOAD_BOUND + 1e-3, 1.0),
+        16,
+        (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
     );
 }
 
@@ -263,14 +277,21 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
 /// joints clamped on their own took the tray past the payload's bound. The
 /// filter now falls back on the last command continued at its rate (no
 /// jerk), towards the payload's point: 0.80 and 0.81.
+///
+/// At lags 0 and 0.01 s every case settles within 0.5 s. At 0.03 s the
+/// closed loop is more than 1 mm off the path even without a bump (its
+/// tilt lags its acceleration, unmodelled): 84 of those 84 cases settle
+/// only at the end of the motion, up to 1.31 s after the bump.
 #[test]
 fn a_tilting_plan_keeps_the_payload_through_every_bump() {
+    let plan = &plans()[2].1;
+    matrix("tilted", plan, &[0.0, 0.01], 0, (PAYLOAD_BOUND, RECOVERY));
     matrix(
-        "tilted",
-        &plans()[2].1,
-        &[0.0, 0.01, 0.03],
-        0,
-        (PAYLOAD_BOUND, RECOVERY),
+        "tilted, lag 0.03 s",
+        plan,
+        &[0.03],
+        84,
+        (PAYLOAD_BOUND, LOOSE_RECOVERY),
     );
 }
 

@@ -44,7 +44,7 @@ fn the_closed_loop_recovers_from_lag_drops_and_a_bump_with_the_payload_stable() 
     // the bump moves the tray millimetres off its path
     assert!(at_push > 3e-3, "{at_push}");
     // back within 1 mm of the path in under 0.2 s, and kept there
-    let back = closed.back_within_1mm_after_s.unwrap();
+    let back = closed.settled_within_1mm_after_s.unwrap();
     assert!(back <= 0.2, "{back}");
     let after = closed.max_path_error_after_recovery_m.unwrap();
     assert!(after < 1e-3, "{after}");

@@ -133,7 +133,7 @@ fn the_shipped_set_is_tracked_through_a_bump_on_every_joint() {
                 .max(closed.joint_acceleration_usage)
                 .max(closed.joint_jerk_usage);
             assert!(joints <= 0.95 + 1e-9, "{case}: joints at {joints}");
-            let back = closed.back_within_1mm_after_s.unwrap();
+            let back = closed.settled_within_1mm_after_s.unwrap();
             assert!(back <= 0.5, "{case}: back after {back} s");
             assert!(
                 closed.done && closed.final_target_error_m <= 1e-3,

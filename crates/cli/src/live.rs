@@ -224,6 +224,7 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             opt_mm(closed.max_path_error_after_recovery_m),
         ),
         ("back in 1 mm", back(&open), back(&closed)),
+        ("settled in 1 mm", settled(&open), settled(&closed)),
         (
             "tipping usage",
             format!("{:.3}", open.payload.max_tipping_usage),
@@ -376,6 +377,18 @@ fn back(report: &waiter::simulate::LoopReport) -> String {
         (Some(_), None) => "never".into(),
         // back, but not for good: say so (the row below says how far)
         (Some(_), Some(_)) if report.final_path_error_m > 1e-3 => "then left".into(),
+        (Some(_), Some(s)) => format!("{s:.3} s"),
+    }
+}
+
+/// When a bumped loop was back within 1 mm of its path for good.
+fn settled(report: &waiter::simulate::LoopReport) -> String {
+    match (
+        report.path_error_at_push_m,
+        report.settled_within_1mm_after_s,
+    ) {
+        (None, _) => "-".into(),
+        (Some(_), None) => "never".into(),
         (Some(_), Some(s)) => format!("{s:.3} s"),
     }
 }

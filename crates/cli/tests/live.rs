@@ -25,6 +25,13 @@ fn simulate_reports_both_loops_under_lag_drops_and_a_bump() {
     // the closed loop is back within 1 mm of the path in under 0.2 s and
     // stays there, the payload stable; the open loop never comes back
     assert!(f(&closed["back_within_1mm_after_s"]) <= 0.2, "{closed}");
+    // and for good (a tray that comes back and leaves again settles later)
+    let settled = f(&closed["settled_within_1mm_after_s"]);
+    assert!(
+        settled >= f(&closed["back_within_1mm_after_s"]) && settled <= 0.2,
+        "{closed}"
+    );
+    assert!(open["settled_within_1mm_after_s"].is_null());
     let after = f(&closed["max_path_error_after_recovery_m"]);
     assert!(after < 1e-3, "{closed}");
     assert_eq!(closed["payload"]["stable"], true);

@@ -185,6 +185,10 @@ pub struct LoopReport {
     /// path (s), if it was (a bump that leaves it within 1 mm: 0). Where
     /// it went after that is `max_path_error_after_recovery_m`.
     pub back_within_1mm_after_s: Option<f64>,
+    /// How long after the bump the tray was back within 1 mm of its path
+    /// for good, to the end of the run (s), if it was: a loop that comes
+    /// back and then leaves again settles later, or never.
+    pub settled_within_1mm_after_s: Option<f64>,
     /// The largest distance from the path from 0.2 s after the bump on (m).
     pub max_path_error_after_recovery_m: Option<f64>,
     /// The largest distance from the reference at the same time (m).
@@ -401,20 +405,27 @@ pub fn simulate(
         .map(|k| (tray[k] - reference[k]).norm())
         .collect();
     let largest = |e: &[f64]| e.iter().fold(0.0f64, |m, v| m.max(*v));
-    let (at_push, back, after) = match push_tick {
+    let (at_push, back, settled, after) = match push_tick {
         Some(p) if p < ticks => {
             let back = path_error[p..]
                 .iter()
                 .position(|&e| e <= BACK_ON_PATH)
                 .map(|k| k as f64 * dt);
+            // (after the last tick off by more, if it is not the last)
+            let settled = match path_error[p..].iter().rposition(|&e| e > BACK_ON_PATH) {
+                None => Some(0.0),
+                Some(k) if p + k + 1 < ticks => Some((k + 1) as f64 * dt),
+                Some(_) => None,
+            };
             let from = (p + tick_of(0.2)).min(ticks);
             (
                 Some(path_error[p]),
                 back,
+                settled,
                 Some(largest(&path_error[from..])),
             )
         }
-        _ => (None, None, None),
+        _ => (None, None, None, None),
     };
 
     // the commands as the robot differentiates them
@@ -547,6 +558,7 @@ pub fn simulate(
         final_path_error_m: path_error[last],
         path_error_at_push_m: at_push,
         back_within_1mm_after_s: back,
+        settled_within_1mm_after_s: settled,
         max_path_error_after_recovery_m: after,
         max_reference_error_m: largest(&reference_error),
         final_reference_error_m: reference_error[last],
