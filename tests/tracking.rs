@@ -563,3 +563,45 @@ fn the_first_line_is_the_start_and_a_long_braking_run_does_not_lock_the_tracker(
     let tip = robot.working_chain().tip_frame(&q).unwrap().translation;
     assert!((tip - end).norm() < 1e-3, "{}", (tip - end).norm());
 }
+
+/// Braking never speeds a joint up: after a 0.09 rad bump on joint 2 (taken:
+/// within `max_joint_jump`), which tilts the tray by about as much, every
+/// line is unusable, and every braking answer keeps each joint between its
+/// last command and rest, down to rest inside the joint limits. (The
+/// braking command was drawn from the command the measured tilt
+/// compensates, which accelerates a tilted tray: a new user's bridge drove
+/// joints 2 and 4 at 95% of their speed 0.9 rad past their limits.)
+#[test]
+fn braking_never_speeds_a_joint_up() {
+    let (robot, plan) = default_plan();
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    let mut dq = vec![0.0; 7];
+    for k in 0..=800 {
+        if k == 800 {
+            q[1] += 0.09;
+        }
+        tracker.step(k as f64 * DT, &q, &mut dq).unwrap();
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    }
+    let mut last = dq.clone();
+    for k in 801..2500 {
+        tracker.brake(&mut dq).unwrap();
+        for (i, (now, before)) in dq.iter().zip(&last).enumerate() {
+            assert!(
+                now.abs() <= before.abs() + 1e-9 && now * before >= -1e-12,
+                "tick {k}, joint {}: {before} -> {now}",
+                i + 1
+            );
+        }
+        last.copy_from_slice(&dq);
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+    }
+    assert!(dq.iter().all(|v| v.abs() < 1e-9), "{dq:?}");
+    for (joint, x) in robot.working_chain().joints().iter().zip(&q) {
+        assert!(
+            *x >= joint.limits.lower && *x <= joint.limits.upper,
+            "{q:?}"
+        );
+    }
+}

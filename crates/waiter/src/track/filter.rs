@@ -164,7 +164,8 @@ impl Interval {
 impl Tracker<'_> {
     /// Filter the tracker's command `dq` (in place) at the measured tray
     /// orientation `rotation`, with the reference's tray acceleration
-    /// `target` (linear, angular; `None`: the hold command is the
+    /// `target` (linear, angular; `None`: braking, the joints' motion
+    /// continued is the
     /// reference). The Jacobian is the last linearisation's. Returns the
     /// verdict and the emitted command's tray twist. Allocation-free.
     pub(super) fn filter(
@@ -200,10 +201,9 @@ impl Tracker<'_> {
                     self.anchor[i] = self.arm_velocity[i] + lead * self.scratch[i];
                 }
             }
-            None => {
-                self.hold_command(rotation, &bias)?;
-                self.anchor.copy_from_slice(&self.hold);
-            }
+            // (braking: the joints' motion continued, so that the braked
+            // command is taken between it and rest, never past it)
+            None => self.anchor.copy_from_slice(&self.arm_velocity),
         }
         let t_anchor = self.executed(&self.anchor, &before, gain)?;
         let t_command = self.executed(dq, &before, gain)?;
@@ -217,6 +217,12 @@ impl Tracker<'_> {
         let (mode, t_from, s) = if let Some(s) = along(self, &t_anchor) {
             self.scratch.copy_from_slice(&self.anchor);
             (FilterMode::Tracking, t_anchor, s)
+        } else if target.is_none() {
+            // braking, where even the continued motion loses the payload:
+            // brake (the hold command on a tray tilted that far accelerates
+            // the arm, on into its joint limits)
+            self.scratch.copy_from_slice(&self.anchor);
+            (FilterMode::Tracking, t_anchor, 1.0)
         } else {
             // (from the hold command towards the tracker's own: its
             // corrections are what bring the tray back to where the
@@ -255,9 +261,9 @@ impl Tracker<'_> {
             }
         } else {
             mode = FilterMode::JointLimited;
-            self.joint_limited(
-                s, allowed, rotation, &t_from, &t_command, &before, &bias, dq,
-            )?;
+            // (no hold command while braking)
+            let hold = target.map(|_| rotation);
+            self.joint_limited(s, allowed, hold, &t_from, &t_command, &before, &bias, dq)?;
         }
         // the verdict on what leaves (the twist is affine along the
         // segment: J dq for a joint-limited point only)
@@ -450,7 +456,7 @@ impl Tracker<'_> {
         &mut self,
         s: f64,
         allowed: Interval,
-        rotation: &Matrix3<f64>,
+        rotation: Option<&Matrix3<f64>>,
         t_from: &Vector6<f64>,
         t_command: &Vector6<f64>,
         before: &Vector6<f64>,
@@ -501,9 +507,9 @@ impl Tracker<'_> {
         if admitted || usage < first {
             dq.copy_from_slice(&self.scratch);
         }
-        if admitted {
+        let Some(rotation) = rotation.filter(|_| !admitted) else {
             return Ok(());
-        }
+        };
         let best = usage.min(first);
         // the third: from the continuation towards the hold command (the
         // payload's own best: the acceleration the measured tilt
@@ -583,8 +589,10 @@ impl Tracker<'_> {
     /// bad line, a time that jumps, joints out of range): from the last
     /// good measurement, every joint's velocity scaled down together so
     /// that the tray brakes at the payload's braking limit along its
-    /// motion (the plan's margin), through the filter (towards the hold
-    /// command). The reference becomes a stop, so later ticks come to rest
+    /// motion (the plan's margin), through the filter from the joints'
+    /// motion continued (never faster: on a tray a bump tilted far, the
+    /// command its tilt compensates drove the joints at 95% of their speed
+    /// past their limits). The reference becomes a stop, so later ticks come to rest
     /// rather than catch up. At rest before any good measurement: zeros.
     /// Allocation-free.
     ///
