@@ -576,7 +576,14 @@ fn answer(
         match tracker.retarget(request.t, target.into()) {
             Ok(m) => Some(("retarget", m)),
             // refused: the motion goes on unchanged, and the answer says why
-            Err(e @ (WaiterError::Refused { .. } | WaiterError::InvalidArgument { .. })) => {
+            // (named as asked, from the start tray position; the
+            // tracker's own message gives base-frame coordinates)
+            Err(WaiterError::Refused { reason, .. }) => {
+                let [x, y, z] = to.map(waiter::error::short);
+                refused = Some(format!("target [{x}, {y}, {z}] refused: {reason}"));
+                None
+            }
+            Err(e @ WaiterError::InvalidArgument { .. }) => {
                 refused = Some(e.to_string());
                 None
             }
@@ -593,6 +600,8 @@ fn answer(
             "mode": status.filter.mode,
             "scale": status.filter.scale,
             "tipping_usage": status.filter.tipping_usage,
+            "sliding_usage": status.filter.sliding_usage,
+            "joint_usage": status.filter.joint_usage,
             "admitted": status.filter.admitted,
         },
     });

@@ -466,10 +466,18 @@ fn track_answers_implausible_lines_with_a_braking_command() {
         if *name == "unreachable" {
             // refused: the motion went on to the plan's end
             assert_eq!(answer["refused"], true, "{answer}");
+            // (named as asked, from the start tray position)
             assert!(
-                answer["error"].as_str().unwrap().contains("refused"),
+                answer["error"]
+                    .as_str()
+                    .unwrap()
+                    .starts_with("target [0, 0.75, 0] refused: "),
                 "{answer}"
             );
+            // the filter's verdict in full, as Python's status has it
+            for key in ["joint_usage", "sliding_usage", "tipping_usage"] {
+                assert!(answer["filter"].get(key).is_some(), "{answer}");
+            }
             assert!(
                 (end - planned_end).norm() < 1e-3,
                 "{}",
