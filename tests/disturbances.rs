@@ -26,7 +26,7 @@ use waiter::simulate::{simulate, LoopReport, Push, SimulationSettings};
 use waiter::tilt::Tilt;
 
 /// The payload usage the closed loop must keep to.
-const PAYLOAD_BOUND: f64 = 0.85;
+const PAYLOAD_BOUND: f64 = waiter::simulate::KEPT_USAGE;
 /// The joint-limit share its commands must keep to.
 const JOINT_BOUND: f64 = 0.95;
 /// Back within 1 mm of the path for good within this time after the bump

@@ -257,6 +257,22 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     if let Some(why) = closed.stopped_itself {
         outln!("closed loop: the tracker stopped on its own ({why})");
     }
+    // (kept, but beyond what the tracker was shown to keep: said)
+    let used = closed
+        .payload
+        .max_tipping_usage
+        .max(closed.payload.max_sliding_usage.unwrap_or(0.0));
+    if used > waiter::simulate::KEPT_USAGE && used <= 1.0 {
+        outln!(
+            "closed loop: the payload reached {used:.3} of its limits, above the {} the \
+             tracker keeps to through its tested disturbances{}",
+            waiter::simulate::KEPT_USAGE,
+            closed.filter.map_or(String::new(), |f| format!(
+                " (its filter predicted {:.3})",
+                f.max_tipping_usage
+            ))
+        );
+    }
     if let Some(m) = closed.maneuver {
         outln!(
             "{:16} at {:.3} s: {:.3} s, {:.4} m, ends {} off",

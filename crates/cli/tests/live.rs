@@ -576,6 +576,24 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
     assert!(v["error"].as_str().unwrap().contains("--velocity"), "{v}");
 }
 
+/// A run the closed loop keeps, but above the 0.85 it was shown to keep
+/// through its tested disturbances, says so (it was silent): the fast
+/// tilting plan through the default 0.02 s lag, whose tilt lags its
+/// acceleration, with the filter's prediction beside it.
+#[test]
+fn simulate_says_when_the_payload_goes_above_what_the_tracker_keeps() {
+    let out = waiter(&["simulate", "--tilt", "--velocity", "1", "--jerk", "30"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("above the 0.85 the tracker keeps to") && text.contains("filter predicted"),
+        "{text}"
+    );
+    // and a run within it does not
+    let out = waiter(&["simulate"]);
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("above the 0.85"));
+}
+
 /// `simulate` of a 0.4 m move fitted to the closed loop's share of the
 /// joints, bumped by `push` rad on `joint` (1-based) at 1 s.
 fn fitted_bump<'a>(push: &'a str, joint: &'a str) -> [&'a str; 10] {

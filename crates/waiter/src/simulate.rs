@@ -271,6 +271,12 @@ pub struct ManeuverReport {
 /// Within this distance of its path (m) a bumped tray is back on it.
 pub const BACK_ON_PATH: f64 = 1e-3;
 
+/// The payload usage (of its static tipping and sliding limits) the closed
+/// loop keeps to through the disturbances it is tested against
+/// (`tests/disturbances.rs`): above it a run is outside what the tracker
+/// was shown to keep, and `waiter simulate` says so.
+pub const KEPT_USAGE: f64 = 0.85;
+
 /// Simulate `plan` on `robot`, open loop (`closed = false`: the stream is
 /// replayed, then zero) or closed loop (a [`Tracker`]).
 ///
