@@ -218,7 +218,7 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
 
 /// 252 cases, all within the payload's and the joints' bounds (without
 /// the arm's lag modelled, joint 5 +0.02 rad at 0.4 s with a 0.03 s lag
-/// reached 0.868, its open loop 0.928). 15 settle only after 0.85-1.11 s:
+/// reached 0.868, its open loop 0.928). 15 settle only after 0.85-1.09 s:
 /// a -0.02 rad bump on joints 1, 3, 4, 5 or 6 at 1.2 s, at every lag. The
 /// plan then brakes at its margin (0.7); the bump's tilt takes the braking
 /// the payload has left while the tray is levelled, the tray runs ahead of
@@ -236,21 +236,22 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
     );
 }
 
-/// 168 cases, all within the payload's and the joints' bounds; 16 settle
-/// only after 0.53-1.13 s (a gap of the tracker). 12 are a 0.02 rad bump on
+/// 168 cases, all within the payload's and the joints' bounds (worst
+/// 0.825); 16 settle only after 0.50-0.96 s (a gap of the tracker). 12 are a 0.02 rad bump on
 /// joint 2, 4 or 6, which tilts the tray by about as much: its gravity
 /// alone loads the block by 0.35 of its braking limit, on top of the plan's
 /// 0.7 in the corner (the open loop reaches 1.05). The closed loop keeps
 /// 0.85, but while the tray is levelled the payload has no room to follow
 /// the corner: the tray falls behind and across by 50-80 mm/s, which the
 /// 0.1 left between the plan's margin and the filter's bound removes in
-/// 0.53-1.13 s (a plan at margin 0.6 still took 0.56-0.62 s). The other 4,
+/// 0.50-0.96 s (a plan at margin 0.6 still took 0.56-0.62 s). The other 4,
 /// +0.02 rad on joints 1 and 3 at 0.8 s, come back at once and leave again
 /// in the corner (0.68-0.73 s). With a lag of 0.01 s, the tick after a
 /// tilting bump reached 0.89-0.97 while the filter, held by the joints,
 /// kept the tracker's command: it now also tries the command the measured
 /// tilt compensates (as far as the joints admit) and takes the least
-/// loading (0.850 at most). A lag of 0.03 s takes the corner to 1.05 even
+/// loading (0.850 at most; 0.825 since the hold command turns the tray
+/// level). A lag of 0.03 s takes the corner to 1.05 even
 /// in the open loop. (Joint 1, 3 and 5 bumps leaving the corner used to
 /// take 0.84 s: their along-the-path correction, admitted while the across
 /// one was held back, ran the tray off the curving path.)
@@ -293,6 +294,37 @@ fn a_tilting_plan_keeps_the_payload_through_every_bump() {
         84,
         (PAYLOAD_BOUND, LOOSE_RECOVERY),
     );
+}
+
+/// A tilting plan bumped 0.2 and 0.15 s before its end (-0.02 rad on joint
+/// 2, a lag of 0.01 s, drops): the reference is no longer admissible and
+/// the filter draws from its hold command, which kept the turning tray
+/// turning and compensated its growing tilt by accelerating it: 0.38 and
+/// 0.49 m off, the payload lost (tipping 13,715 and 11,258). The hold now
+/// turns the tray level: the payload is kept (0.90 at most), though the
+/// tray still runs 0.10-0.15 m off before it comes back (a gap).
+#[test]
+fn a_tilting_plan_bumped_near_its_end_keeps_the_payload() {
+    let plan = &plans()[2].1;
+    for at in [1.55, 1.618] {
+        let (closed, _) = run(
+            plan,
+            0.01,
+            100,
+            Push {
+                at,
+                joint: 1,
+                angle: -0.02,
+            },
+        );
+        let p = &closed.payload;
+        assert!(
+            p.stable && p.max_tipping_usage <= 0.9,
+            "at {at} s: {p:?}, {:.3} m off",
+            closed.max_path_error_m
+        );
+        assert!(closed.max_path_error_m < 0.2, "{}", closed.max_path_error_m);
+    }
 }
 
 /// The simulated tray's pose at time `t` (s) of a loop: positions linear

@@ -539,7 +539,12 @@ impl Tracker<'_> {
 
     /// The hold command into `self.hold`: the tray acceleration its
     /// measured tilt compensates (the load along the tray normal; none on a
-    /// level tray), from the last command.
+    /// level tray), from the last command, the tray turned level at
+    /// [`TrackerSettings::max_angular_acceleration`] (a hold that kept a
+    /// tilting tray turning tilted it on, and compensated ever more: a
+    /// tilting plan bumped 0.15 s before its end ran 0.49 m off).
+    ///
+    /// [`TrackerSettings::max_angular_acceleration`]: super::TrackerSettings::max_angular_acceleration
     fn hold_command(&mut self, rotation: &Matrix3<f64>, bias: &Vector6<f64>) -> Result<()> {
         let dt = self.plan.period;
         let n = self.hold.len();
@@ -550,7 +555,28 @@ impl Tracker<'_> {
         } else {
             Vector3::zeros()
         };
-        let want = Vector6::new(centre.x, centre.y, 0.0, 0.0, 0.0, 0.0) - bias;
+        // (turning the tray level: at the orientation correction's gain,
+        // braking-aware, within its angular acceleration)
+        let turning = self.rate.twist(&self.arm_velocity)?;
+        let w = Vector3::new(turning[3], turning[4], turning[5]);
+        let most = self.settings.max_angular_acceleration;
+        let axis = normal.cross(&Vector3::z());
+        let (sin, cos) = (axis.norm(), normal.z);
+        let tilt = sin.atan2(cos);
+        let level = if sin > 0.0 {
+            axis * (tilt / sin)
+                * (self.settings.orientation_gain)
+                    .min((2.0 * super::CORRECTION_BRAKING_SHARE * most / tilt).sqrt())
+        } else {
+            Vector3::zeros()
+        };
+        let change = level - w;
+        let al = if change.norm() <= most * dt {
+            change / dt
+        } else {
+            change * (most / change.norm())
+        };
+        let want = Vector6::new(centre.x, centre.y, 0.0, al.x, al.y, al.z) - bias;
         self.rate.pseudo_inverse(&want, &mut self.scratch)?;
         let lead = dt / self.lag_gain();
         for i in 0..n {

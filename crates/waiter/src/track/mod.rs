@@ -89,7 +89,7 @@
 //!   the filter's bound (0.8). The payload stays within 0.85 (the open
 //!   loop reaches 1.06). Where the default plan brakes at its margin, a
 //!   tilting bump runs the tray up to 14 mm past the path's end: back
-//!   there 0.85-1.11 s after the bump.
+//!   there 0.85-1.09 s after the bump.
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command
 //!   continued at its rate towards the payload's point, and reports
