@@ -96,7 +96,8 @@ impl Tracker<'_> {
                     name: "q",
                     value: format!("q{} = {}", i + 1, crate::error::short(q[i])),
                     reason: format!(
-                        "the first measurement is at the plan's start: {} from its joint {}                          ({}; at most {})",
+                        "the first measurement is at the plan's start: {} from its joint {} \
+                         ({}; at most {})",
                         crate::error::short((q[i] - start[i]).abs()),
                         i + 1,
                         crate::error::short(start[i]),

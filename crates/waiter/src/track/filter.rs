@@ -164,9 +164,9 @@ impl Interval {
 impl Tracker<'_> {
     /// Filter the tracker's command `dq` (in place) at the measured tray
     /// orientation `rotation`, with the reference's tray acceleration
-    /// `target` (linear, angular; `None`: braking, the joints' motion
-    /// continued is the
-    /// reference). The Jacobian is the last linearisation's. Returns the
+    /// `target` (linear, angular; `None`: braking, with the joints' motion
+    /// continued as the reference). The Jacobian is the last
+    /// linearisation's. Returns the
     /// verdict and the emitted command's tray twist. Allocation-free.
     pub(super) fn filter(
         &mut self,
@@ -562,14 +562,12 @@ impl Tracker<'_> {
         let most = self.settings.max_angular_acceleration;
         let axis = normal.cross(&Vector3::z());
         let (sin, cos) = (axis.norm(), normal.z);
-        let tilt = sin.atan2(cos);
-        let level = if sin > 0.0 {
-            axis * (tilt / sin)
-                * (self.settings.orientation_gain)
-                    .min((2.0 * super::CORRECTION_BRAKING_SHARE * most / tilt).sqrt())
+        let tilt = if sin > 0.0 {
+            axis * (sin.atan2(cos) / sin)
         } else {
             Vector3::zeros()
         };
+        let level = super::approach_rate(&tilt, self.settings.orientation_gain, most);
         let change = level - w;
         let al = if change.norm() <= most * dt {
             change / dt

@@ -473,14 +473,7 @@ impl<'a> Tracker<'a> {
         let rotation = orientation_error(&reference.rotation, &tip.rotation);
         let angle = rotation.norm();
         let turn = self.settings.max_angular_acceleration;
-        let spin_wanted = if angle > 0.0 {
-            rotation
-                * ((self.settings.orientation_gain * angle)
-                    .min((2.0 * CORRECTION_BRAKING_SHARE * turn * angle).sqrt())
-                    / angle)
-        } else {
-            Vector3::zeros()
-        };
+        let spin_wanted = approach_rate(&rotation, self.settings.orientation_gain, turn);
         let spin_change = spin_wanted - self.spin;
         let most = turn * dt;
         let n = spin_change.norm();
@@ -761,6 +754,19 @@ impl<'a> Tracker<'a> {
             distance: profile.end().position.abs(),
             limits,
         }
+    }
+}
+
+/// The rate that closes the error vector `error`: proportional at `gain`
+/// near zero, and no faster than braking at `CORRECTION_BRAKING_SHARE` of
+/// `accel` stops at it (the orientation correction's shape, and the hold
+/// command's turn to level).
+fn approach_rate(error: &Vector3<f64>, gain: f64, accel: f64) -> Vector3<f64> {
+    let size = error.norm();
+    if size > 0.0 {
+        error * ((gain * size).min((2.0 * CORRECTION_BRAKING_SHARE * accel * size).sqrt()) / size)
+    } else {
+        Vector3::zeros()
     }
 }
 
