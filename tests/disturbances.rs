@@ -418,3 +418,52 @@ fn rapier_keeps_the_block_up_through_the_bumps_in_closed_loop() {
     );
     assert_eq!(fast.0, Outcome::Tips, "{fast:?}");
 }
+
+/// Near the arm's reach (the fitted 0.4 m outward move ends with the
+/// Jacobian's smallest singular value at 0.017, the default move keeps
+/// 0.149), a 0.01 rad joint-2 bump 0.2 s before the end asked joints 2, 4
+/// and 6 for 1-2 rad/s of correction; through the arm's lag it passed the
+/// stretched elbow, the tray turned 81 degrees and the block was lost
+/// (tipping 106). The corrections' joint speeds are now bounded
+/// (`CORRECTION_JOINT_SHARE`): tracked anyway (`min_singular_value` 0),
+/// that case keeps the payload and ends on its target; with the default
+/// settings the plan is refused, the value named.
+#[test]
+fn near_the_arms_reach_a_plan_is_refused_and_a_bounded_correction_keeps_the_payload() {
+    let request = PlanRequest {
+        points: vec![[0.4, 0.0, 0.0]],
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let plan = waiter::plan::plan_fit(robot(), &request, &PlanSettings::default(), |_| {}).unwrap();
+    let Err(refused) = waiter::track::Tracker::new(robot(), &plan, Default::default()) else {
+        panic!("a plan 0.017 from a singularity is refused");
+    };
+    let message = refused.to_string();
+    assert_eq!(refused.exit_code(), 3, "{message}");
+    assert!(
+        message.contains("0.0167") && message.contains("min_singular_value"),
+        "{message}"
+    );
+
+    let mut settings = SimulationSettings {
+        lag: 0.02,
+        drop_every: 100,
+        push: Some(Push {
+            at: 2.26,
+            joint: 1,
+            angle: 0.01,
+        }),
+        ..SimulationSettings::default()
+    };
+    settings.tracker.arm_lag = 0.02;
+    settings.tracker.min_singular_value = 0.0;
+    let closed = simulate(robot(), &plan, &settings, true).unwrap();
+    let p = &closed.payload;
+    assert!(p.stable && p.max_tipping_usage <= PAYLOAD_BOUND, "{p:?}");
+    assert!(
+        closed.final_target_error_m <= 1e-3 && closed.stopped_itself.is_none(),
+        "{:.4} m from the target, {:?}",
+        closed.final_target_error_m,
+        closed.stopped_itself
+    );
+}

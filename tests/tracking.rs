@@ -231,6 +231,25 @@ fn retargets_along_the_line_extend_shorten_and_reverse() {
         .retarget(1.0, [origin.x + 0.05, origin.y + 0.3, origin.z])
         .unwrap_err();
     assert!(err.to_string().contains("target"), "{err}");
+    // at rest (any target defines the line), near the arm's reach, on a
+    // slow plan (0.1 m/s, 3 m/s^3: the joints' speed allows it): 0.395 m
+    // out ends 0.035 from a singularity, refused for it (the tracker keeps
+    // 0.04); 0.38 m out (0.064) is accepted
+    let request = PlanRequest {
+        velocity: 0.1,
+        jerk: 3.0,
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let slow = waiter::plan::plan(&robot, &request, &PlanSettings::default()).unwrap();
+    let mut tracker = Tracker::new(&robot, &slow, TrackerSettings::default()).unwrap();
+    let err = tracker
+        .retarget(0.0, [origin.x + 0.395, origin.y, origin.z])
+        .unwrap_err();
+    assert!(err.to_string().contains("from a singularity"), "{err}");
+    assert_eq!(err.exit_code(), 3);
+    tracker
+        .retarget(0.0, [origin.x + 0.38, origin.y, origin.z])
+        .unwrap();
 }
 
 #[test]

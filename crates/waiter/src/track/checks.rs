@@ -262,8 +262,73 @@ impl Tracker<'_> {
                 self.probe_q[i] = next;
             }
         }
+        // (where it comes to rest, to within a stride)
+        let conditioning = smallest_singular_value(self.probe.jacobian());
+        if conditioning < self.settings.min_singular_value {
+            return Err(format!(
+                "it ends {conditioning:.4} from a singularity (the Jacobian's smallest \
+                 singular value; the tracker keeps at least {}: \
+                 TrackerSettings::min_singular_value)",
+                crate::error::short(self.settings.min_singular_value)
+            ));
+        }
         Ok(())
     }
+}
+
+/// The smallest singular value of a 6-row Jacobian (m/rad for the linear
+/// rows, rad/rad for the angular ones): the slowest tray twist a unit of
+/// joint speed gives; 0 at a singularity. Allocation-free.
+pub(super) fn smallest_singular_value(jacobian: &nalgebra::Matrix6xX<f64>) -> f64 {
+    let mut normal = nalgebra::Matrix6::<f64>::zeros();
+    for i in 0..6 {
+        for j in i..6 {
+            let v = jacobian.row(i).dot(&jacobian.row(j));
+            normal[(i, j)] = v;
+            normal[(j, i)] = v;
+        }
+    }
+    normal.symmetric_eigenvalues().min().max(0.0).sqrt()
+}
+
+/// Does `plan` keep the arm at least [`TrackerSettings::min_singular_value`]
+/// from a singularity (the Jacobian's smallest singular value at every
+/// [`REPLAY_STRIDE`]-th configuration of its stream and the last)?
+///
+/// # Errors
+/// [`WaiterError::Refused`] with the value and the time; kinematics errors.
+///
+/// [`TrackerSettings::min_singular_value`]: super::TrackerSettings::min_singular_value
+pub(super) fn conditioned(
+    chain: &waiter_kinematics::Chain,
+    plan: &crate::plan::Plan,
+    settings: &super::TrackerSettings,
+) -> Result<()> {
+    let mut jacobian = nalgebra::Matrix6xX::<f64>::zeros(chain.dof());
+    let last = plan.ticks().saturating_sub(1);
+    let (mut worst, mut at) = (f64::INFINITY, 0);
+    for tick in (0..last).step_by(REPLAY_STRIDE).chain([last]) {
+        chain.jacobian_into(plan.position(tick), &mut jacobian)?;
+        let value = smallest_singular_value(&jacobian);
+        if value < worst {
+            (worst, at) = (value, tick);
+        }
+    }
+    if worst < settings.min_singular_value {
+        return Err(WaiterError::Refused {
+            what: "tracking the plan".into(),
+            reason: format!(
+                "the arm comes within {worst:.4} of a singularity at {:.3} s (the Jacobian's \
+                 smallest singular value, m/rad; the tracker needs at least {}, \
+                 TrackerSettings::min_singular_value: near it a bump cannot be corrected and the \
+                 closed loop can lose the payload); plan a move farther from the arm's reach, or \
+                 run the plan open loop",
+                at as f64 * plan.period,
+                crate::error::short(settings.min_singular_value)
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// How many measurements in a row, each refused for a jump but within

@@ -78,9 +78,10 @@
 //!   over-leads. A dropped cycle is not modelled (the model's velocity
 //!   converges back within the lag).
 //! - The lead of the commands over the measurements (the arm's lag) is
-//!   estimated from the measured motion, a bump's step cut to
-//!   [`LEAD_STEP`]: a bump of a few milliradians looks like a lag for a
-//!   tick.
+//!   estimated from the measured motion, a bump's step cut to [`LEAD_STEP`]:
+//!   a bump of a few milliradians looks like a lag for a tick.
+//! - Near a singularity a bump cannot be corrected: a plan nearer than
+//!   [`TrackerSettings::min_singular_value`] is refused ([`MIN_SINGULAR_VALUE`]).
 //! - Inside a blended corner the plan's own motion uses most of the bound.
 //!   A 0.02 rad bump that tilts the tray there (joints 2, 4) is corrected
 //!   in up to 0.99 s: while the tray is levelled the payload has no room
@@ -91,9 +92,8 @@
 //!   tilting bump runs the tray up to 14 mm past the path's end: back
 //!   there 0.85-1.09 s after the bump.
 //! - Right after a bump, the joints' jerk limits can leave no admissible
-//!   command for a tick or two. The filter then takes the last command
-//!   continued at its rate towards the payload's point, and reports
-//!   `admitted: false` if even that fails.
+//!   command for a tick or two. The filter then takes the last command continued
+//!   at its rate towards the payload's point (`admitted: false` if that fails).
 //! - A stack is judged quasi-statically, as the verifier judges it.
 //! - A stop or re-target starts at the next tick: its `t` must be within a
 //!   period before, or `max_time_step` after, the last measurement.
@@ -103,6 +103,7 @@
 //!   the current motion is not built); stop, then plan a new move.
 
 mod checks;
+mod correction;
 mod filter;
 mod objects;
 mod reference;
@@ -114,12 +115,13 @@ use waiter_kinematics::{orientation_error, Chain, ResolvedRate};
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
 use waiter_stability::TrayMotion;
 
+pub use correction::CORRECTION_JOINT_SHARE;
 pub use filter::{
     FilterMode, Filtered, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY, JOINT_BRAKING_FLOOR,
     POSITION_BRAKING_SHARE, VELOCITY_APPROACH,
 };
 use reference::{RefState, Reference};
-pub use settings::TrackerSettings;
+pub use settings::{TrackerSettings, MIN_SINGULAR_VALUE};
 pub use status::{
     Maneuver, TrackStatus, JOINTS_AT_SPEED, JOINTS_CANNOT_CORRECT, JOINT_LIMITED_TICKS,
     MEASUREMENT_REFUSED,
@@ -275,6 +277,7 @@ impl<'a> Tracker<'a> {
         }
         let start = checks::trackable(chain, plan)?;
         checks::lag_modelled(plan, &settings)?;
+        checks::conditioned(chain, plan, &settings)?;
         let rest = plan.position(0).to_vec();
         let level = start.rotation;
         Ok(Self {
@@ -372,8 +375,7 @@ impl<'a> Tracker<'a> {
                 reason: format!("the robot has {} joints", q.len()),
             });
         }
-        // the kinematics once: the tip for the feedback, the Jacobian for
-        // the resolved rate and the filter
+        // the kinematics once: the tip, the Jacobian (rate and filter)
         let tip = self.rate.linearize(self.chain, q)?.tip;
         // how far the commands lead the measured joints (the arm's lag):
         // the commands' integral less the measured motion, a bump's step
@@ -488,12 +490,13 @@ impl<'a> Tracker<'a> {
         let lag = self.modelled_lag();
         let lead = reference.acceleration * lag;
         let turn_lead = reference.angular_acceleration * lag;
-        let linear = reference.velocity + lead + self.correction;
-        let angular = reference.angular_velocity + turn_lead + self.spin;
-        let twist = Vector6::new(
-            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+        let (v, w) = (
+            reference.velocity + lead,
+            reference.angular_velocity + turn_lead,
         );
-        self.rate.solve(q, &twist, &self.rest, dq)?;
+        let twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
+        let (c, s) = (self.correction, self.spin);
+        self.resolve(q, &twist, &Vector6::new(c.x, c.y, c.z, s.x, s.y, s.z), dq)?;
         let (filtered, emitted) = self.filter(
             &executed,
             Some((reference.acceleration, reference.angular_acceleration)),

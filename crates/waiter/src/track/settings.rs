@@ -61,7 +61,21 @@ pub struct TrackerSettings {
     /// or below one period the arm reaches a command within the period, so
     /// the tracker models no lag.
     pub arm_lag: f64,
+    /// The smallest singular value of the arm's Jacobian (m/rad; 0 at a
+    /// singularity) a tracked plan, and the end of a re-target, may come
+    /// to ([`Tracker::new`](super::Tracker::new) refuses the plan, a
+    /// re-target is refused). Default [`MIN_SINGULAR_VALUE`].
+    pub min_singular_value: f64,
 }
+
+/// The default [`TrackerSettings::min_singular_value`]: 0.04. Near the
+/// stretched elbow a bump cannot be corrected: the pseudo-inverse turns a
+/// small tray error into large joint speeds. On fitted outward moves
+/// bumped (0.01-0.02 rad, every joint, both signs) 0.1-0.3 s before their
+/// end, the worst tipping usage was 1.12 for a plan at 0.098 (0.35 m),
+/// 1.07 at 0.047 (0.39 m), 1.68 at 0.035 (0.395 m) and 25 at 0.016 (0.4 m,
+/// the arm passed the stretched elbow); the default move keeps 0.149.
+pub const MIN_SINGULAR_VALUE: f64 = 0.04;
 
 impl Default for TrackerSettings {
     fn default() -> Self {
@@ -79,6 +93,7 @@ impl Default for TrackerSettings {
             joint_tolerance: 0.01,
             max_joint_jump: 0.1,
             arm_lag: 0.0,
+            min_singular_value: MIN_SINGULAR_VALUE,
         }
     }
 }
@@ -108,6 +123,13 @@ impl TrackerSettings {
                 name: "arm_lag",
                 value: crate::error::short(self.arm_lag),
                 reason: "must be in [0, 1] s".into(),
+            });
+        }
+        if !(self.min_singular_value.is_finite() && self.min_singular_value >= 0.0) {
+            return Err(WaiterError::InvalidArgument {
+                name: "min_singular_value",
+                value: crate::error::short(self.min_singular_value),
+                reason: "must be finite and >= 0".into(),
             });
         }
         if self.payload_bound > 1.0 {
