@@ -38,6 +38,22 @@ pub fn parse_list(text: &str) -> std::result::Result<Numbers, String> {
         .map(Numbers)
 }
 
+/// Parse a count (a whole number >= 0): a negative or fractional one is
+/// named as such (clap's own message for `-1` was "unexpected argument").
+///
+/// # Errors
+/// A message naming the value.
+pub fn parse_count(text: &str) -> std::result::Result<usize, String> {
+    let trimmed = text.trim();
+    trimmed
+        .parse::<usize>()
+        .map_err(|_| match trimmed.parse::<f64>() {
+            Ok(v) if v < 0.0 => format!("{trimmed} is negative: a whole number >= 0 is needed"),
+            Ok(_) => format!("{trimmed} is not a whole number (>= 0)"),
+            Err(_) => format!("`{trimmed}` is not a number"),
+        })
+}
+
 /// Exactly `N` numbers for option `name`.
 ///
 /// # Errors
@@ -159,7 +175,7 @@ pub struct PlanArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub margin: Option<f64>,
     /// Profile order [default: 3; 5 with --tilt].
-    #[arg(long)]
+    #[arg(long, value_parser = parse_count, allow_negative_numbers = true)]
     pub order: Option<usize>,
     /// Tilt the tray so that the payload's effective gravity stays along
     /// its normal; the planner then chooses the jerk, snap and crackle

@@ -28,7 +28,7 @@ pub struct SimulateArgs {
     pub lag: Option<f64>,
     /// Drop every N-th cycle: the arm keeps the previous command (0 = none)
     /// [default: 100].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::parse_count, allow_negative_numbers = true)]
     pub drop_every: Option<usize>,
     /// When a bump hits (s since the first command).
     #[arg(long, allow_negative_numbers = true)]
@@ -37,7 +37,7 @@ pub struct SimulateArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub push: Option<f64>,
     /// The joint it moves (1-based) [default: 1].
-    #[arg(long)]
+    #[arg(long, value_parser = crate::args::parse_count, allow_negative_numbers = true)]
     pub push_joint: Option<usize>,
     /// Stop safely at this time (s; closed loop).
     #[arg(long, allow_negative_numbers = true)]
@@ -457,9 +457,46 @@ struct Request {
     target: Option<[f64; 3]>,
 }
 
+/// The keys of a JSON object, in order, repeats kept (serde_json's `Map`
+/// keeps the last of a repeated key: `{"t": 0.5, "t": 0.001}` read as one
+/// `t`, and a bridge's bug went unseen).
+struct Keys(Vec<String>);
+
+impl<'de> serde::Deserialize<'de> for Keys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Keys;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> std::result::Result<Keys, A::Error> {
+                let mut keys = Vec::new();
+                while let Some(key) = map.next_key::<String>()? {
+                    map.next_value::<serde::de::IgnoredAny>()?;
+                    keys.push(key);
+                }
+                Ok(Keys(keys))
+            }
+        }
+        d.deserialize_map(Visit)
+    }
+}
+
 fn parse_request(line: &str, dof: usize) -> std::result::Result<Request, String> {
     let value: Value = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
     let object: &Map<String, Value> = value.as_object().ok_or("not a JSON object")?;
+    let Keys(keys) = serde_json::from_str(line).map_err(|e| format!("not JSON: {e}"))?;
+    if let Some((_, key)) = keys
+        .iter()
+        .enumerate()
+        .find(|(i, k)| keys[..*i].contains(k))
+    {
+        return Err(format!("field {key:?} given twice (each field once)"));
+    }
     for key in object.keys() {
         if !["t", "q", "stop", "target"].contains(&key.as_str()) {
             return Err(format!(

@@ -289,3 +289,25 @@ fn a_closed_stdout_is_not_a_panic() {
     );
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
 }
+
+/// A count option given a negative or fractional value names it (a negative
+/// one was "unexpected argument '-1' found", as if it were another option),
+/// exit 2, and nothing is planned.
+#[test]
+fn count_options_name_a_negative_or_fractional_value() {
+    for (args, said) in [
+        (&["simulate", "--drop-every", "-1"][..], "-1 is negative"),
+        (&["simulate", "--push-joint", "-2"], "-2 is negative"),
+        (&["plan", "--order", "-1"], "-1 is negative"),
+        (
+            &["simulate", "--drop-every", "1.5"],
+            "1.5 is not a whole number",
+        ),
+        (&["simulate", "--drop-every", "x"], "`x` is not a number"),
+    ] {
+        let out = waiter(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let message = String::from_utf8_lossy(&out.stderr);
+        assert!(message.contains(said), "{args:?}: {message}");
+    }
+}

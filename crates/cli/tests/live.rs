@@ -129,13 +129,15 @@ fn track_answers_every_line_follows_the_plan_and_survives_bad_lines() {
     );
     input.push_str("{\"t\": 1, \"q\": [0,0,0,0,0,0,0], \"colour\": 1}\n");
     input.push_str("{\"t\": 1, \"q\": \"abc\"}\n");
+    // a repeated field (serde_json keeps the last one) is refused too
+    input.push_str("{\"t\": 1, \"t\": 2, \"q\": [0,0,0,0,0,0,0]}\n");
     // after the end, at the end pose: done
     let (t_end, q_end, _) = rows.last().unwrap();
     input.push_str(&serde_json::json!({"t": t_end + 0.1, "q": q_end}).to_string());
     input.push('\n');
     let (answers, code) = track(&input);
     assert_eq!(code, 0);
-    assert_eq!(answers.len(), rows.len() + 7);
+    assert_eq!(answers.len(), rows.len() + 8);
     // measured on the plan, it commands the plan (to the feedback on the
     // plan's own sub-micrometre tracking error)
     let mut worst = 0.0f64;
@@ -161,6 +163,7 @@ fn track_answers_every_line_follows_the_plan_and_survives_bad_lines() {
             rows.len() + 5,
             "q must be an array of joint positions (rad), got \"abc\"",
         ),
+        (rows.len() + 6, "field \"t\" given twice"),
     ] {
         let e = answers[k]["error"].as_str().unwrap_or_default();
         assert!(e.contains(text), "{k}: {}", answers[k]);
