@@ -21,7 +21,9 @@
 //! a profile too long to sample too), `OSError` for a file (exit 1).
 //!
 //! # Limitations
-//! - A `Tracker` is not picklable (it holds a control loop's state).
+//! - A `Tracker` pickles and copies only before anything is asked of it
+//!   (as `Tracker(plan, arm_lag)`); once stepped it holds a control loop's
+//!   live state and refuses with a `TypeError`.
 //! - Arrays are copied out of the plan once per read (`q`, `dq`: 2 x 7 x
 //!   ticks doubles); the plan itself stays in Rust.
 //! - A plan pickles as its arguments and is planned again when unpickled

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
 use crate::{convert, panda, to_py, to_python, Plan};
 
@@ -40,6 +41,10 @@ pub(crate) struct Tracker {
     done: bool,
     status: Option<waiter::track::TrackStatus>,
     arm_lag: f64,
+    /// The `waiter.Plan` it was made from (pickled with it).
+    plan_object: Py<Plan>,
+    /// Nothing has been asked of it yet (it pickles then).
+    fresh: bool,
 }
 
 #[pymethods]
@@ -51,7 +56,7 @@ impl Tracker {
             Some(v) => convert::number("arm_lag", v)?,
             None => 0.0,
         };
-        let plan = plan
+        let plan_object = plan
             .cast::<Plan>()
             .map_err(|_| {
                 pyo3::exceptions::PyTypeError::new_err(format!(
@@ -61,9 +66,9 @@ impl Tracker {
                         .map_or_else(|_| "?".to_string(), |n| n.to_string())
                 ))
             })?
-            .get()
-            .plan
-            .clone();
+            .clone()
+            .unbind();
+        let plan = plan_object.get().plan.clone();
         // SAFETY: the plan lives in the Arc this struct holds for as long as
         // the tracker (dropped first); the robot is the static Panda.
         let borrowed: &'static waiter::plan::Plan = unsafe { &*Arc::as_ptr(&plan) };
@@ -84,7 +89,27 @@ impl Tracker {
             done: false,
             status: None,
             arm_lag,
+            plan_object,
+            fresh: true,
         })
+    }
+
+    /// Pickle (and copy) a tracker nothing has been asked of yet as
+    /// `Tracker(plan, arm_lag)`; one that has stepped holds a control
+    /// loop's live state (its last commands, the arm's modelled motion, its
+    /// reference), which is not carried to another process: a TypeError
+    /// saying so, not a tracker that starts over.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let this = slf.borrow();
+        if !this.fresh {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "a waiter.Tracker that has stepped holds a control loop's live state and does \
+                 not pickle or copy: pickle its plan and make a new Tracker",
+            ));
+        }
+        let py = slf.py();
+        let arguments = (this.plan_object.clone_ref(py), this.arm_lag).into_pyobject(py)?;
+        PyTuple::new(py, [slf.get_type().into_any(), arguments.into_any()])
     }
 
     /// The command for the joints `q` (rad) measured at `t` (s): a NumPy
@@ -96,6 +121,7 @@ impl Tracker {
         t: &Bound<'py, PyAny>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.fresh = false;
         let t = convert::number("t", t)?;
         let q = convert::vector("q", q, Some(self.plan.dof()))?;
         let status = self.tracker.step(t, &q, &mut self.dq).map_err(to_py)?;
@@ -109,6 +135,7 @@ impl Tracker {
     /// payload's limits, and the reference becomes a stop.
     #[pyo3(text_signature = "($self)")]
     fn brake<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.fresh = false;
         self.tracker.brake(&mut self.dq).map_err(to_py)?;
         self.done = false;
         Ok(PyArray1::from_slice(py, &self.dq))
@@ -118,6 +145,7 @@ impl Tracker {
     /// payload's braking limit. Returns `{"duration": s, "distance": m}`.
     #[pyo3(text_signature = "($self, t)")]
     fn stop<'py>(&mut self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+        self.fresh = false;
         let t = convert::number("t", t)?;
         let m = self.tracker.stop(t).map_err(to_py)?;
         maneuver(py, &m)
@@ -133,6 +161,7 @@ impl Tracker {
         t: &Bound<'py, PyAny>,
         point: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        self.fresh = false;
         let t = convert::number("t", t)?;
         let values = convert::vector("point", point, None)?;
         let relative = waiter::task::point(&values, "point").map_err(to_py)?;

@@ -231,3 +231,29 @@ def test_arm_lag_is_a_number_and_is_shown():
         waiter.Tracker(plan, arm_lag="0.02")
     assert "arm_lag=0.02" in repr(waiter.Tracker(plan, arm_lag=0.02))
     assert "arm_lag=0" in repr(waiter.Tracker(plan))
+
+
+def test_a_fresh_tracker_pickles_and_copies_a_stepped_one_says_why_not(plan):
+    import copy
+    import pickle
+
+    tracker = waiter.Tracker(plan, arm_lag=0.02)
+    again = pickle.loads(pickle.dumps(tracker))
+    assert isinstance(again, waiter.Tracker) and "arm_lag=0.02" in repr(again)
+    # the same loop, to the bit, as the original and a deep copy
+    copied = copy.deepcopy(tracker)
+    ours, _ = ideal_loop(tracker, plan, 400, bump=(200, 1, 0.01))
+    theirs, _ = ideal_loop(again, plan, 400, bump=(200, 1, 0.01))
+    copies, _ = ideal_loop(copied, plan, 400, bump=(200, 1, 0.01))
+    assert np.array_equal(ours, theirs) and np.array_equal(ours, copies)
+    # after a step its state is live: refused, not restarted
+    for stepped in (tracker, again):
+        with pytest.raises(TypeError, match="live state"):
+            pickle.dumps(stepped)
+        with pytest.raises(TypeError, match="pickle its plan"):
+            copy.copy(stepped)
+    # a stop or re-target asked of a fresh one counts as a step
+    stopped = waiter.Tracker(plan)
+    stopped.stop(0.0)
+    with pytest.raises(TypeError, match="live state"):
+        pickle.dumps(stopped)
