@@ -457,6 +457,18 @@ fn near_the_arms_reach_a_plan_is_refused_and_a_bounded_correction_keeps_the_payl
         "{message}"
     );
 
+    // 0.39 m keeps 0.047 to its end, but 20 mm past it (where a bump mid-way
+    // ran the tray while it braked, tipping 32,272) is out of reach
+    let closer = PlanRequest {
+        points: vec![[0.39, 0.0, 0.0]],
+        ..request.clone()
+    };
+    let closer = waiter::plan::plan_fit(robot(), &closer, &fit, |_| {}).unwrap();
+    let Err(refused) = waiter::track::Tracker::new(robot(), &closer, Default::default()) else {
+        panic!("a plan whose tray 20 mm past its end is out of reach is refused");
+    };
+    assert!(refused.to_string().contains("20 mm past its end"), "{refused}");
+
     let mut settings = SimulationSettings {
         lag: 0.02,
         drop_every: 100,

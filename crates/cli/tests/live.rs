@@ -535,7 +535,9 @@ fn simulate_exits_3_when_a_loop_loses_the_payload() {
 /// whole acceleration ran the tracker (95%) off its path by 410 mm and
 /// lost the payload. Fitted, that move ends near the stretched elbow (the
 /// Jacobian's smallest singular value 0.017): the closed loop refuses it,
-/// naming the value (a bump there lost the payload); 0.39 m is tracked.
+/// naming the value (a bump there lost the payload), and so does 0.39 m,
+/// whose tray a bump near the end runs 14 mm past it, out of reach
+/// (`END_OVERSHOOT`); 0.37 m is tracked.
 #[test]
 fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
     let out = waiter(&["simulate", "--fit", "--move", "0.4,0", "--json"]);
@@ -546,7 +548,11 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
         error.contains("0.0167 of a singularity") && error.contains("min_singular_value"),
         "{v}"
     );
-    let v = success_json(&["simulate", "--fit", "--move", "0.39,0", "--json"]);
+    let out = waiter(&["simulate", "--fit", "--move", "0.39,0"]);
+    assert_eq!(out.status.code(), Some(3), "{out:?}");
+    let message = String::from_utf8_lossy(&out.stderr);
+    assert!(message.contains("20 mm past its end"), "{message}");
+    let v = success_json(&["simulate", "--fit", "--move", "0.37,0", "--json"]);
     let (open, closed) = (&v["open"], &v["closed"]);
     let f = |x: &Value| x.as_f64().unwrap();
     // the commands the plan streams: within 90% (the open loop plays them)
@@ -607,15 +613,15 @@ fn simulate_says_when_the_payload_goes_above_what_the_tracker_keeps() {
     assert!(!String::from_utf8_lossy(&out.stdout).contains("above the 0.85"));
 }
 
-/// `simulate` of a 0.39 m move fitted to the closed loop's share of the
-/// joints, bumped by `push` rad on `joint` (1-based) at 1 s (0.4 m ends
-/// too near a singularity to be tracked).
+/// `simulate` of a 0.37 m move fitted to the closed loop's share of the
+/// joints, bumped by `push` rad on `joint` (1-based) at 1 s (0.38 m and
+/// more end too near a singularity to be tracked).
 fn fitted_bump<'a>(push: &'a str, joint: &'a str) -> [&'a str; 10] {
     [
         "simulate",
         "--fit",
         "--move",
-        "0.39,0",
+        "0.37,0",
         "--push-at",
         "1",
         "--push",
@@ -643,7 +649,7 @@ fn a_stop_the_tracker_makes_itself_is_reported_and_exits_3() {
         let why = closed["stopped_itself"].as_str().unwrap();
         assert!(why.contains("refused"), "{why}");
         assert!(v["error"].as_str().unwrap().contains(why), "{v}");
-        // (54 and 66 mm short)
+        // (34 and 49 mm short)
         let off = closed["final_target_error_m"].as_f64().unwrap();
         assert!(off > 0.03, "joint {joint}: {off}");
         let usage = closed["payload"]["max_tipping_usage"].as_f64().unwrap();

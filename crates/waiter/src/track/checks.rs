@@ -291,9 +291,22 @@ pub(super) fn smallest_singular_value(jacobian: &nalgebra::Matrix6xX<f64>) -> f6
     normal.symmetric_eigenvalues().min().max(0.0).sqrt()
 }
 
+/// How far past a plan's end (m, along its last segment) the arm must stay
+/// [`TrackerSettings::min_singular_value`] from a singularity: 0.02. A bump
+/// near the end, while the plan brakes at its margin, leaves the payload
+/// only the bound's 0.1 beyond the plan's braking: the default move's tray
+/// ran up to 14 mm past its end, and a fitted 0.39 m outward move (0.047
+/// at its end, 0.0167 a centimetre further) ran 14 mm past, through the
+/// stretched elbow, and lost the block (tipping 32,272 through a 0.02 s
+/// lag).
+///
+/// [`TrackerSettings::min_singular_value`]: super::TrackerSettings::min_singular_value
+pub const END_OVERSHOOT: f64 = 0.02;
+
 /// Does `plan` keep the arm at least [`TrackerSettings::min_singular_value`]
 /// from a singularity (the Jacobian's smallest singular value at every
-/// [`REPLAY_STRIDE`]-th configuration of its stream and the last)?
+/// [`REPLAY_STRIDE`]-th configuration of its stream and the last, and
+/// [`END_OVERSHOOT`] past its end)?
 ///
 /// # Errors
 /// [`WaiterError::Refused`] with the value and the time; kinematics errors.
@@ -327,6 +340,48 @@ pub(super) fn conditioned(
                 crate::error::short(settings.min_singular_value)
             ),
         });
+    }
+    // past the end: a bump near it runs the tray on by up to END_OVERSHOOT
+    // (braking within the payload); the arm must not be near a singularity
+    // there either
+    let end = chain.tip_frame(plan.position(last))?;
+    if let Some(segment) = plan.path.segments().last() {
+        let ahead = end.translation + segment.direction * END_OVERSHOOT;
+        let target = nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::from(ahead),
+            nalgebra::UnitQuaternion::from_matrix(&end.rotation),
+        );
+        let mut ik = waiter_kinematics::InverseKinematics::new(chain, Default::default())?;
+        let mut q = plan.position(last).to_vec();
+        let beyond = match ik.solve(chain, &target, plan.position(last), &mut q) {
+            Ok(_) => {
+                chain.jacobian_into(&q, &mut jacobian)?;
+                smallest_singular_value(&jacobian)
+            }
+            Err(_) => 0.0,
+        };
+        if beyond < settings.min_singular_value {
+            return Err(WaiterError::Refused {
+                what: "tracking the plan".into(),
+                reason: format!(
+                    "{} mm past its end (where a bump near the end can run the tray while it \
+                     brakes within the payload) the arm is {}: the tracker needs at least {} \
+                     (TrackerSettings::min_singular_value), and through a singularity the closed \
+                     loop lost the payload; plan a move that ends farther from the arm's reach, \
+                     or run the plan open loop",
+                    END_OVERSHOOT * 1e3,
+                    if beyond > 0.0 {
+                        format!(
+                            "within {beyond:.4} of a singularity (the Jacobian's smallest \
+                             singular value; along the plan at least {worst:.4})"
+                        )
+                    } else {
+                        "out of reach".to_string()
+                    },
+                    crate::error::short(settings.min_singular_value)
+                ),
+            });
+        }
     }
     Ok(())
 }

@@ -132,7 +132,9 @@ use crate::error::{Result, WaiterError};
 use crate::plan::{resolved_rate, Plan};
 use crate::robot::Robot;
 
-pub use checks::{PIVOT_TOLERANCE, PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN};
+pub use checks::{
+    END_OVERSHOOT, PIVOT_TOLERANCE, PLAN_FRAME_TOLERANCE, REANCHOR_MEASUREMENTS, REANCHOR_TURN,
+};
 
 /// Within this distance of the end (m) after the reference has ended, a
 /// tracker reports `done`.

@@ -78,7 +78,11 @@ pub struct TrackerSettings {
 /// bumped (0.01-0.02 rad, every joint, both signs) 0.1-0.3 s before their
 /// end, the worst tipping usage was 1.12 for a plan at 0.098 (0.35 m),
 /// 1.07 at 0.047 (0.39 m), 1.68 at 0.035 (0.395 m) and 25 at 0.016 (0.4 m,
-/// the arm passed the stretched elbow); the default move keeps 0.149.
+/// the arm passed the stretched elbow); the default move keeps 0.149. The
+/// 0.39 m move, bumped mid-way, still ran 14 mm past its end, through the
+/// elbow, and lost the block: the value is required
+/// [`END_OVERSHOOT`](super::END_OVERSHOOT) past the end too (0.37 m is
+/// tracked, 0.38 m refused).
 pub const MIN_SINGULAR_VALUE: f64 = 0.04;
 
 impl Default for TrackerSettings {
