@@ -467,7 +467,10 @@ fn near_the_arms_reach_a_plan_is_refused_and_a_bounded_correction_keeps_the_payl
     let Err(refused) = waiter::track::Tracker::new(robot(), &closer, Default::default()) else {
         panic!("a plan whose tray 20 mm past its end is out of reach is refused");
     };
-    assert!(refused.to_string().contains("20 mm past its end"), "{refused}");
+    assert!(
+        refused.to_string().contains("20 mm past its end"),
+        "{refused}"
+    );
 
     let mut settings = SimulationSettings {
         lag: 0.02,

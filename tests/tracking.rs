@@ -231,6 +231,31 @@ fn retargets_along_the_line_extend_shorten_and_reverse() {
         .retarget(1.0, [origin.x + 0.05, origin.y + 0.3, origin.z])
         .unwrap_err();
     assert!(err.to_string().contains("target"), "{err}");
+    // a re-target is held to the tracked plans' 90% of the joints (the
+    // tracker's commands keep 95%): at the default caps 0.37 m out from
+    // rest asks joint 2 for 7.05 rad/s^2 (limit 7.5), refused; held to 95%
+    // only, 0.385 m was accepted and then held at the joints' limits for
+    // 100 ticks, stopping itself. 0.35 m runs without.
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let err = tracker
+        .retarget(0.0, [origin.x + 0.37, origin.y, origin.z])
+        .unwrap_err();
+    assert!(err.to_string().contains("would accelerate"), "{err}");
+    let settings = SimulationSettings {
+        event: Some(Event::Retarget {
+            at: 0.0,
+            to: [0.35, 0.0, 0.0],
+        }),
+        lag: 0.0,
+        drop_every: 0,
+        push: None,
+        ..SimulationSettings::default()
+    };
+    let closed = simulate(&robot, &plan, &settings, true).unwrap();
+    assert!(
+        closed.done && closed.stopped_itself.is_none() && closed.final_target_error_m < 1e-3,
+        "{closed:?}"
+    );
     // at rest (any target defines the line), near the arm's reach, on a
     // slow plan (0.1 m/s, 3 m/s^3: the joints' speed allows it): 0.395 m
     // out ends 0.035 from a singularity, refused for it (the tracker keeps

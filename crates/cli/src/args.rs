@@ -48,8 +48,9 @@ pub fn parse_count(text: &str) -> std::result::Result<usize, String> {
     trimmed
         .parse::<usize>()
         .map_err(|_| match trimmed.parse::<f64>() {
-            Ok(v) if v < 0.0 => format!("{trimmed} is negative: a whole number >= 0 is needed"),
-            Ok(_) => format!("{trimmed} is not a whole number (>= 0)"),
+            Ok(v) if v < 0.0 => format!("{trimmed} is negative: a whole number is needed"),
+            Ok(v) if v.fract() == 0.0 => format!("{trimmed} is too large"),
+            Ok(_) => format!("{trimmed} is not a whole number"),
             Err(_) => format!("`{trimmed}` is not a number"),
         })
 }

@@ -638,8 +638,9 @@ fn answer(
                 refused = Some(format!("target [{x}, {y}, {z}] refused: {reason}"));
                 None
             }
-            Err(e @ WaiterError::InvalidArgument { .. }) => {
-                refused = Some(e.to_string());
+            Err(WaiterError::InvalidArgument { value, reason, .. }) => {
+                let [x, y, z] = to.map(waiter::error::short);
+                refused = Some(format!("target [{x}, {y}, {z}] is {value}: {reason}"));
                 None
             }
             Err(e) => return Err(e),

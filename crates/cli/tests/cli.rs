@@ -304,6 +304,12 @@ fn count_options_name_a_negative_or_fractional_value() {
             "1.5 is not a whole number",
         ),
         (&["simulate", "--drop-every", "x"], "`x` is not a number"),
+        (
+            &["simulate", "--drop-every", "99999999999999999999"],
+            "is too large",
+        ),
+        // every cycle dropped: the arm would never move
+        (&["simulate", "--drop-every", "1"], "drops every cycle"),
     ] {
         let out = waiter(args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");

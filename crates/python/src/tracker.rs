@@ -172,7 +172,25 @@ impl Tracker {
             start.y + relative[1],
             start.z + relative[2],
         ];
-        let m = self.tracker.retarget(t, target).map_err(to_py)?;
+        // (errors name the point as given, from the tray's start, not the
+        // base-frame target the tracker was asked)
+        let named = || relative.map(waiter::error::short).join(", ");
+        let m = self.tracker.retarget(t, target).map_err(|e| match e {
+            waiter::error::WaiterError::Refused { reason, .. } => {
+                to_py(waiter::error::WaiterError::Refused {
+                    what: format!("point [{}]", named()),
+                    reason,
+                })
+            }
+            waiter::error::WaiterError::InvalidArgument { value, reason, .. } => {
+                to_py(waiter::error::WaiterError::InvalidArgument {
+                    name: "point",
+                    value: format!("[{}], {value}", named()),
+                    reason,
+                })
+            }
+            other => to_py(other),
+        })?;
         maneuver(py, &m)
     }
 

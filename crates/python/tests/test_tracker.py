@@ -96,10 +96,14 @@ def test_stop_and_retarget(plan):
         dq = tracker.step(k * plan.period, q)
         q += dq * plan.period
     # at rest: a target the arm cannot reach is refused, the motion unchanged
-    with pytest.raises(waiter.Infeasible, match="refused"):
+    # (named as given, from the tray's start, as `waiter track` names it)
+    with pytest.raises(waiter.Infeasible, match=r"point \[0, 0.9, 0\] refused"):
         tracker.retarget(1000 * plan.period, [0.0, 0.9, 0.0])
     move = tracker.retarget(1000 * plan.period, [0.0, 0.05])
     assert move["duration"] > 0.1
+    # moving along +y: a point off that line is refused, named as given
+    with pytest.raises(ValueError, match=r"point is \[0.05, 0.05, 0\], 50.0 mm off the line"):
+        tracker.retarget(1001 * plan.period, [0.05, 0.05])
     with pytest.raises(ValueError):
         tracker.retarget(1000 * plan.period, [0.0])
 

@@ -171,7 +171,7 @@ pub enum WaiterError {
     #[error("{0}")]
     Unsafe(String),
     /// `--fit` found no scale at which every check passes.
-    #[error("no scale down to {smallest} passes verification: {last}")]
+    #[error("no scale down to {smallest:.2} passes verification: {last}")]
     FitFailed {
         /// The smallest scale tried.
         smallest: f64,

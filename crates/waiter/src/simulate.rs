@@ -109,6 +109,13 @@ impl SimulationSettings {
                 "must be in [0, 60] s",
             );
         }
+        if self.drop_every == 1 {
+            return bad(
+                "drop_every",
+                "1".into(),
+                "drops every cycle (the arm would never move): 0 for none, or 2 and more",
+            );
+        }
         let end = plan.duration() + self.settle;
         if let Some(p) = self.push {
             if !(p.at.is_finite() && p.at >= 0.0 && p.at <= end) {

@@ -7,7 +7,7 @@ use nalgebra::Vector6;
 use waiter_kinematics::orientation_error;
 
 use super::reference::{self, Reference};
-use super::{check_time, round_ms, Tracker, RATE_LIMIT_SHARE, REACH_TOLERANCE, REPLAY_STRIDE};
+use super::{check_time, round_ms, Tracker, REACH_TOLERANCE, REPLAY_STRIDE};
 use crate::error::{Result, WaiterError};
 
 impl Tracker<'_> {
@@ -238,10 +238,25 @@ impl Tracker<'_> {
             for (i, joint) in self.chain.joints().iter().enumerate() {
                 let l = joint.limits;
                 let v = self.scratch[i];
-                if v.abs() > RATE_LIMIT_SHARE * l.velocity {
+                // (the step's velocity change: `delta` holds the last
+                // step's velocities, the filter's own buffer between ticks)
+                let rate = (v - self.delta[i]) / step;
+                self.delta[i] = v;
+                if k > 0 && rate.abs() > TRACKED_JOINT_SHARE * l.acceleration {
                     return Err(format!(
-                        "joint {} would move at {:.3} rad/s at {:.3} s (the tracker keeps to 95% \
-                         of its limit {})",
+                        "joint {} would accelerate at {:.2} rad/s^2 at {:.3} s (a re-target keeps \
+                         to 90% of its limit {}, as a tracked plan does)",
+                        i + 1,
+                        rate,
+                        t - from,
+                        crate::error::short(l.acceleration)
+                    ));
+                }
+                if v.abs() > TRACKED_JOINT_SHARE * l.velocity {
+                    return Err(format!(
+                        "joint {} would move at {:.3} rad/s at {:.3} s (a re-target keeps to \
+                         90% of its limit {}, as a tracked plan does: the tracker's commands \
+                         keep to 95%, the rest is their room to correct)",
                         i + 1,
                         v,
                         t - from,
