@@ -17,6 +17,13 @@ use waiter::task::point;
 /// ends: the tracker's hold on a reached target leaves about 1e-13.
 const STILL: f64 = 1e-9;
 
+/// ... and below this once the answer says `done` (the tray within 1 mm of
+/// the end): the last commands settle the last micrometres (2.3e-4 rad/s
+/// at the first `done` of the default plan, 4.5e-6 for 0.23 s after),
+/// about a millimetre per second at the tray at most, which a bridge that
+/// stops at `done` need not be warned about.
+const SETTLING: f64 = 1e-3;
+
 /// `waiter simulate` options.
 #[derive(Args, Clone, Debug)]
 pub struct SimulateArgs {
@@ -593,7 +600,9 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
             Ok(request) => answer(&mut tracker, &request, start, &mut dq)
                 .unwrap_or_else(|e| braking(&mut tracker, e.to_string(), number + 1, &mut dq)),
         };
-        moving = dq.iter().any(|v| v.is_nan() || v.abs() > STILL);
+        let done = answer["done"] == true;
+        let still = if done { SETTLING } else { STILL };
+        moving = dq.iter().any(|v| v.is_nan() || v.abs() > still);
         writeln!(out, "{answer}").map_err(io)?;
         out.flush().map_err(io)?;
     }

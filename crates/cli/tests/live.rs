@@ -735,3 +735,50 @@ fn a_large_joint_1_bump_is_corrected_within_the_joints_and_the_payload() {
         assert!(usage <= 0.85, "{push}: {usage}");
     }
 }
+
+/// A bridge that stops sending at the first `done` (an ideal arm, each
+/// command integrated) is not warned that the arm was still moving: the
+/// commands then settle the last micrometres (2.3e-4 rad/s at the first
+/// `done`), which the warning counted as motion.
+#[test]
+fn track_does_not_warn_a_bridge_that_stops_at_done() {
+    use std::io::{BufRead, Read, Write};
+    use std::process::{Command, Stdio};
+    let rows = planned_rows();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
+        .arg("track")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut input = child.stdin.take().unwrap();
+    let mut output = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut q = rows[0].1.clone();
+    let mut done_at = None;
+    for k in 0..rows.len() + 1000 {
+        let line = serde_json::json!({"t": k as f64 * 1e-3, "q": q});
+        writeln!(input, "{line}").unwrap();
+        input.flush().unwrap();
+        let mut answer = String::new();
+        output.read_line(&mut answer).unwrap();
+        let answer: Value = serde_json::from_str(&answer).unwrap();
+        let dq = dq_of(&answer);
+        q.iter_mut().zip(&dq).for_each(|(x, v)| *x += v * 1e-3);
+        if answer["done"] == true {
+            done_at = Some(k);
+            break;
+        }
+    }
+    assert!(done_at.is_some(), "never done");
+    drop(input);
+    let mut stderr = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert!(child.wait().unwrap().success());
+    assert!(!stderr.contains("ended while"), "{stderr}");
+}

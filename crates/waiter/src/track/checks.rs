@@ -444,41 +444,46 @@ pub(super) fn trackable(
     // 0.80) where the open loop kept it. Such a plan is refused rather than
     // tracked on a promise the filter does not keep; objects on the
     // vertical through the pivot (one object, a stack) are tracked.
-    if let Some(tilt) = &plan.tilt_reference {
-        // a tilting plan is tracked only when planned for the closed loop:
-        // at the joints' full share the tracker (which keeps to 95%) cannot
-        // follow its tilt, and a 0.02 rad bump took the cup on its saucer
-        // to 1.30 where the filter predicted 0.80 (within 0.85 when planned
-        // within 90%)
-        let usage = &plan.verification.joint_limit_usage;
-        for (what, shares) in [
-            ("velocity", &usage.velocity),
-            ("acceleration", &usage.acceleration),
-            ("jerk", &usage.jerk),
-        ] {
-            if let Some((joint, most)) = shares
-                .iter()
-                .enumerate()
-                .find(|(_, u)| u.is_nan() || **u > TRACKED_JOINT_SHARE * (1.0 + 1e-9))
-            {
-                return Err(WaiterError::InvalidArgument {
-                    name: "plan",
-                    value: format!(
-                        "a tilting plan at {:.1}% of joint {}'s {what} limit",
-                        most * 100.0,
-                        joint + 1
-                    ),
-                    reason: format!(
-                        "a tilting plan is tracked when planned for the closed loop, within {}% \
-                         of every joint limit (the tracker keeps 95% and needs room for its \
-                         tilt): `waiter track` and `simulate` plan so; Python \
-                         waiter.plan(..., tracked=True); Rust: Tilt::joint_share and \
-                         VerifySettings::joint_share at TRACKED_JOINT_SHARE",
-                        TRACKED_JOINT_SHARE * 100.0
-                    ),
-                });
-            }
+    // a plan is tracked only when planned for the closed loop: at the
+    // joints' full share the tracker (which keeps to 95%) cannot correct
+    // (a 0.4 m move fitted to a joint's whole acceleration ran 410 mm off
+    // and lost the payload), nor follow a tilt (a 0.02 rad bump took the
+    // cup on its saucer to 1.30 where the filter predicted 0.80; within
+    // 0.85 when planned within 90%)
+    let tilting = if plan.tilt_reference.is_some() {
+        "a tilting plan"
+    } else {
+        "a plan"
+    };
+    let usage = &plan.verification.joint_limit_usage;
+    for (what, shares) in [
+        ("velocity", &usage.velocity),
+        ("acceleration", &usage.acceleration),
+        ("jerk", &usage.jerk),
+    ] {
+        if let Some((joint, most)) = shares
+            .iter()
+            .enumerate()
+            .find(|(_, u)| u.is_nan() || **u > TRACKED_JOINT_SHARE * (1.0 + 1e-9))
+        {
+            return Err(WaiterError::InvalidArgument {
+                name: "plan",
+                value: format!(
+                    "{tilting} at {:.1}% of joint {}'s {what} limit",
+                    most * 100.0,
+                    joint + 1
+                ),
+                reason: format!(
+                    "a plan is tracked when planned for the closed loop, within {}% of every \
+                     joint limit (the tracker keeps 95% and needs room to correct): `waiter \
+                     track` and `simulate` plan so; Python waiter.plan(..., tracked=True); Rust: \
+                     VerifySettings::joint_share (and Tilt::joint_share) at TRACKED_JOINT_SHARE",
+                    TRACKED_JOINT_SHARE * 100.0
+                ),
+            });
         }
+    }
+    if let Some(tilt) = &plan.tilt_reference {
         for c in &plan.carried {
             let beside = c.balance.mass_distribution().map_or(f64::INFINITY, |m| {
                 let com = c.offset + c.in_tray * nalgebra::Vector3::from(m.centre_of_mass);
