@@ -457,6 +457,18 @@ fn near_the_arms_reach_a_plan_is_refused_and_a_bounded_correction_keeps_the_payl
         "{message}"
     );
 
+    // fitted to the joints' whole limits (`waiter plan --fit`), it is
+    // refused for the closed loop's share first (the tracker keeps 95%)
+    let full = waiter::plan::plan_fit(robot(), &request, &PlanSettings::default(), |_| {}).unwrap();
+    let Err(refused) = waiter::track::Tracker::new(robot(), &full, Default::default()) else {
+        panic!("a plan at the joints' whole limits is refused");
+    };
+    assert!(
+        refused
+            .to_string()
+            .contains("within 90% of every joint limit"),
+        "{refused}"
+    );
     // 0.39 m keeps 0.047 to its end, but 20 mm past it (where a bump mid-way
     // ran the tray while it braked, tipping 32,272) is out of reach
     let closer = PlanRequest {
