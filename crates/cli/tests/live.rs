@@ -275,7 +275,8 @@ fn track_stops_and_retargets_on_request() {
 /// (each answer's `dq` integrated over the period): what a bridge does.
 struct Bridge {
     child: std::process::Child,
-    input: std::process::ChildStdin,
+    /// (`None` once closed)
+    input: Option<std::process::ChildStdin>,
     output: std::io::BufReader<std::process::ChildStdout>,
 }
 
@@ -286,10 +287,10 @@ impl Bridge {
             .arg("track")
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
-            .stderr(Stdio::null())
+            .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        let input = child.stdin.take().unwrap();
+        let input = Some(child.stdin.take().unwrap());
         let output = std::io::BufReader::new(child.stdout.take().unwrap());
         Self {
             child,
@@ -300,11 +301,29 @@ impl Bridge {
 
     fn send(&mut self, line: &str) -> Value {
         use std::io::{BufRead, Write};
-        writeln!(self.input, "{line}").unwrap();
-        self.input.flush().unwrap();
+        let input = self.input.as_mut().unwrap();
+        writeln!(input, "{line}").unwrap();
+        input.flush().unwrap();
         let mut answer = String::new();
         self.output.read_line(&mut answer).unwrap();
         serde_json::from_str(&answer).unwrap()
+    }
+}
+
+impl Bridge {
+    /// End the input; what `track` said on standard error, and whether it
+    /// exited 0.
+    fn finish(&mut self) -> (String, bool) {
+        use std::io::Read;
+        self.input = None;
+        let mut stderr = String::new();
+        self.child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut stderr)
+            .unwrap();
+        (stderr, self.child.wait().unwrap().success())
     }
 }
 
@@ -742,43 +761,17 @@ fn a_large_joint_1_bump_is_corrected_within_the_joints_and_the_payload() {
 /// `done`), which the warning counted as motion.
 #[test]
 fn track_does_not_warn_a_bridge_that_stops_at_done() {
-    use std::io::{BufRead, Read, Write};
-    use std::process::{Command, Stdio};
     let rows = planned_rows();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_waiter"))
-        .arg("track")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut input = child.stdin.take().unwrap();
-    let mut output = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut bridge = Bridge::new();
     let mut q = rows[0].1.clone();
-    let mut done_at = None;
-    for k in 0..rows.len() + 1000 {
-        let line = serde_json::json!({"t": k as f64 * 1e-3, "q": q});
-        writeln!(input, "{line}").unwrap();
-        input.flush().unwrap();
-        let mut answer = String::new();
-        output.read_line(&mut answer).unwrap();
-        let answer: Value = serde_json::from_str(&answer).unwrap();
+    let done = (0..rows.len() + 1000).any(|k| {
+        let answer = bridge.send(&serde_json::json!({"t": k as f64 * 1e-3, "q": q}).to_string());
         let dq = dq_of(&answer);
         q.iter_mut().zip(&dq).for_each(|(x, v)| *x += v * 1e-3);
-        if answer["done"] == true {
-            done_at = Some(k);
-            break;
-        }
-    }
-    assert!(done_at.is_some(), "never done");
-    drop(input);
-    let mut stderr = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut stderr)
-        .unwrap();
-    assert!(child.wait().unwrap().success());
+        answer["done"] == true
+    });
+    assert!(done, "never done");
+    let (stderr, success) = bridge.finish();
+    assert!(success);
     assert!(!stderr.contains("ended while"), "{stderr}");
 }
