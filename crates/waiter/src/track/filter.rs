@@ -342,42 +342,12 @@ impl Tracker<'_> {
         Ok(most)
     }
 
-    /// The arm's lag the filter models and the commands lead (s):
-    /// [`TrackerSettings::arm_lag`] on a level plan when longer than a
-    /// period, else none (a tilting plan delays its reference instead,
-    /// [`Self::reference_delay`]).
+    /// The arm's lag the commands lead (s): [`TrackerSettings::arm_lag`]
+    /// when longer than a period, else none.
     ///
     /// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
     pub(super) fn modelled_lag(&self) -> f64 {
-        if self.settings.arm_lag > self.plan.period && self.plan.tilt_reference.is_none() {
-            self.settings.arm_lag
-        } else {
-            0.0
-        }
-    }
-
-    /// How far behind the reference a tilting plan's feedback compares the
-    /// tray (s): [`TrackerSettings::arm_lag`] when longer than a period,
-    /// else none (a level plan's commands lead the lag instead, by the
-    /// reference's acceleration times it, and its filter models the lag;
-    /// on a tilting plan that lead adds the lag times the snap to the
-    /// commands' jerk, and the two lost its tilt). A first-order lag
-    /// `tau` runs a smooth motion about `tau` late: fed forward the
-    /// reference's velocity now, the arm is where the reference was `tau`
-    /// ago, tilted as it was there; compared with now, the feedback chased
-    /// the lag (at 0.03 s, 4.4 mm off the path and tipping 0.80, the open
-    /// loop 2.5 mm and 0.42). While the plan is followed: a stop or a
-    /// re-target starts from the reference now and is compared with it as
-    /// it goes (delayed too, a tilting stop through a 0.02-0.03 s lag ran
-    /// 17-73 mm off its path).
-    ///
-    /// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
-    pub(super) fn reference_delay(&self) -> f64 {
-        let following = matches!(self.reference, super::reference::Reference::Plan);
-        if self.settings.arm_lag > self.plan.period
-            && self.plan.tilt_reference.is_some()
-            && following
-        {
+        if self.settings.arm_lag > self.plan.period {
             self.settings.arm_lag
         } else {
             0.0
@@ -387,7 +357,7 @@ impl Tracker<'_> {
     /// How much of the way from its velocity to its command the arm goes in
     /// a period: `dt / arm_lag`, at most 1 (the arm without lag).
     fn lag_gain(&self) -> f64 {
-        let lag = self.modelled_lag();
+        let lag = self.settings.arm_lag;
         if lag > self.plan.period {
             self.plan.period / lag
         } else {
