@@ -649,3 +649,52 @@ fn braking_never_speeds_a_joint_up() {
         );
     }
 }
+
+/// A tilting plan's re-target is replayed without the level plans'
+/// acceleration check (its line starts by turning the tray from its tilt,
+/// a step the filter spreads: with the check every tilting re-target was
+/// refused, "joint 3 would accelerate at -53.6 rad/s^2"), and a refusal in
+/// `simulate` names the target as asked, from the start tray position.
+#[test]
+fn a_tilting_plan_retargets_and_a_refusal_names_the_target_as_asked() {
+    let robot = Robot::panda().unwrap();
+    let request = PlanRequest {
+        order: 5,
+        tilt: Some(waiter::tilt::Tilt {
+            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+            ..waiter::tilt::Tilt::default()
+        }),
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let tilted = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    let settings = SimulationSettings {
+        event: Some(Event::Retarget {
+            at: 0.8,
+            to: [0.0, 0.3, 0.0],
+        }),
+        ..SimulationSettings::default()
+    };
+    let closed = simulate(&robot, &tilted, &settings, true).unwrap();
+    assert!(
+        closed.done && closed.final_target_error_m < 1e-3,
+        "{closed:?}"
+    );
+    assert!(
+        closed.payload.max_tipping_usage <= 0.85,
+        "{:?}",
+        closed.payload
+    );
+    let (robot, level) = default_plan();
+    let settings = SimulationSettings {
+        event: Some(Event::Retarget {
+            at: 0.8,
+            to: [0.0, 0.7, 0.0],
+        }),
+        ..SimulationSettings::default()
+    };
+    let err = simulate(&robot, &level, &settings, true).unwrap_err();
+    assert!(
+        err.to_string().starts_with("target [0, 0.7, 0] refused: "),
+        "{err}"
+    );
+}

@@ -345,7 +345,18 @@ pub fn simulate(
                 Some(Event::Stop { .. }) => maneuver = Some(("stop", tracker.stop(t)?)),
                 Some(Event::Retarget { to, .. }) => {
                     let target = start.translation + Vector3::from(to);
-                    maneuver = Some(("retarget", tracker.retarget(t, target.into())?));
+                    // (a refusal names the target as asked, from the start)
+                    let m = tracker.retarget(t, target.into()).map_err(|e| match e {
+                        WaiterError::Refused { reason, .. } => {
+                            let [x, y, z] = to.map(crate::error::short);
+                            WaiterError::Refused {
+                                what: format!("target [{x}, {y}, {z}]"),
+                                reason,
+                            }
+                        }
+                        other => other,
+                    })?;
+                    maneuver = Some(("retarget", m));
                 }
                 None => {}
             }

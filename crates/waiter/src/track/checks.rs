@@ -201,6 +201,7 @@ impl Tracker<'_> {
         // at REPLAY_STRIDE periods a step (the joints' limits are checked
         // at every step; the kinematics are smooth over 5 ms)
         let step = dt * REPLAY_STRIDE as f64;
+        let level = self.plan.tilt_reference.is_none();
         let ticks = ((to - from) / step).ceil().max(0.0) as usize + 1;
         // the tray may start off the motion (a bump): it must not get
         // further than that plus the tolerance
@@ -242,7 +243,9 @@ impl Tracker<'_> {
                 // step's velocities, the filter's own buffer between ticks)
                 let rate = (v - self.delta[i]) / step;
                 self.delta[i] = v;
-                if k > 0 && rate.abs() > TRACKED_JOINT_SHARE * l.acceleration {
+                // (a level plan's: a tilting plan's line starts by turning
+                // the tray from its tilt, a step the filter spreads)
+                if k > 0 && level && rate.abs() > TRACKED_JOINT_SHARE * l.acceleration {
                     return Err(format!(
                         "joint {} would accelerate at {:.2} rad/s^2 at {:.3} s (a re-target keeps \
                          to 90% of its limit {}, as a tracked plan does)",
