@@ -20,6 +20,22 @@ fn default_plan() -> (Robot, Plan) {
     (robot, planned)
 }
 
+/// The Panda and the default move's tilting plan, planned for the closed
+/// loop (within `TRACKED_JOINT_SHARE` of the joints, as `simulate --tilt`).
+fn tilted_plan() -> (Robot, Plan) {
+    let robot = Robot::panda().unwrap();
+    let request = PlanRequest {
+        order: 5,
+        tilt: Some(waiter::tilt::Tilt {
+            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+            ..waiter::tilt::Tilt::default()
+        }),
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    (robot, planned)
+}
+
 fn bumped() -> SimulationSettings {
     SimulationSettings {
         lag: 0.02,
@@ -442,16 +458,7 @@ fn a_confirmed_jump_is_taken_and_the_tray_recovers_on_its_target() {
 /// and the tray ran 0.15-0.6 m off.
 #[test]
 fn a_tilting_plan_stops_within_the_payload_at_any_time() {
-    let robot = Robot::panda().unwrap();
-    let request = PlanRequest {
-        order: 5,
-        tilt: Some(waiter::tilt::Tilt {
-            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
-            ..waiter::tilt::Tilt::default()
-        }),
-        ..PlanRequest::paper_default().unwrap()
-    };
-    let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    let (robot, planned) = tilted_plan();
     assert!(planned.tilt.is_some());
     let mut worst = 0.0f64;
     for k in 0..18 {
@@ -657,16 +664,7 @@ fn braking_never_speeds_a_joint_up() {
 /// `simulate` names the target as asked, from the start tray position.
 #[test]
 fn a_tilting_plan_retargets_and_a_refusal_names_the_target_as_asked() {
-    let robot = Robot::panda().unwrap();
-    let request = PlanRequest {
-        order: 5,
-        tilt: Some(waiter::tilt::Tilt {
-            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
-            ..waiter::tilt::Tilt::default()
-        }),
-        ..PlanRequest::paper_default().unwrap()
-    };
-    let tilted = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    let (robot, tilted) = tilted_plan();
     let settings = SimulationSettings {
         event: Some(Event::Retarget {
             at: 0.8,
