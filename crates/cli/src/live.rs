@@ -568,7 +568,6 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
         ..TrackerSettings::default()
     };
     let mut tracker = Tracker::new(&robot, &plan, settings)?;
-    let start = plan.path.points()[0];
     eprintln!(
         "waiter track: planned {:.3} s ({} ticks); reading {{\"t\": s, \"q\": [..]}} lines",
         plan.duration(),
@@ -595,7 +594,7 @@ pub fn run_track(args: &TrackArgs) -> Result<()> {
         }
         let answer = match parse_request(&line, plan.dof()) {
             Err(reason) => braking(&mut tracker, reason, number + 1, &mut dq),
-            Ok(request) => answer(&mut tracker, &request, start, &mut dq)
+            Ok(request) => answer(&mut tracker, &request, &mut dq)
                 .unwrap_or_else(|e| braking(&mut tracker, e.to_string(), number + 1, &mut dq)),
         };
         let done = answer["done"] == true;
@@ -624,30 +623,17 @@ fn braking(tracker: &mut Tracker, reason: String, line: usize, dq: &mut [f64]) -
     json!({"error": reason, "line": line, "dq": dq, "done": false, "braking": true})
 }
 
-fn answer(
-    tracker: &mut Tracker,
-    request: &Request,
-    start: nalgebra::Vector3<f64>,
-    dq: &mut [f64],
-) -> Result<Value> {
+fn answer(tracker: &mut Tracker, request: &Request, dq: &mut [f64]) -> Result<Value> {
     let mut refused = None;
     let maneuver = if request.stop {
         Some(("stop", tracker.stop(request.t)?))
     } else if let Some(to) = request.target {
-        let target = start + nalgebra::Vector3::from(to);
-        match tracker.retarget(request.t, target.into()) {
+        // refused: the motion goes on unchanged, and the answer says why
+        // (named as asked, from the start tray position)
+        match tracker.retarget_from_start(request.t, to, "target") {
             Ok(m) => Some(("retarget", m)),
-            // refused: the motion goes on unchanged, and the answer says why
-            // (named as asked, from the start tray position; the
-            // tracker's own message gives base-frame coordinates)
-            Err(WaiterError::Refused { reason, .. }) => {
-                let [x, y, z] = to.map(waiter::error::short);
-                refused = Some(format!("target [{x}, {y}, {z}] refused: {reason}"));
-                None
-            }
-            Err(WaiterError::InvalidArgument { value, reason, .. }) => {
-                let [x, y, z] = to.map(waiter::error::short);
-                refused = Some(format!("target [{x}, {y}, {z}] is {value}: {reason}"));
+            Err(e @ (WaiterError::Refused { .. } | WaiterError::InvalidArgument { .. })) => {
+                refused = Some(e.to_string());
                 None
             }
             Err(e) => return Err(e),

@@ -165,31 +165,10 @@ impl Tracker {
         let t = convert::number("t", t)?;
         let values = convert::vector("point", point, None)?;
         let relative = waiter::task::point(&values, "point").map_err(to_py)?;
-        let start = self.plan.path.points()[0];
-        let target = [
-            start.x + relative[0],
-            start.y + relative[1],
-            start.z + relative[2],
-        ];
-        // (errors name the point as given, from the tray's start, not the
-        // base-frame target the tracker was asked)
-        let named = || relative.map(waiter::error::short).join(", ");
-        let m = self.tracker.retarget(t, target).map_err(|e| match e {
-            waiter::error::WaiterError::Refused { reason, .. } => {
-                to_py(waiter::error::WaiterError::Refused {
-                    what: format!("point [{}]", named()),
-                    reason,
-                })
-            }
-            waiter::error::WaiterError::InvalidArgument { value, reason, .. } => {
-                to_py(waiter::error::WaiterError::InvalidArgument {
-                    name: "point",
-                    value: format!("[{}], {value}", named()),
-                    reason,
-                })
-            }
-            other => to_py(other),
-        })?;
+        let m = self
+            .tracker
+            .retarget_from_start(t, relative, "point")
+            .map_err(to_py)?;
         maneuver(py, &m)
     }
 

@@ -344,18 +344,7 @@ pub fn simulate(
             match settings.event {
                 Some(Event::Stop { .. }) => maneuver = Some(("stop", tracker.stop(t)?)),
                 Some(Event::Retarget { to, .. }) => {
-                    let target = start.translation + Vector3::from(to);
-                    // (a refusal names the target as asked, from the start)
-                    let m = tracker.retarget(t, target.into()).map_err(|e| match e {
-                        WaiterError::Refused { reason, .. } => {
-                            let [x, y, z] = to.map(crate::error::short);
-                            WaiterError::Refused {
-                                what: format!("target [{x}, {y}, {z}]"),
-                                reason,
-                            }
-                        }
-                        other => other,
-                    })?;
+                    let m = tracker.retarget_from_start(t, to, "target")?;
                     maneuver = Some(("retarget", m));
                 }
                 None => {}

@@ -76,6 +76,40 @@ impl Tracker<'_> {
         Ok(maneuver)
     }
 
+    /// [`Self::retarget`] to `offset` (m) from the plan's start tray
+    /// position, the errors naming it as given, as `name` (`target [0, 0.7,
+    /// 0] refused: ...`), not as the base-frame point the tracker was asked:
+    /// what `waiter track`, `simulate` and Python report.
+    ///
+    /// # Errors
+    /// As [`Self::retarget`].
+    pub fn retarget_from_start(
+        &mut self,
+        t: f64,
+        offset: [f64; 3],
+        name: &'static str,
+    ) -> Result<Maneuver> {
+        let target = self.plan.path.points()[0] + Vector3::from(offset);
+        let [x, y, z] = offset.map(crate::error::short);
+        let asked = format!("[{x}, {y}, {z}]");
+        self.retarget(t, target.into()).map_err(|e| match e {
+            WaiterError::Refused { reason, .. } => WaiterError::Refused {
+                what: format!("{name} {asked}"),
+                reason,
+            },
+            WaiterError::InvalidArgument {
+                name: "target",
+                value,
+                reason,
+            } => WaiterError::InvalidArgument {
+                name,
+                value: format!("{asked}, {value}"),
+                reason,
+            },
+            other => other,
+        })
+    }
+
     /// Re-target at stream time `t` to rest at `target` (m, base frame):
     /// from the reference's state there, the time-optimal jerk-limited move
     /// along the current line of motion (extend, shorten or reverse), within
