@@ -488,6 +488,92 @@ fn a_tilting_plan_stops_within_the_payload_at_any_time() {
     eprintln!("worst tipping usage over the stops: {worst:.3}");
 }
 
+/// A tilting plan at the joints' limits (the fast tilted plan: the
+/// plywood block at 1 m/s and 30 m/s^3, its wrist at its acceleration
+/// limit) stopped at any time, through an arm without lag and one with the
+/// default 0.02 s: at rest on the stop's end, within the payload and the
+/// joints' bounds, never taking longer than the rest of the plan (which
+/// it is here: no warp of this plan fits the wrist's limit sooner). Its
+/// warped stop held to the plan's snap cap ran the wrist into its limit:
+/// stopped at 0.6 s without lag the tray ended 642 mm off, tipping 59.8.
+/// The default tilted plan's stop mid-move is shorter than the rest of the
+/// plan (a warp, not the plan itself).
+#[test]
+fn a_tilting_plan_at_its_joint_limits_stops_within_the_payload() {
+    let robot = Robot::panda().unwrap();
+    let request = PlanRequest {
+        order: 5,
+        velocity: 1.0,
+        jerk: 30.0,
+        tilt: Some(waiter::tilt::Tilt {
+            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+            ..waiter::tilt::Tilt::default()
+        }),
+        ..PlanRequest::paper_default().unwrap()
+    };
+    let fast = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    let end = fast.ticks() as f64 * fast.period;
+    // (through a 0.02 s lag this plan reaches 0.91-0.98 unstopped, its
+    // tilt lagging its acceleration: a stop must load it no more)
+    let unstopped = simulate(
+        &robot,
+        &fast,
+        &SimulationSettings {
+            lag: 0.02,
+            ..SimulationSettings::default()
+        },
+        true,
+    )
+    .unwrap()
+    .payload
+    .max_tipping_usage;
+    for lag in [0.0, 0.02] {
+        for at in [0.1, 0.3, 0.6, 0.65, 0.9] {
+            // (dropping cycles only through a lag, as the disturbance
+            // matrix does: without one a dropped cycle is a step in every
+            // joint's rate, which loses the block in the open loop too)
+            let settings = SimulationSettings {
+                lag,
+                drop_every: if lag > 0.0 { 100 } else { 0 },
+                event: Some(Event::Stop { at }),
+                ..SimulationSettings::default()
+            };
+            let closed = simulate(&robot, &fast, &settings, true).unwrap();
+            let p = &closed.payload;
+            assert!(
+                closed.done
+                    && closed.final_reference_error_m <= 1e-3
+                    && closed.final_target_error_m <= 1e-3,
+                "lag {lag}, stop at {at}: {closed:?}"
+            );
+            let bound = if lag > 0.0 { unstopped + 1e-3 } else { 0.85 };
+            assert!(
+                p.stable && p.max_tipping_usage <= bound,
+                "lag {lag}, at {at}: {p:?} (unstopped {unstopped:.3})"
+            );
+            assert!(
+                closed.joint_acceleration_usage <= 0.95 + 1e-9
+                    && closed.joint_jerk_usage <= 0.95 + 1e-9,
+                "lag {lag}, at {at}: {closed:?}"
+            );
+            let maneuver = closed.maneuver.expect("a stop");
+            assert!(maneuver.duration <= end - at + 2e-3, "{maneuver:?}");
+        }
+    }
+    let (robot, tilted) = tilted_plan();
+    let end = tilted.ticks() as f64 * tilted.period;
+    let settings = SimulationSettings {
+        event: Some(Event::Stop { at: 0.5 }),
+        ..SimulationSettings::default()
+    };
+    let closed = simulate(&robot, &tilted, &settings, true).unwrap();
+    let maneuver = closed.maneuver.expect("a stop");
+    assert!(
+        maneuver.duration < 0.6 * (end - 0.5) && closed.done,
+        "{maneuver:?} of {end} s"
+    );
+}
+
 /// A lagging arm with its lag modelled (`TrackerSettings::arm_lag`): the
 /// filter's prediction is the simulated tray's balance, and the commands
 /// lead the lag, so the tray keeps to the reference. Without the model the

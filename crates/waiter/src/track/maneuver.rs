@@ -1,52 +1,70 @@
 //! What a [`Tracker`] is asked besides its ticks: a safe stop and a
 //! re-target, each a new reference from the reference's state.
 
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector6};
+use waiter_kinematics::orientation_error;
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
 
 use super::reference::{self, Reference};
 use super::{check_time, round_ms, Maneuver, Tracker, LINE_TOLERANCE};
 use crate::error::{Result, WaiterError};
 
+/// The shortest tilting stop tried (s).
+pub const WARP_SHORTEST: f64 = 0.05;
+/// Each tilting stop tried is this much longer than the last.
+pub const WARP_GROWTH: f64 = 1.2;
+/// The share of every joint limit a tilting stop keeps to on the arm's
+/// kinematics: above the 0.9 of a tracked plan
+/// ([`TRACKED_JOINT_SHARE`](crate::tilt::TRACKED_JOINT_SHARE)), which the
+/// plan itself reaches where it binds (a stop cannot do less than the plan
+/// at its start), below the filter's [`RATE_LIMIT_SHARE`](super::RATE_LIMIT_SHARE).
+pub const WARP_JOINT_SHARE: f64 = 0.93;
+
 impl Tracker<'_> {
     /// Stop at stream time `t`: from the reference's state there (moving
     /// and accelerating), the time-optimal jerk-limited stop along its
     /// direction of motion, within the payload's limits along it at the
     /// plan's margin and the plan's jerk cap. Closed-form, allocation-free;
-    /// later ticks follow it and then hold its end. A tilting plan instead
-    /// slows along its own path (its time warped smoothly to rest, within
-    /// the plan's acceleration, jerk and snap caps: a search over about a
-    /// thousand path evaluations, allocation-free), so that its tilt stays
-    /// as smooth as the plan's.
+    /// later ticks follow it and then hold its end. A moving tilting plan
+    /// instead slows along its own path, its time warped smoothly to rest
+    /// so that its tilt stays as smooth as the plan's: the shortest warp
+    /// the arm and the payload take ([`Self::warp_fits`], replayed on the
+    /// kinematics, allocation-free, about a millisecond per second of
+    /// stop tried), or, when none is shorter than the rest of the plan,
+    /// the plan itself to its end (verified; the fast tilted plan runs its
+    /// wrist at its acceleration limit, and no warp of it is faster).
     ///
     /// # Errors
     /// [`WaiterError::InvalidArgument`] for a non-finite time.
     pub fn stop(&mut self, t: f64) -> Result<Maneuver> {
         self.check_maneuver_time(t)?;
-        if let (Some(_), Reference::Plan) = (&self.plan.tilt_reference, &self.reference) {
+        let moving = self.reference_at(t).level.velocity.norm() > 0.0;
+        if let (Some(_), Reference::Plan, true) =
+            (&self.plan.tilt_reference, &self.reference, moving)
+        {
             // a tilting plan slows along its own path, as smoothly as it
             // moves (its tilt follows)
             let tau = reference::path_time(self.plan, t);
-            let duration = reference::warp_duration(
-                self.plan,
-                tau,
-                self.plan.limits.braking,
-                self.plan.jerk_cap,
-                self.plan
-                    .tilt
-                    .as_ref()
-                    .map_or(self.plan.jerk_cap * 10.0, |r| r.snap),
-            );
             // (the path ends at rest: a stop never runs past it)
             let remaining = (self.plan.path.duration() - tau) / self.plan.time_scale;
-            let duration = duration.min(2.0 * remaining).max(self.plan.period);
+            let duration = self.warp_duration(t, tau, remaining);
             let from = self.plan.path.position(tau);
+            self.stopping = true;
+            let Some(duration) = duration else {
+                // no warp fits before the path's own end: the plan itself,
+                // verified, is the stop
+                return Ok(Maneuver {
+                    start_time: t,
+                    duration: remaining,
+                    distance: (self.plan.path.position(self.plan.path.duration()) - from).norm(),
+                    limits: (self.plan.limits.speed_up, self.plan.limits.braking),
+                });
+            };
             self.reference = Reference::Warp {
                 start_time: t,
                 tau,
                 duration,
             };
-            self.stopping = true;
             let to = self.reference_at(t + duration).level.position;
             return Ok(Maneuver {
                 start_time: t,
@@ -74,6 +92,113 @@ impl Tracker<'_> {
         let maneuver = self.follow(t, now.position, direction, profile, used);
         self.stopping = true;
         Ok(maneuver)
+    }
+
+    /// The shortest duration (s of stream time) of a tilting plan's warped
+    /// stop from stream time `t` (path time `tau`) that [`Self::warp_fits`]:
+    /// a geometric series from [`WARP_SHORTEST`] by [`WARP_GROWTH`], shorter
+    /// than the `remaining` stream time of the plan (finishing the plan is
+    /// a stop too, verified); `None` when none fits.
+    fn warp_duration(&mut self, t: f64, tau: f64, remaining: f64) -> Option<f64> {
+        let mut duration = WARP_SHORTEST.max(self.plan.period);
+        while duration < remaining {
+            if self.warp_fits(t, tau, duration) {
+                return Some(duration);
+            }
+            duration *= WARP_GROWTH;
+        }
+        None
+    }
+
+    /// Whether a warped stop of `duration` from stream time `t` (path time
+    /// `tau`) keeps every carried object within the plan's margin and every
+    /// joint within [`WARP_JOINT_SHARE`] of its velocity, acceleration and
+    /// jerk limits and inside its position limits: the motion replayed on
+    /// the arm's kinematics from the plan's joints at `t` (the reference's
+    /// own motion, not the correction of a bumped or lagging arm), one
+    /// period a step, with the resolved rate and the position and
+    /// orientation feedback of a re-target's replay, its joints' rates and
+    /// jerks differenced over the steps. (The warp's tray derivatives are
+    /// no measure: its tilt follows its own acceleration, which asks the
+    /// wrist for more than the plan where the plan runs at its limits; held
+    /// to the plan's snap cap, the fast tilted plan's stop at 0.6 s ran its
+    /// wrist into its acceleration limit and lost the block.)
+    /// Allocation-free.
+    fn warp_fits(&mut self, t: f64, tau: f64, duration: f64) -> bool {
+        let dt = self.plan.period;
+        let candidate = Reference::Warp {
+            start_time: t,
+            tau,
+            duration,
+        };
+        // (from the plan's joints there: the reference's own motion is
+        // judged, not the correction of where the arm is)
+        let tick = ((t / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
+        self.probe_q.copy_from_slice(self.plan.position(tick));
+        let steps = ((duration / dt).ceil() as usize).max(1);
+        let step = duration / steps as f64;
+        let margin = self.plan.margin;
+        // (the steps' joint velocities and rates: `delta` and `hold`, the
+        // filter's buffers, free between ticks)
+        for k in 0..=steps + 1 {
+            let state =
+                reference::state_at(self.plan, &candidate, &self.level, t + k as f64 * step);
+            self.place_objects(&state.rotation);
+            let payload = (0..self.plan.carried.len()).all(|i| {
+                let motion = self.carried_motion(
+                    i,
+                    &state.acceleration,
+                    &state.angular_velocity,
+                    &state.angular_acceleration,
+                );
+                self.plan.carried[i]
+                    .balance
+                    .evaluate(&motion)
+                    .is_ok_and(|s| s.within(margin).is_ok())
+            });
+            if !payload {
+                return false;
+            }
+            let Ok(linearised) = self.probe.linearize(self.chain, &self.probe_q) else {
+                return false;
+            };
+            let tip = linearised.tip;
+            let linear =
+                state.velocity + (state.position - tip.translation) * self.settings.position_gain;
+            let angular = state.angular_velocity
+                + orientation_error(&state.rotation, &tip.rotation)
+                    * self.settings.orientation_gain;
+            let twist = Vector6::new(
+                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+            );
+            if self
+                .probe
+                .solve(&self.probe_q, &twist, &self.rest, &mut self.scratch)
+                .is_err()
+            {
+                return false;
+            }
+            for (i, joint) in self.chain.joints().iter().enumerate() {
+                let l = joint.limits;
+                let v = self.scratch[i];
+                let rate = (v - self.delta[i]) / step;
+                let jerk = (rate - self.hold[i]) / step;
+                if v.abs() > WARP_JOINT_SHARE * l.velocity
+                    || (k > 0 && rate.abs() > WARP_JOINT_SHARE * l.acceleration)
+                    || (k > 1 && jerk.abs() > WARP_JOINT_SHARE * l.jerk)
+                {
+                    return false;
+                }
+                self.delta[i] = v;
+                self.hold[i] = if k > 0 { rate } else { 0.0 };
+                let next = self.probe_q[i] + v * step;
+                if next <= l.lower || next >= l.upper {
+                    return false;
+                }
+                self.probe_q[i] = next;
+            }
+        }
+        true
     }
 
     /// [`Self::retarget`] to `offset` (m) from the plan's start tray

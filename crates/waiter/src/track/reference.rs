@@ -28,7 +28,7 @@ pub(super) enum Reference {
     /// A tilting plan's stop: its own path, its time slowed smoothly from
     /// the plan's rate to rest over `duration` (s of stream time) from
     /// `start_time`, where the path time was `tau`. The rate is
-    /// `1 - S(u)`, `S` the quintic smoothstep, so the tray's acceleration
+    /// `1 - S(u)`, `S` the septic smoothstep, so the tray's acceleration
     /// and its tilt move as smoothly as the plan's (a jerk-limited line
     /// would step the tilt's angular velocity at its jerk's corners).
     Warp {
@@ -38,65 +38,21 @@ pub(super) enum Reference {
     },
 }
 
-/// The quintic smoothstep `S(u) = 10u^3 - 15u^4 + 6u^5` on `[0, 1]`, its
-/// integral from 0 and its first derivative.
+/// The septic smoothstep `S(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7` on
+/// `[0, 1]`, its integral from 0 and its first derivative. Its first three
+/// derivatives vanish at both ends: the warped tray's snap, which turns
+/// the tilt's angular acceleration, starts and ends as the plan's (the
+/// quintic's third derivative steps there, a step in every joint's
+/// acceleration when the stop starts).
 fn smoothstep(u: f64) -> (f64, f64, f64) {
     let u = u.clamp(0.0, 1.0);
     let (u2, u3) = (u * u, u * u * u);
+    let v = 1.0 - u;
     (
-        u3 * (10.0 - 15.0 * u + 6.0 * u2),
-        u3 * u * (2.5 - 3.0 * u + u2),
-        30.0 * u2 * (1.0 - 2.0 * u + u2),
+        u2 * u2 * (35.0 - 84.0 * u + 70.0 * u2 - 20.0 * u3),
+        u2 * u3 * (7.0 - 14.0 * u + 10.0 * u2 - 2.5 * u3),
+        140.0 * u3 * v * v * v,
     )
-}
-
-/// The stream time a tilting plan's warped stop from path time `tau` takes
-/// to rest: the shortest of a geometric series of durations (from one
-/// period, by 1.25) whose motion, sampled at 64 points, keeps its
-/// acceleration within `braking` (or the start's own), its jerk within
-/// `jerk` and its snap within `snap` (m/s^2, m/s^3, m/s^4). Allocation-free;
-/// about a thousand path evaluations.
-pub(super) fn warp_duration(plan: &Plan, tau: f64, braking: f64, jerk: f64, snap: f64) -> f64 {
-    let k = plan.time_scale;
-    let motion = |duration: f64, local: f64| {
-        let u = (local / duration).clamp(0.0, 1.0);
-        let (step, integral, slope) = smoothstep(u);
-        path_motion(
-            plan,
-            tau + k * duration * (u - integral),
-            k * (1.0 - step),
-            if u < 1.0 { -k * slope / duration } else { 0.0 },
-            u >= 1.0,
-        )
-        .acceleration
-    };
-    let start = motion(1.0, 0.0).norm();
-    let fits = |duration: f64| {
-        let h = duration / 64.0;
-        (0..=64).all(|i| {
-            let t = i as f64 * h;
-            let (a0, a1, a2, a3) = (
-                motion(duration, t),
-                motion(duration, t + h),
-                motion(duration, t + 2.0 * h),
-                motion(duration, t + 3.0 * h),
-            );
-            let j = (a1 - a0) / h;
-            let sn = (a2 - a1 * 2.0 + a0) / (h * h);
-            let _ = a3;
-            a0.norm() <= braking.max(start) * (1.0 + 1e-9)
-                && j.norm() <= jerk * 1.05
-                && sn.norm() <= snap * 1.1
-        })
-    };
-    let mut duration = plan.period.max(0.05);
-    for _ in 0..40 {
-        if fits(duration) {
-            break;
-        }
-        duration *= 1.25;
-    }
-    duration
 }
 
 /// The reference point's motion as if the tray stayed level (the path's,
@@ -255,5 +211,44 @@ pub(super) fn state_at(
                 angular_acceleration: (w1 - w0) / dt,
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::smoothstep;
+
+    /// The septic smoothstep: 0 to 1, its integral 1/2 over `[0, 1]`, its
+    /// slope the derivative of its value and its value the derivative of
+    /// its integral (central differences), and its second and third
+    /// derivatives vanishing at both ends (the warped stop starts and ends
+    /// with the plan's snap), which the quintic's third does not.
+    #[test]
+    fn the_smoothstep_is_smooth_to_its_third_derivative_at_both_ends() {
+        assert_eq!(smoothstep(0.0), (0.0, 0.0, 0.0));
+        let (s, integral, slope) = smoothstep(1.0);
+        assert!((s - 1.0).abs() < 1e-15 && (integral - 0.5).abs() < 1e-15 && slope == 0.0);
+        let h = 1e-5;
+        for k in 1..100 {
+            let u = k as f64 / 100.0;
+            let (s, _, slope) = smoothstep(u);
+            let (s1, i1, _) = smoothstep(u + h);
+            let (s0, i0, _) = smoothstep(u - h);
+            assert!(((s1 - s0) / (2.0 * h) - slope).abs() < 1e-8, "{u}");
+            assert!(((i1 - i0) / (2.0 * h) - s).abs() < 1e-8, "{u}");
+        }
+        // S'' and S''' from the slope by differences at the ends
+        let slope = |u: f64| smoothstep(u).2;
+        for u in [0.0, 1.0] {
+            let d = if u == 0.0 { 1e-4 } else { -1e-4 };
+            let (a, b, c) = (slope(u), slope(u + d), slope(u + 2.0 * d));
+            assert!(((b - a) / d).abs() < 1e-4, "S'' at {u}");
+            assert!(((c - 2.0 * b + a) / (d * d)).abs() < 0.5, "S''' at {u}");
+        }
+        // the quintic's third derivative is 60 at 0
+        let quintic = |u: f64| 30.0 * u * u * (1.0 - u) * (1.0 - u);
+        let d = 1e-4;
+        let third = (quintic(2.0 * d) - 2.0 * quintic(d) + quintic(0.0)) / (d * d);
+        assert!((third - 60.0).abs() < 0.5, "{third}");
     }
 }
