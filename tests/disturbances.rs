@@ -77,9 +77,9 @@ fn plans() -> &'static [(&'static str, Plan)] {
     })
 }
 
-/// One case: the closed and the open loop. The tracker leads the arm's lag
-/// (`TrackerSettings::arm_lag`, the lag simulated) on a level plan; a
-/// tilting plan is tracked without the model (it refuses one).
+/// One case: the closed and the open loop. The tracker is given the arm's
+/// lag (`TrackerSettings::arm_lag`, the lag simulated): a level plan leads
+/// it, a tilting plan delays its reference by it.
 fn run(plan: &Plan, lag: f64, drop_every: usize, push: Push) -> (LoopReport, LoopReport) {
     let mut settings = SimulationSettings {
         lag,
@@ -87,9 +87,7 @@ fn run(plan: &Plan, lag: f64, drop_every: usize, push: Push) -> (LoopReport, Loo
         push: Some(push),
         ..SimulationSettings::default()
     };
-    if plan.tilt_reference.is_none() {
-        settings.tracker.arm_lag = lag;
-    }
+    settings.tracker.arm_lag = lag;
     (
         simulate(robot(), plan, &settings, true).unwrap(),
         simulate(robot(), plan, &settings, false).unwrap(),
@@ -266,11 +264,12 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
     );
 }
 
-/// 252 cases, tracked without the lag model (a tilting plan refuses it).
-/// The filter judges each command at the orientation the arm
-/// will execute it at: the measured one, turned by the commands' lead over
-/// the measurements. Judged at the measured, lagging tilt instead, a lag of
-/// 0.02 s used to leave the tray 0.15-0.38 m behind.
+/// 252 cases, tracked with the arm's lag given: the feedback compares the
+/// tray with the reference that long ago (fed forward with the reference
+/// now), where a lagging arm is. The filter judges each command at the
+/// orientation the arm will execute it at: the measured one, turned by the
+/// commands' lead over the measurements. Judged at the measured, lagging
+/// tilt instead, a lag of 0.02 s used to leave the tray 0.15-0.38 m behind.
 ///
 /// A +0.02 rad bump on joint 1 or 3 at 1.2 s with no lag, while the tray
 /// tilts to brake, used to reach 1.00 and 1.13: the reference asked every
@@ -279,10 +278,11 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
 /// filter now falls back on the last command continued at its rate (no
 /// jerk), towards the payload's point: 0.80 and 0.81.
 ///
-/// At lags 0 and 0.01 s every case settles within 0.5 s. At 0.03 s the
-/// closed loop is more than 1 mm off the path even without a bump (its
-/// tilt lags its acceleration, unmodelled): 84 of those 84 cases settle
-/// only at the end of the motion, up to 1.31 s after the bump.
+/// Every case settles within 0.5 s. At 0.03 s, compared with the reference
+/// now, the closed loop was more than 1 mm off the path even without a
+/// bump (chasing the lag: 4.4 mm, tipping 0.80 against the open loop's
+/// 0.42): all 84 settled only at the end of the motion, up to 1.31 s
+/// after the bump; now within 0.21 s (worst 0.791).
 #[test]
 fn a_tilting_plan_keeps_the_payload_through_every_bump() {
     let plan = &plans()[2].1;
@@ -291,8 +291,8 @@ fn a_tilting_plan_keeps_the_payload_through_every_bump() {
         "tilted, lag 0.03 s",
         plan,
         &[0.03],
-        84,
-        (PAYLOAD_BOUND, LOOSE_RECOVERY),
+        0,
+        (PAYLOAD_BOUND, RECOVERY),
     );
 }
 
@@ -302,7 +302,10 @@ fn a_tilting_plan_keeps_the_payload_through_every_bump() {
 /// turning and compensated its growing tilt by accelerating it: 0.38 and
 /// 0.49 m off, the payload lost (tipping 13,715 and 11,258). The hold now
 /// turns the tray level: the payload is kept (0.90 at most), though the
-/// tray still runs 0.10-0.15 m off before it comes back (a gap).
+/// tray still ran 0.10-0.15 m off before it came back. With the arm's lag
+/// given (`arm_lag`, the reference delayed by it) it runs 9 mm off and
+/// settles in 0.16-0.17 s, at 0.904 and 0.807 (0.896 and 0.847 without);
+/// above 0.85 still (a gap).
 #[test]
 fn a_tilting_plan_bumped_near_its_end_keeps_the_payload() {
     let plan = &plans()[2].1;
@@ -319,11 +322,17 @@ fn a_tilting_plan_bumped_near_its_end_keeps_the_payload() {
         );
         let p = &closed.payload;
         assert!(
-            p.stable && p.max_tipping_usage <= 0.9,
+            p.stable && p.max_tipping_usage <= 0.91,
             "at {at} s: {p:?}, {:.3} m off",
             closed.max_path_error_m
         );
-        assert!(closed.max_path_error_m < 0.2, "{}", closed.max_path_error_m);
+        assert!(
+            closed.max_path_error_m < 0.02,
+            "{}",
+            closed.max_path_error_m
+        );
+        let settled = closed.settled_within_1mm_after_s.unwrap();
+        assert!(settled <= RECOVERY, "at {at} s: settled after {settled} s");
     }
 }
 

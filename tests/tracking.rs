@@ -451,8 +451,11 @@ fn a_confirmed_jump_is_taken_and_the_tray_recovers_on_its_target() {
     assert_eq!(answers, [false, false, true]);
 }
 
-/// A stop of a tilting plan at any time: along its own path, its time
-/// slowed smoothly to rest (the tilt follows as smoothly as in the plan).
+/// A stop of a tilting plan at any time, through the default 0.02 s lag,
+/// told the lag or not: along its own path, its time slowed smoothly to
+/// rest (the tilt follows as smoothly as in the plan). Delayed like the
+/// plan it stops (the arm is where the reference was), stops at 0.8 s ran
+/// 17-73 mm off.
 /// A jerk-limited line stop stepped the tilt's angular velocity at its
 /// corners: from 0.1 to 0.4 s (speeding up, tilting) the payload lifted off
 /// and the tray ran 0.15-0.6 m off.
@@ -461,14 +464,22 @@ fn a_tilting_plan_stops_within_the_payload_at_any_time() {
     let (robot, planned) = tilted_plan();
     assert!(planned.tilt.is_some());
     let mut worst = 0.0f64;
-    for k in 0..18 {
+    // (also with the arm's 0.02 s lag given: the plan followed with its
+    // reference delayed by it, the stop compared with its own now)
+    for (k, arm_lag) in (0..18).flat_map(|k| [(k, 0.0), (k, 0.02)]) {
         let at = 0.05 + 0.1 * k as f64;
-        let settings = SimulationSettings {
+        let mut settings = SimulationSettings {
             event: Some(Event::Stop { at }),
             ..SimulationSettings::default()
         };
+        settings.tracker.arm_lag = arm_lag;
         let closed = simulate(&robot, &planned, &settings, true).unwrap();
-        assert!(closed.done, "stop at {at}");
+        assert!(closed.done, "stop at {at}, arm lag {arm_lag}");
+        assert!(
+            closed.max_path_error_m <= 0.01,
+            "stop at {at}, arm lag {arm_lag}: {:.4} m off",
+            closed.max_path_error_m
+        );
         assert!(
             closed.final_reference_error_m <= 1e-3 && closed.final_target_error_m <= 1e-3,
             "stop at {at}: {closed:?}"

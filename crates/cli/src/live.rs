@@ -60,8 +60,9 @@ pub struct SimulateArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub settle: Option<f64>,
     /// The arm's lag the closed loop leads (s): set it to `--lag` to track
-    /// with a model of the simulated arm (level plans; see `waiter track`)
-    /// [default: 0, the commands judged as an arm without lag runs them].
+    /// with a model of the simulated arm (a tilting plan delays its
+    /// reference by it; see `waiter track`) [default: 0, the commands
+    /// judged as an arm without lag runs them].
     #[arg(long, allow_negative_numbers = true)]
     pub arm_lag: Option<f64>,
 }
@@ -449,8 +450,9 @@ pub struct TrackArgs {
     #[command(flatten)]
     pub plan: PlanArgs,
     /// The time constant of the arm's first-order velocity lag (s), which
-    /// the filter judges and the commands lead (level plans only; measure
-    /// it on your arm: a longer one than the arm has over-leads)
+    /// the filter judges and the commands lead (a tilting plan delays its
+    /// reference by it instead; measure it on your arm: a longer one than
+    /// the arm has over-leads)
     /// [default: 0, an arm that runs its commands as it differentiates them].
     #[arg(long, allow_negative_numbers = true)]
     pub arm_lag: Option<f64>,

@@ -21,7 +21,8 @@ use crate::{convert, panda, to_py, to_python, Plan};
 /// follow is `waiter.Infeasible` and the motion goes on). `arm_lag` (s,
 /// default 0) is the time constant of the arm's first-order velocity lag:
 /// the filter then judges the tray the lagging arm moves and the commands
-/// lead it (level plans; a tilting plan refuses it, ValueError).
+/// lead it (a level plan; a tilting plan instead compares the tray with
+/// its reference that long ago, where the lagging arm is).
 ///
 /// ```python
 /// import waiter

@@ -197,10 +197,19 @@ def test_the_arms_lag_is_led_as_the_command_line_leads_it(plan):
     )
     rust = np.array([json.loads(line)["dq"] for line in out.stdout.splitlines()])
     assert np.max(np.abs(rust - led)) < 1e-12
-    # a tilting plan is tracked without the model: refused, naming it
+    # a tilting plan delays its reference by the lag instead (no lead): the
+    # lagging arm then follows the plan's joints that long ago, where the
+    # feedback compared with now chases the lag
     tilted = waiter.plan(tilt=True, tracked=True)
-    with pytest.raises(ValueError, match="arm_lag"):
-        waiter.Tracker(tilted, arm_lag=lag)
+    ticks = len(tilted.t) + 300
+    given = waiter.Tracker(tilted, arm_lag=lag)
+    delayed, _ = lagging_loop(given, tilted, ticks, lag, (10**9, 0, 0))
+    chased, _ = lagging_loop(waiter.Tracker(tilted), tilted, ticks, lag, (10**9, 0, 0))
+    late = int(round(lag / tilted.period))
+    n = len(tilted.t) - late
+    behind = lambda q: np.max(np.abs(q[late:len(tilted.t)] - tilted.q[:n]))
+    assert behind(delayed) < 0.5 * behind(chased)
+    assert given.done
     for bad in (-0.01, float("nan"), 2.0):
         with pytest.raises(ValueError, match="arm_lag"):
             waiter.Tracker(plan, arm_lag=bad)

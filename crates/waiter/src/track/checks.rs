@@ -427,39 +427,6 @@ pub const PLAN_FRAME_TOLERANCE: f64 = 1e-9;
 /// may be from a tilting tray's pivot for the plan to be tracked.
 pub const PIVOT_TOLERANCE: f64 = 1e-3;
 
-/// Can the arm's lag be led on `plan` ([`TrackerSettings::arm_lag`])? Not
-/// on a tilting plan: its reference uses up to 90% of the joints' jerk, and
-/// leading a lag of `tau` adds `tau` times the snap to the commands' jerk.
-/// On the default tilting plan with a modelled lag of 0.01 s the tray lost
-/// its tilt (0.88 before any bump, a runaway at 0.03 s); tracked without
-/// the model it keeps within 0.82 through every bump at those lags.
-/// Comparing the tray with the reference `tau` earlier instead (fed
-/// forward with the reference now, no lead) followed the unbumped plans
-/// closely (0.2 mm and tipping 0.52 through 0.03 s, against 4.4 mm and
-/// 0.80), but after some bumps a joint held at its speed limit stopped the
-/// motion and the tray ran 0.3-0.7 m off: tipping 9.1 and 107,946 where the
-/// unmodelled tracker keeps 0.79 and 1.00. Not shipped.
-///
-/// # Errors
-/// [`WaiterError::InvalidArgument`] naming `arm_lag`.
-///
-/// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
-pub(super) fn lag_modelled(
-    plan: &crate::plan::Plan,
-    settings: &super::TrackerSettings,
-) -> Result<()> {
-    if plan.tilt_reference.is_some() && settings.arm_lag > plan.period {
-        return Err(WaiterError::InvalidArgument {
-            name: "arm_lag",
-            value: format!("{} s on a tilting plan", settings.arm_lag),
-            reason: "a tilting plan is tracked without a lag model (its reference uses the \
-                     joints' jerk a lead would need): leave the arm's lag unmodelled (0, the default)"
-                .into(),
-        });
-    }
-    Ok(())
-}
-
 /// Can `plan` be tracked on `chain`: the chain's tray frame at the plan's
 /// first configuration the plan's start (not another robot's or mount's),
 /// and, on a tilting plan, every object's centre of mass within

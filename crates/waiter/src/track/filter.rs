@@ -103,6 +103,16 @@ pub const JOINT_BRAKING_ALIGNED: f64 = 0.99;
 /// limit no faster than its jerk limit can bring the rate to zero at it.
 pub const VELOCITY_APPROACH: f64 = 0.5;
 
+/// On a tilting plan the hold command brakes the tray's turning away from
+/// level at up to this many times
+/// [`TrackerSettings::max_angular_acceleration`](super::TrackerSettings)
+/// (turning it towards level at that setting): its own turning must be
+/// braked before it tilts the tray further (at 1 rad/s^2 a tray turning away at 0.25 rad/s after a
+/// tilting plan's end went on to 0.11 rad, and the hold accelerated the
+/// tray along that tilt, 263 mm off). The joints' bounds still hold its
+/// jerk.
+pub const HOLD_LEVELLING: f64 = 4.0;
+
 /// How the filter shrinks a closed-form step that its own angular velocity
 /// puts a hair outside: by a millionth first (the edge moves by that
 /// much), then ever more, to 0 in the end.
@@ -342,12 +352,42 @@ impl Tracker<'_> {
         Ok(most)
     }
 
-    /// The arm's lag the commands lead (s): [`TrackerSettings::arm_lag`]
-    /// when longer than a period, else none.
+    /// The arm's lag the filter models and the commands lead (s):
+    /// [`TrackerSettings::arm_lag`] on a level plan when longer than a
+    /// period, else none (a tilting plan delays its reference instead,
+    /// [`Self::reference_delay`]).
     ///
     /// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
     pub(super) fn modelled_lag(&self) -> f64 {
-        if self.settings.arm_lag > self.plan.period {
+        if self.settings.arm_lag > self.plan.period && self.plan.tilt_reference.is_none() {
+            self.settings.arm_lag
+        } else {
+            0.0
+        }
+    }
+
+    /// How far behind the reference a tilting plan's feedback compares the
+    /// tray (s): [`TrackerSettings::arm_lag`] when longer than a period,
+    /// else none (a level plan's commands lead the lag instead, by the
+    /// reference's acceleration times it, and its filter models the lag;
+    /// on a tilting plan that lead adds the lag times the snap to the
+    /// commands' jerk, and the two lost its tilt). A first-order lag
+    /// `tau` runs a smooth motion about `tau` late: fed forward the
+    /// reference's velocity now, the arm is where the reference was `tau`
+    /// ago, tilted as it was there; compared with now, the feedback chased
+    /// the lag (at 0.03 s, 4.4 mm off the path and tipping 0.80, the open
+    /// loop 2.5 mm and 0.42). While the plan is followed: a stop or a
+    /// re-target starts from the reference now and is compared with it as
+    /// it goes (delayed too, a tilting stop through a 0.02-0.03 s lag ran
+    /// 17-73 mm off its path).
+    ///
+    /// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
+    pub(super) fn reference_delay(&self) -> f64 {
+        let following = matches!(self.reference, super::reference::Reference::Plan);
+        if self.settings.arm_lag > self.plan.period
+            && self.plan.tilt_reference.is_some()
+            && following
+        {
             self.settings.arm_lag
         } else {
             0.0
@@ -357,7 +397,7 @@ impl Tracker<'_> {
     /// How much of the way from its velocity to its command the arm goes in
     /// a period: `dt / arm_lag`, at most 1 (the arm without lag).
     fn lag_gain(&self) -> f64 {
-        let lag = self.settings.arm_lag;
+        let lag = self.modelled_lag();
         if lag > self.plan.period {
             self.plan.period / lag
         } else {
@@ -559,13 +599,19 @@ impl Tracker<'_> {
         // braking-aware, within its angular acceleration)
         let turning = self.rate.twist(&self.arm_velocity)?;
         let w = Vector3::new(turning[3], turning[4], turning[5]);
-        let most = self.settings.max_angular_acceleration;
         let axis = normal.cross(&Vector3::z());
         let (sin, cos) = (axis.norm(), normal.z);
         let tilt = if sin > 0.0 {
             axis * (sin.atan2(cos) / sin)
         } else {
             Vector3::zeros()
+        };
+        // (a tilting plan's tray turning away from level: braked harder;
+        // on a level plan that took the corner's bumps from 0.825 to 0.858)
+        let most = if self.plan.tilt_reference.is_some() && w.dot(&tilt) < 0.0 {
+            self.settings.max_angular_acceleration * HOLD_LEVELLING
+        } else {
+            self.settings.max_angular_acceleration
         };
         let level = super::approach_rate(&tilt, self.settings.orientation_gain, most);
         let change = level - w;

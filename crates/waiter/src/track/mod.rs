@@ -62,7 +62,9 @@
 //! the filter judges the tray the lagging arm moves (its velocity the last
 //! commands reached through the lag), and the commands lead the lag by the
 //! reference's acceleration times it, so the tray keeps to the reference
-//! and a bump's tilt is countered from the first tick the arm can take.
+//! and a bump's tilt is countered from the first tick the arm can take. A
+//! tilting plan delays its reference by the lag instead (not led: the
+//! lead would add the lag times the snap to the commands' jerk).
 //!
 //! # Limitations
 //! - Without [`TrackerSettings::arm_lag`] the filter predicts the tray from
@@ -72,11 +74,10 @@
 //!   bound's distance from 1 absorbs both on the plans tested. A fast
 //!   tilting plan (the plywood block at 1 m/s, 30 m/s^3) through a 0.02 s
 //!   lag reaches 0.91 without a bump (0.98 with a dropped cycle), the
-//!   filter predicting 0.80: its tilt lags its acceleration.
-//! - The lag model is refused on a tilting plan (its reference uses the
-//!   joints' jerk a lead needs), and a model longer than the arm's lag
-//!   over-leads. A dropped cycle is not modelled (the model's velocity
-//!   converges back within the lag).
+//!   filter predicting 0.80: its tilt lags its acceleration; with the lag
+//!   given (the reference delayed) 0.62.
+//! - A model longer than the arm's lag over-leads. A dropped cycle is not
+//!   modelled (the model's velocity converges back within the lag).
 //! - The lead of the commands over the measurements (the arm's lag) is
 //!   estimated from the measured motion, a bump's step cut to [`LEAD_STEP`]:
 //!   a bump of a few milliradians looks like a lag for a tick.
@@ -278,7 +279,6 @@ impl<'a> Tracker<'a> {
             });
         }
         let start = checks::trackable(chain, plan)?;
-        checks::lag_modelled(plan, &settings)?;
         checks::conditioned(chain, plan, &settings)?;
         let rest = plan.position(0).to_vec();
         let level = start.rotation;
@@ -410,7 +410,15 @@ impl<'a> Tracker<'a> {
         self.braked = 0;
         self.braked_motion.iter_mut().for_each(|m| *m = 0.0);
         self.last_rotation = executed;
-        let reference = self.reference_at(t);
+        // (a tilting plan's arm that lags runs the reference late: compared
+        // where the reference was, fed forward with where it is)
+        let delay = self.reference_delay();
+        let reference = self.reference_at(t - delay);
+        let ahead = if delay > 0.0 {
+            self.reference_at(t)
+        } else {
+            reference
+        };
         let dt = self.plan.period;
         let error = reference.position - tip.translation;
         let distance = error.norm();
@@ -489,13 +497,12 @@ impl<'a> Tracker<'a> {
 
         // (an arm that lags by `arm_lag` is led by the reference's
         // acceleration times it: it then moves at the reference's velocity)
+        // (none on a tilting plan: `ahead` leads it while the plan is
+        // followed)
         let lag = self.modelled_lag();
         let lead = reference.acceleration * lag;
         let turn_lead = reference.angular_acceleration * lag;
-        let (v, w) = (
-            reference.velocity + lead,
-            reference.angular_velocity + turn_lead,
-        );
+        let (v, w) = (ahead.velocity + lead, ahead.angular_velocity + turn_lead);
         let twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
         let (c, s) = (self.correction, self.spin);
         self.resolve(q, &twist, &Vector6::new(c.x, c.y, c.z, s.x, s.y, s.z), dq)?;
@@ -506,12 +513,10 @@ impl<'a> Tracker<'a> {
         )?;
         // the corrections are what was emitted (no wind-up while the filter
         // holds them back)
-        self.correction =
-            Vector3::new(emitted[0], emitted[1], emitted[2]) - reference.velocity - lead;
+        self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - ahead.velocity - lead;
         self.rate_of_correction = (self.correction - previous_correction) / dt;
-        self.spin = Vector3::new(emitted[3], emitted[4], emitted[5])
-            - reference.angular_velocity
-            - turn_lead;
+        self.spin =
+            Vector3::new(emitted[3], emitted[4], emitted[5]) - ahead.angular_velocity - turn_lead;
         // the joints cannot give what the correction asks: after
         // JOINT_LIMITED_TICKS of it, stop (the reference slows, which frees
         // the joints for the correction) rather than chase the path

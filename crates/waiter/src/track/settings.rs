@@ -57,8 +57,12 @@ pub struct TrackerSettings {
     /// lead too far: the tray's acceleration changes by up to
     /// `arm_lag / lag` of what the filter judged (a 0.02 s model of an arm
     /// without lag tipped the default plan's block to 1.11 after a 0.02 rad
-    /// bump): measure it, and when in doubt model less. From 0 to 1 s; at
-    /// or below one period the arm reaches a command within the period, so
+    /// bump): measure it, and when in doubt model less. On a tilting plan
+    /// the lag is not led (that lead adds the lag times the snap to the
+    /// commands' jerk): while the plan is followed the feedback compares
+    /// the tray with the reference `arm_lag` earlier, where the lagging
+    /// arm is, fed forward with the reference now. From 0 to 1 s; at or
+    /// below one period the arm reaches a command within the period, so
     /// the tracker models no lag.
     pub arm_lag: f64,
     /// The smallest singular value of the arm's Jacobian (m/rad; 0 at a
