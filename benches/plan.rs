@@ -152,6 +152,35 @@ fn bench_plan(c: &mut Criterion) {
             criterion::BatchSize::SmallInput,
         )
     });
+    // a tilting plan's stop: the shortest warp of its path the arm and the
+    // payload take, replayed on the kinematics one period a step for each
+    // duration tried (or the plan itself to its end); stopped every 0.1 s
+    let tilted = plan(
+        &robot,
+        &PlanRequest {
+            order: 5,
+            tilt: Some(waiter::tilt::Tilt {
+                joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
+                ..waiter::tilt::Tilt::default()
+            }),
+            ..request.clone()
+        },
+        &settings,
+    )
+    .expect("default tilting plan");
+    let tilt_stopper = waiter::track::Tracker::new(&robot, &tilted, Default::default())
+        .expect("tracker of the tilting plan");
+    let mut tilt_at = 0usize;
+    c.bench_function("plan/a tilting plan's stop planned", |b| {
+        b.iter_batched_ref(
+            || tilt_stopper.clone(),
+            |t| {
+                tilt_at = (tilt_at + 1) % 17;
+                black_box(t.stop(0.1 * (tilt_at + 1) as f64).ok())
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
     // the peer in the same run: k's Jacobian + SVD pseudo-inverse of one twist
     let k_chain = k::Chain::<f64>::from_urdf_file(concat!(
         env!("CARGO_MANIFEST_DIR"),
