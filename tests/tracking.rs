@@ -22,17 +22,22 @@ fn default_plan() -> (Robot, Plan) {
 
 /// The Panda and the default move's tilting plan, planned for the closed
 /// loop (within `TRACKED_JOINT_SHARE` of the joints, as `simulate --tilt`).
-fn tilted_plan() -> (Robot, Plan) {
-    let robot = Robot::panda().unwrap();
-    let request = PlanRequest {
+/// The default move tilting, planned for the closed loop (within the
+/// tracked 90% of the joints), as `waiter simulate --tilt` plans it.
+fn tilted_request() -> PlanRequest {
+    PlanRequest {
         order: 5,
         tilt: Some(waiter::tilt::Tilt {
             joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
             ..waiter::tilt::Tilt::default()
         }),
         ..PlanRequest::paper_default().unwrap()
-    };
-    let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
+    }
+}
+
+fn tilted_plan() -> (Robot, Plan) {
+    let robot = Robot::panda().unwrap();
+    let planned = plan(&robot, &tilted_request(), &PlanSettings::default()).unwrap();
     (robot, planned)
 }
 
@@ -513,14 +518,9 @@ fn a_tilting_plan_stops_within_the_payload_at_any_time() {
 fn a_tilting_plan_at_its_joint_limits_stops_within_the_payload() {
     let robot = Robot::panda().unwrap();
     let request = PlanRequest {
-        order: 5,
         velocity: 1.0,
         jerk: 30.0,
-        tilt: Some(waiter::tilt::Tilt {
-            joint_share: waiter::tilt::TRACKED_JOINT_SHARE,
-            ..waiter::tilt::Tilt::default()
-        }),
-        ..PlanRequest::paper_default().unwrap()
+        ..tilted_request()
     };
     let fast = plan(&robot, &request, &PlanSettings::default()).unwrap();
     let end = fast.ticks() as f64 * fast.period;
