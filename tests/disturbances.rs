@@ -216,35 +216,40 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
 
 /// 252 cases, all within the payload's and the joints' bounds (without
 /// the arm's lag modelled, joint 5 +0.02 rad at 0.4 s with a 0.03 s lag
-/// reached 0.868, its open loop 0.928). 15 settle only after 0.85-1.09 s:
-/// a -0.02 rad bump on joints 1, 3, 4, 5 or 6 at 1.2 s, at every lag. The
-/// plan then brakes at its margin (0.7); the bump's tilt takes the braking
-/// the payload has left while the tray is levelled, the tray runs ahead of
-/// its reference on the path, and with the 0.1 between the plan's margin
-/// and the filter's bound it cannot stop at the path's end: up to 14 mm
-/// past it, and back at rest there.
+/// reached 0.868, its open loop 0.928). 6 settle only after 0.81-1.10 s:
+/// a -0.02 rad bump on joint 4, 5 or 6 at 1.2 s. The plan then brakes at
+/// its margin (0.7); the bump's tilt takes the braking the payload has
+/// left while the tray is levelled, the tray runs ahead of its reference
+/// on the path, and with the 0.1 between the plan's margin and the
+/// filter's bound it cannot stop at the path's end: up to 11.5 mm past
+/// it, and back at rest there. (With the correction braking at half the
+/// payload's deceleration, not a quarter, 15 did, 0.85-1.09 s: joints 1
+/// and 3 too, whose set-back was caught up faster than the payload could
+/// then brake.)
 #[test]
 fn the_default_plan_keeps_the_payload_through_every_bump() {
     matrix(
         "default",
         &plans()[0].1,
         &[0.0, 0.01, 0.03],
-        15,
+        6,
         (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
     );
 }
 
 /// 168 cases, all within the payload's and the joints' bounds (worst
-/// 0.825); 16 settle only after 0.50-0.96 s (a gap of the tracker). 12 are a 0.02 rad bump on
+/// 0.825); 15 settle only after 0.505-1.007 s (a gap of the tracker; 16
+/// in 0.50-0.96 s with the correction braking at half the payload's
+/// deceleration). 10 are a 0.02 rad bump on
 /// joint 2, 4 or 6, which tilts the tray by about as much: its gravity
 /// alone loads the block by 0.35 of its braking limit, on top of the plan's
 /// 0.7 in the corner (the open loop reaches 1.05). The closed loop keeps
 /// 0.85, but while the tray is levelled the payload has no room to follow
 /// the corner: the tray falls behind and across by 50-80 mm/s, which the
 /// 0.1 left between the plan's margin and the filter's bound removes in
-/// 0.50-0.96 s (a plan at margin 0.6 still took 0.56-0.62 s). The other 4,
-/// +0.02 rad on joints 1 and 3 at 0.8 s, come back at once and leave again
-/// in the corner (0.68-0.73 s). With a lag of 0.01 s, the tick after a
+/// 0.50-1.01 s (a plan at margin 0.6 still took 0.56-0.62 s). The others,
+/// +0.02 rad on joints 1 and 3 at 0.8 s (and -0.02 on joint 2), come back
+/// at once and leave again in the corner (0.505-0.64 s). With a lag of 0.01 s, the tick after a
 /// tilting bump reached 0.89-0.97 while the filter, held by the joints,
 /// kept the tracker's command: it now also tries the command the measured
 /// tilt compensates (as far as the joints admit) and takes the least
@@ -259,7 +264,7 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
         "corner",
         &plans()[1].1,
         &[0.0, 0.01],
-        16,
+        15,
         (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
     );
 }
@@ -305,7 +310,8 @@ fn a_tilting_plan_keeps_the_payload_through_every_bump() {
 /// tray still ran 0.10-0.15 m off before it came back. With the arm's lag
 /// given (`arm_lag`, the reference delayed by it) it runs 9 mm off and
 /// settles in 0.16-0.17 s, at 0.904 and 0.807 (0.896 and 0.847 without);
-/// above 0.85 still (a gap).
+/// with the correction braking at a quarter of the payload's deceleration
+/// (not half) 0.814 and 0.762, settled in 0.10-0.12 s.
 #[test]
 fn a_tilting_plan_bumped_near_its_end_keeps_the_payload() {
     let plan = &plans()[2].1;
@@ -322,7 +328,7 @@ fn a_tilting_plan_bumped_near_its_end_keeps_the_payload() {
         );
         let p = &closed.payload;
         assert!(
-            p.stable && p.max_tipping_usage <= 0.91,
+            p.stable && p.max_tipping_usage <= PAYLOAD_BOUND,
             "at {at} s: {p:?}, {:.3} m off",
             closed.max_path_error_m
         );

@@ -616,11 +616,22 @@ fn simulate_plans_within_the_trackers_share_of_the_joint_limits() {
 
 /// A run the closed loop keeps, but above the 0.85 it was shown to keep
 /// through its tested disturbances, says so (it was silent): the fast
-/// tilting plan through the default 0.02 s lag, whose tilt lags its
-/// acceleration, with the filter's prediction beside it.
+/// tilting plan through a 0.03 s lag not told to the tracker, whose tilt
+/// lags its acceleration (0.96), with the filter's prediction beside it.
+/// (Through the default 0.02 s it reached 0.98; with the correction
+/// braking at a quarter of the payload's deceleration, 0.81.)
 #[test]
 fn simulate_says_when_the_payload_goes_above_what_the_tracker_keeps() {
-    let out = waiter(&["simulate", "--tilt", "--velocity", "1", "--jerk", "30"]);
+    let out = waiter(&[
+        "simulate",
+        "--tilt",
+        "--velocity",
+        "1",
+        "--jerk",
+        "30",
+        "--lag",
+        "0.03",
+    ]);
     assert_eq!(out.status.code(), Some(0));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -685,11 +696,16 @@ fn a_stop_the_tracker_makes_itself_is_reported_and_exits_3() {
 
 /// A tilting plan's stop slows along its own path: when the tracker stops
 /// on its own near the end (a joint of the fast cup on its saucer held at
-/// its speed limit after a -0.02 rad joint-2 bump), the stop reaches the
+/// its speed limit after a -0.04 rad joint-4 bump), the stop reaches the
 /// target, and `simulate` says so without failing (it exited 3 with "ends
 /// 0.000 mm from its target").
 #[test]
 fn a_stop_the_tracker_makes_on_its_own_that_reaches_the_target_passes() {
+    // (a -0.04 rad joint-4 bump late in the move, the lag told: a joint is
+    // held at its speed limit, and the tilting stop, no warp fitting, is
+    // the plan to its end; the -0.02 rad joint-2 bump this test used
+    // before no longer stops the tracker, the correction braking at a
+    // quarter of the payload's deceleration)
     let v = success_json(&[
         "simulate",
         "--tray",
@@ -705,11 +721,15 @@ fn a_stop_the_tracker_makes_on_its_own_that_reaches_the_target_passes() {
         "--move",
         "0,0.6",
         "--push-at",
-        "0.8",
+        "1.0",
         "--push",
-        "-0.02",
+        "-0.04",
         "--push-joint",
-        "2",
+        "4",
+        "--lag",
+        "0.01",
+        "--arm-lag",
+        "0.01",
         "--json",
     ]);
     let closed = &v["closed"];

@@ -14,11 +14,11 @@ pub const WARP_SHORTEST: f64 = 0.05;
 /// Each tilting stop tried is this much longer than the last.
 pub const WARP_GROWTH: f64 = 1.2;
 /// The share of every joint limit a tilting stop keeps to on the arm's
-/// kinematics: above the 0.9 of a tracked plan
-/// ([`TRACKED_JOINT_SHARE`](crate::tilt::TRACKED_JOINT_SHARE)), which the
-/// plan itself reaches where it binds (a stop cannot do less than the plan
-/// at its start), below the filter's [`RATE_LIMIT_SHARE`](super::RATE_LIMIT_SHARE).
-pub const WARP_JOINT_SHARE: f64 = 0.93;
+/// kinematics: the filter's own [`RATE_LIMIT_SHARE`](super::RATE_LIMIT_SHARE)
+/// (the plan reaches 0.9 where it binds, and a stop cannot do less than
+/// the plan at its start; at 0.93 the default tilted plan stopped before
+/// 0.05 s found no warp and ran its whole move).
+pub const WARP_JOINT_SHARE: f64 = 0.95;
 
 impl Tracker<'_> {
     /// Stop at stream time `t`: from the reference's state there (moving
@@ -324,14 +324,24 @@ impl Tracker<'_> {
             None => (0.0, self.plan.duration()),
         };
         if t < from || t > to {
-            return Err(WaiterError::InvalidArgument {
-                name: "t",
-                value: crate::error::short(t),
-                reason: format!(
-                    "a stop or re-target starts at the next tick: t must be in [{}, {}] s",
+            let reason = match self.last_time {
+                Some(last) => format!(
+                    "a stop or re-target starts at the next tick: t must be at most a period                      before the last measurement ({} s) and at most {} s after the last tick                      answered, [{}, {}] s (a tick's own t must also advance by about a period)",
+                    round_ms(last),
+                    crate::error::short(self.settings.max_time_step),
                     round_ms(from),
                     round_ms(to)
                 ),
+                None => format!(
+                    "a stop or re-target before the first measurement must be within the                      plan, [{}, {}] s",
+                    round_ms(from),
+                    round_ms(to)
+                ),
+            };
+            return Err(WaiterError::InvalidArgument {
+                name: "t",
+                value: crate::error::short(t),
+                reason,
             });
         }
         Ok(())

@@ -14,7 +14,8 @@
 //! re-target profile). The correction `c` steers towards
 //! `c* = e/|e| min(K_p |e|, sqrt(2 b |e|))` for the tray position error
 //! `e`: proportional near the path, and far from it no faster than it can
-//! brake at `b`, half the deceleration the payload allows along `-e`. Its
+//! brake at `b`, a quarter of the deceleration the payload allows along `-e`
+//! ([`CORRECTION_BRAKING_SHARE`]). Its
 //! rate moves towards what reaches `c*` by at most
 //! [`TrackerSettings::max_correction_jerk`] per second, and is then drawn
 //! back from the reference's acceleration until the commanded tray
@@ -72,10 +73,10 @@
 //!   of past commands, inside the same convex admissible set for a slowly
 //!   turning tray), a dropped cycle doubles one tick's acceleration; the
 //!   bound's distance from 1 absorbs both on the plans tested. A fast
-//!   tilting plan (the plywood block at 1 m/s, 30 m/s^3) through a 0.02 s
-//!   lag reaches 0.91 without a bump (0.98 with a dropped cycle), the
-//!   filter predicting 0.80: its tilt lags its acceleration; with the lag
-//!   given (the reference delayed) 0.62.
+//!   tilting plan (the plywood block at 1 m/s, 30 m/s^3) through a 0.03 s
+//!   lag reaches 0.96 without a bump (0.81 through 0.02 s), the filter
+//!   predicting 0.80: its tilt lags its acceleration; with the lag given
+//!   (the reference delayed) 0.61 (0.56).
 //! - A model longer than the arm's lag over-leads. A dropped cycle is not
 //!   modelled (the model's velocity converges back within the lag).
 //! - The lead of the commands over the measurements (the arm's lag) is
@@ -85,13 +86,13 @@
 //!   [`TrackerSettings::min_singular_value`] is refused ([`MIN_SINGULAR_VALUE`]).
 //! - Inside a blended corner the plan's own motion uses most of the bound.
 //!   A 0.02 rad bump that tilts the tray there (joints 2, 4) is corrected
-//!   in up to 0.99 s: while the tray is levelled the payload has no room
+//!   in up to 1.01 s: while the tray is levelled the payload has no room
 //!   to follow the corner, and the 50-80 mm/s it falls behind and across
 //!   is removed within the 0.1 left between the plan's margin (0.7) and
 //!   the filter's bound (0.8). The payload stays within 0.85 (the open
 //!   loop reaches 1.06). Where the default plan brakes at its margin, a
-//!   tilting bump runs the tray up to 14 mm past the path's end: back
-//!   there 0.85-1.09 s after the bump.
+//!   tilting bump runs the tray up to 11.5 mm past the path's end: back
+//!   there 0.81-1.10 s after the bump.
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command continued
 //!   at its rate towards the payload's point (`admitted: false` if that fails).
@@ -145,8 +146,13 @@ pub const DONE_TOLERANCE: f64 = 1e-3;
 pub const LINE_TOLERANCE: f64 = 1e-3;
 
 /// The share of the deceleration the payload allows that the correction
-/// plans to brake with (the rest absorbs the arm's lag).
-pub const CORRECTION_BRAKING_SHARE: f64 = 0.5;
+/// plans to brake with (the rest absorbs the arm's lag, and the braking
+/// the plan itself and a bump's tilt take later). At 0.5 a bump that set
+/// the tray back while the plan braked was caught up faster than the
+/// payload could then brake: the default move bumped by -0.02 rad at 1.2 s
+/// ran up to 14 mm past its end, back there only after 0.85-1.09 s (15 of
+/// the 252 cases of tests/disturbances.rs; now 6, 0.81-0.86 s).
+pub const CORRECTION_BRAKING_SHARE: f64 = 0.25;
 
 /// The share of each joint's velocity, acceleration and jerk limits the
 /// tracker's commands are held to.
