@@ -585,6 +585,53 @@ fn a_tilting_plan_at_its_joint_limits_stops_within_the_payload() {
     );
 }
 
+/// A tilted tray's hold command accelerates along its tilt, so on a
+/// tilting plan it levels the tray at `HOLD_LEVELLING` times the
+/// orientation correction's angular acceleration. At 1x a +0.02 rad
+/// joint-3 bump at 0.2 s, through a 0.02 s lag not told to the tracker,
+/// the tray still tilted to speed up while a stop asked at 0.1 s slowed
+/// it, ended 59.7 mm from the stop's end (and turned away from level only
+/// at 4x, 135 mm); the same bump at 1.6 s through a 0.03 s lag told to the
+/// tracker once ran 263 mm off after the plan's end and lost the block
+/// (2.12, with the correction braking at half the payload's deceleration).
+#[test]
+fn a_tilted_trays_hold_levels_it_before_it_runs_away() {
+    let (robot, plan) = tilted_plan();
+    let bumped = |at: f64, lag: f64, arm_lag: f64, stop: Option<f64>| {
+        let settings = SimulationSettings {
+            lag,
+            push: Some(Push {
+                at,
+                joint: 2,
+                angle: 0.02,
+            }),
+            event: stop.map(|at| Event::Stop { at }),
+            tracker: TrackerSettings {
+                arm_lag,
+                ..TrackerSettings::default()
+            },
+            ..SimulationSettings::default()
+        };
+        simulate(&robot, &plan, &settings, true).unwrap()
+    };
+    // (the bump at 0.2 s, while the tray tilts up, takes the payload to
+    // 0.96 with or without the stop: a gap of its own)
+    let stopped = bumped(0.2, 0.02, 0.0, Some(0.1));
+    assert!(
+        stopped.payload.stable
+            && stopped.done
+            && stopped.final_reference_error_m <= 1e-3
+            && stopped.final_target_error_m <= 1e-3,
+        "{stopped:?}"
+    );
+    let late = bumped(1.6, 0.03, 0.03, None);
+    assert!(
+        late.payload.max_tipping_usage <= 0.85 && late.done && late.final_target_error_m <= 1e-3,
+        "{late:?}"
+    );
+    assert!(late.max_path_error_m < 0.02, "{}", late.max_path_error_m);
+}
+
 /// A lagging arm with its lag modelled (`TrackerSettings::arm_lag`): the
 /// filter's prediction is the simulated tray's balance, and the commands
 /// lead the lag, so the tray keeps to the reference. Without the model the

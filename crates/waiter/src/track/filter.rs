@@ -103,14 +103,17 @@ pub const JOINT_BRAKING_ALIGNED: f64 = 0.99;
 /// limit no faster than its jerk limit can bring the rate to zero at it.
 pub const VELOCITY_APPROACH: f64 = 0.5;
 
-/// On a tilting plan the hold command brakes the tray's turning away from
-/// level at up to this many times
-/// [`TrackerSettings::max_angular_acceleration`](super::TrackerSettings)
-/// (turning it towards level at that setting): its own turning must be
-/// braked before it tilts the tray further (at 1 rad/s^2 a tray turning away at 0.25 rad/s after a
-/// tilting plan's end went on to 0.11 rad, and the hold accelerated the
-/// tray along that tilt, 263 mm off). The joints' bounds still hold its
-/// jerk.
+/// On a tilting plan the hold command turns the tray level at up to this
+/// many times
+/// [`TrackerSettings::max_angular_acceleration`](super::TrackerSettings):
+/// a tilted tray's hold accelerates along its tilt, so the tilt must go
+/// quickly. At 1 rad/s^2 a tray turning away from level at 0.25 rad/s after
+/// a tilting plan's end went on to 0.11 rad while the hold accelerated it
+/// along that tilt, 263 mm off; and a tray bumped while a stop slowed it,
+/// through an untold lag, still tilted to speed up, ended 60 mm from the
+/// stop's end (135 mm levelled harder only when turning away from level).
+/// The joints' bounds still hold its jerk. (On a level plan, 4x took the
+/// blended corner's bumps from 0.825 to 0.858.)
 pub const HOLD_LEVELLING: f64 = 4.0;
 
 /// How the filter shrinks a closed-form step that its own angular velocity
@@ -606,9 +609,8 @@ impl Tracker<'_> {
         } else {
             Vector3::zeros()
         };
-        // (a tilting plan's tray turning away from level: braked harder;
-        // on a level plan that took the corner's bumps from 0.825 to 0.858)
-        let most = if self.plan.tilt_reference.is_some() && w.dot(&tilt) < 0.0 {
+        // (a tilting plan's tray: levelled harder)
+        let most = if self.plan.tilt_reference.is_some() {
             self.settings.max_angular_acceleration * HOLD_LEVELLING
         } else {
             self.settings.max_angular_acceleration
