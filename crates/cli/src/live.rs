@@ -144,6 +144,10 @@ impl SimulateArgs {
 /// Run `waiter simulate`.
 ///
 /// # Errors
+/// `simulate` warns when `--arm-lag` exceeds the simulated `--lag` by more
+/// than this factor.
+pub const OVER_LEAD: f64 = 2.0;
+
 /// Every [`WaiterError`] of planning and simulation.
 pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
     // with --json a failure before the reports is a JSON answer too
@@ -157,6 +161,18 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
                 value: (p.joint + 1).to_string(),
                 reason: format!("the arm has joints 1 to {}", plan.dof()),
             });
+        }
+        let modelled = settings.tracker.arm_lag;
+        if modelled > plan.period && modelled > OVER_LEAD * settings.lag {
+            // (a model longer than the arm's lag over-leads: 0.5 s through
+            // a 0.02 s lag took the default tilted plan to 0.86, and a
+            // bumped default plan through no lag to 1.11 at 0.02 s)
+            eprintln!(
+                "waiter: warning: --arm-lag {} s is more than {OVER_LEAD} times the simulated \
+                 --lag {} s: a lag model longer than the arm's over-leads it (see docs/cli.md)",
+                waiter::error::short(modelled),
+                waiter::error::short(settings.lag)
+            );
         }
         let open = simulate(&robot, &plan, &settings, false)?;
         let closed = simulate(&robot, &plan, &settings, true)?;

@@ -795,3 +795,19 @@ fn track_does_not_warn_a_bridge_that_stops_at_done() {
     assert!(success);
     assert!(!stderr.contains("ended while"), "{stderr}");
 }
+
+/// A lag model much longer than the simulated lag over-leads: `simulate`
+/// says so on standard error (it ran silently: `--lag 0.02 --arm-lag 0.5`
+/// on the tilted plan once reached 1.002); a model at the lag does not.
+#[test]
+fn simulate_warns_of_a_lag_model_longer_than_the_lag() {
+    let out = waiter(&["simulate", "--lag", "0.02", "--arm-lag", "0.1"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--arm-lag 0.1 s is more than 2 times the simulated --lag 0.02 s"),
+        "{err}"
+    );
+    let out = waiter(&["simulate", "--lag", "0.02", "--arm-lag", "0.02"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("warning"));
+}
