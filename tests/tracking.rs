@@ -366,7 +366,7 @@ fn maneuvers_at_the_next_tick_and_no_lockout_after_a_repeated_line() {
     }
     for t in [-5.0, 0.1, 0.5, 1e9] {
         let e = tracker.stop(t).unwrap_err().to_string();
-        assert!(e.contains("next tick"), "{t}: {e}");
+        assert!(e.contains("next tick") && !e.contains("  "), "{t}: {e}");
         let e = tracker
             .retarget(t, plan.path.points()[1].into())
             .unwrap_err();

@@ -126,10 +126,16 @@ impl SimulateArgs {
             lag,
             // an arm without lag that holds a command for a cycle steps its
             // velocity at once (a doubled acceleration for one tick), which
-            // no arm does: drops by default only with a lag
-            drop_every: self
-                .drop_every
-                .unwrap_or(if lag > 0.0 { defaults.drop_every } else { 0 }),
+            // no arm does: drops by default only with a lag longer than a
+            // period (one as short is reached within the period, as none:
+            // `--lag 0.001` with drops tipped the block in both loops)
+            drop_every: self.drop_every.unwrap_or(
+                if lag > 1.0 / waiter::plan::PlanSettings::default().rate {
+                    defaults.drop_every
+                } else {
+                    0
+                },
+            ),
             push,
             event,
             settle: self.settle.unwrap_or(defaults.settle),
@@ -163,7 +169,11 @@ pub fn run_simulate(args: &SimulateArgs) -> Result<()> {
             });
         }
         let modelled = settings.tracker.arm_lag;
-        if modelled > plan.period && modelled > OVER_LEAD * settings.lag {
+        // (a value the tracker refuses is refused, not warned about)
+        if settings.tracker.validate().is_ok()
+            && modelled > plan.period
+            && modelled > OVER_LEAD * settings.lag
+        {
             // (a model longer than the arm's lag over-leads: 0.5 s through
             // a 0.02 s lag took the default tilted plan to 0.86, and a
             // bumped default plan through no lag to 1.11 at 0.02 s)

@@ -326,14 +326,17 @@ impl Tracker<'_> {
         if t < from || t > to {
             let reason = match self.last_time {
                 Some(last) => format!(
-                    "a stop or re-target starts at the next tick: t must be at most a period                      before the last measurement ({} s) and at most {} s after the last tick                      answered, [{}, {}] s (a tick's own t must also advance by about a period)",
+                    "a stop or re-target starts at the next tick: t must be at most a period \
+                     before the last measurement ({} s) and at most {} s after the last tick \
+                     answered, [{}, {}] s (a tick's own t must also advance by about a period)",
                     round_ms(last),
                     crate::error::short(self.settings.max_time_step),
                     round_ms(from),
                     round_ms(to)
                 ),
                 None => format!(
-                    "a stop or re-target before the first measurement must be within the                      plan, [{}, {}] s",
+                    "a stop or re-target before the first measurement must be within the \
+                     plan, [{}, {}] s",
                     round_ms(from),
                     round_ms(to)
                 ),
