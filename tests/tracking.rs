@@ -632,6 +632,46 @@ fn a_tilted_trays_hold_levels_it_before_it_runs_away() {
     assert!(late.max_path_error_m < 0.02, "{}", late.max_path_error_m);
 }
 
+/// A tilting plan re-targeted from rest glides (the nonic smoothstep along
+/// the line, its duration the shortest the arm and the payload take on the
+/// kinematics), so its tilt turns without steps: back 0.2 m from the end of
+/// the default tilted move, through no lag and through 0.02 s told to the
+/// tracker, within 0.5 mm of its path and 0.6 of the payload's limit, on
+/// its target. The jerk-limited line it took before ran 12.8 mm (22.4 mm
+/// through the lag) off at the filter's bound, 0.80.
+#[test]
+fn a_tilting_plan_glides_to_a_new_target_from_rest() {
+    let (robot, plan) = tilted_plan();
+    for lag in [0.0, 0.02] {
+        let settings = SimulationSettings {
+            lag,
+            drop_every: 0,
+            event: Some(Event::Retarget {
+                at: 2.0,
+                to: [0.0, 0.2, 0.0],
+            }),
+            tracker: TrackerSettings {
+                arm_lag: lag,
+                ..TrackerSettings::default()
+            },
+            ..SimulationSettings::default()
+        };
+        let closed = simulate(&robot, &plan, &settings, true).unwrap();
+        let maneuver = closed.maneuver.expect("a re-target");
+        assert!(
+            (maneuver.distance - 0.2).abs() < 1e-9 && maneuver.duration < 1.0,
+            "lag {lag}: {maneuver:?}"
+        );
+        assert!(
+            closed.max_path_error_m < 5e-4
+                && closed.payload.max_tipping_usage < 0.6
+                && closed.done
+                && closed.final_target_error_m <= 1e-3,
+            "lag {lag}: {closed:?}"
+        );
+    }
+}
+
 /// A lagging arm with its lag modelled (`TrackerSettings::arm_lag`): the
 /// filter's prediction is the simulated tray's balance, and the commands
 /// lead the lag, so the tray keeps to the reference. Without the model the

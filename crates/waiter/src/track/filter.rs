@@ -386,7 +386,10 @@ impl Tracker<'_> {
     ///
     /// [`TrackerSettings::arm_lag`]: super::TrackerSettings::arm_lag
     pub(super) fn reference_delay(&self) -> f64 {
-        let following = matches!(self.reference, super::reference::Reference::Plan);
+        let following = matches!(
+            self.reference,
+            super::reference::Reference::Plan | super::reference::Reference::Glide { .. }
+        );
         if self.settings.arm_lag > self.plan.period
             && self.plan.tilt_reference.is_some()
             && following

@@ -13,6 +13,9 @@ use crate::error::{Result, WaiterError};
 pub const WARP_SHORTEST: f64 = 0.05;
 /// Each tilting stop tried is this much longer than the last.
 pub const WARP_GROWTH: f64 = 1.2;
+/// The longest glide tried (s): a tilting plan's re-target from rest that
+/// needs longer is refused.
+pub const GLIDE_LONGEST: f64 = 10.0;
 /// The share of every joint limit a tilting stop keeps to on the arm's
 /// kinematics: the filter's own [`RATE_LIMIT_SHARE`](super::RATE_LIMIT_SHARE)
 /// (the plan reaches 0.9 where it binds, and a stop cannot do less than
@@ -28,7 +31,7 @@ impl Tracker<'_> {
     /// later ticks follow it and then hold its end. A moving tilting plan
     /// instead slows along its own path, its time warped smoothly to rest
     /// so that its tilt stays as smooth as the plan's: the shortest warp
-    /// the arm and the payload take ([`Self::warp_fits`], replayed on the
+    /// the arm and the payload take (replayed on the
     /// kinematics, allocation-free, about a millisecond per second of
     /// stop tried), or, when none is shorter than the rest of the plan,
     /// the plan itself to its end (verified; the fast tilted plan runs its
@@ -95,14 +98,19 @@ impl Tracker<'_> {
     }
 
     /// The shortest duration (s of stream time) of a tilting plan's warped
-    /// stop from stream time `t` (path time `tau`) that [`Self::warp_fits`]:
+    /// stop from stream time `t` (path time `tau`) that [`Self::fits`]:
     /// a geometric series from [`WARP_SHORTEST`] by [`WARP_GROWTH`], shorter
     /// than the `remaining` stream time of the plan (finishing the plan is
     /// a stop too, verified); `None` when none fits.
     fn warp_duration(&mut self, t: f64, tau: f64, remaining: f64) -> Option<f64> {
         let mut duration = WARP_SHORTEST.max(self.plan.period);
         while duration < remaining {
-            if self.warp_fits(t, tau, duration) {
+            let candidate = Reference::Warp {
+                start_time: t,
+                tau,
+                duration,
+            };
+            if self.fits(&candidate, t, duration, true) {
                 return Some(duration);
             }
             duration *= WARP_GROWTH;
@@ -110,39 +118,35 @@ impl Tracker<'_> {
         None
     }
 
-    /// Whether a warped stop of `duration` from stream time `t` (path time
-    /// `tau`) keeps every carried object within the plan's margin and every
-    /// joint within [`WARP_JOINT_SHARE`] of its velocity, acceleration and
-    /// jerk limits and inside its position limits: the motion replayed on
-    /// the arm's kinematics from the plan's joints at `t` (the reference's
-    /// own motion, not the correction of a bumped or lagging arm), one
-    /// period a step, with the resolved rate and the position and
+    /// Whether `candidate` (a tilting plan's warped stop or glide) over
+    /// `duration` from stream time `t` keeps every carried object within the
+    /// plan's margin and every joint within [`WARP_JOINT_SHARE`] of its
+    /// velocity, acceleration and jerk limits and inside its position
+    /// limits: the motion replayed on the arm's kinematics from the plan's
+    /// joints at `t` (`from_plan`: the reference's own motion, not the
+    /// correction of a bumped or lagging arm) or the last measured ones,
+    /// one period a step, with the resolved rate and the position and
     /// orientation feedback of a re-target's replay, its joints' rates and
-    /// jerks differenced over the steps. (The warp's tray derivatives are
-    /// no measure: its tilt follows its own acceleration, which asks the
-    /// wrist for more than the plan where the plan runs at its limits; held
-    /// to the plan's snap cap, the fast tilted plan's stop at 0.6 s ran its
-    /// wrist into its acceleration limit and lost the block.)
-    /// Allocation-free.
-    fn warp_fits(&mut self, t: f64, tau: f64, duration: f64) -> bool {
+    /// jerks differenced over the steps. (A warp's tray derivatives are no
+    /// measure: its tilt follows its own acceleration, which asks the wrist
+    /// for more than the plan where the plan runs at its limits; held to the
+    /// plan's snap cap, the fast tilted plan's stop at 0.6 s ran its wrist
+    /// into its acceleration limit and lost the block.) Allocation-free.
+    fn fits(&mut self, candidate: &Reference, t: f64, duration: f64, from_plan: bool) -> bool {
         let dt = self.plan.period;
-        let candidate = Reference::Warp {
-            start_time: t,
-            tau,
-            duration,
-        };
-        // (from the plan's joints there: the reference's own motion is
-        // judged, not the correction of where the arm is)
-        let tick = ((t / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
-        self.probe_q.copy_from_slice(self.plan.position(tick));
+        if from_plan || self.last_time.is_none() {
+            let tick = ((t / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
+            self.probe_q.copy_from_slice(self.plan.position(tick));
+        } else {
+            self.probe_q.copy_from_slice(&self.last_q);
+        }
         let steps = ((duration / dt).ceil() as usize).max(1);
         let step = duration / steps as f64;
         let margin = self.plan.margin;
         // (the steps' joint velocities and rates: `delta` and `hold`, the
         // filter's buffers, free between ticks)
         for k in 0..=steps + 1 {
-            let state =
-                reference::state_at(self.plan, &candidate, &self.level, t + k as f64 * step);
+            let state = reference::state_at(self.plan, candidate, &self.level, t + k as f64 * step);
             self.place_objects(&state.rotation);
             let payload = (0..self.plan.carried.len()).all(|i| {
                 let motion = self.carried_motion(
@@ -239,7 +243,12 @@ impl Tracker<'_> {
     /// from the reference's state there, the time-optimal jerk-limited move
     /// along the current line of motion (extend, shorten or reverse), within
     /// the payload's limits along it at the plan's margin and the plan's
-    /// speed and jerk caps. At rest, any target defines the line.
+    /// speed and jerk caps. At rest, any target defines the line; a
+    /// tilting plan at rest glides along it instead (the nonic smoothstep,
+    /// as smoothly as its tilt turns, in the shortest time that keeps the
+    /// payload within the plan's margin and the joints within
+    /// [`WARP_JOINT_SHARE`] replayed on the kinematics; refused beyond
+    /// [`GLIDE_LONGEST`]).
     ///
     /// # Errors
     /// [`WaiterError::InvalidArgument`] for a non-finite time or target, or
@@ -277,30 +286,66 @@ impl Tracker<'_> {
                 ),
             });
         }
-        let start = LineState {
-            position: 0.0,
-            velocity: speed,
-            acceleration: now.acceleration.dot(&direction),
+        let refused = |reason: String| WaiterError::Refused {
+            what: format!(
+                "target [{}, {}, {}]",
+                crate::error::short(asked[0]),
+                crate::error::short(asked[1]),
+                crate::error::short(asked[2])
+            ),
+            reason,
         };
-        let (limits, used) = self.line_limits(&direction, &start);
-        let profile = waiter_mintime::to_rest(start, distance, &limits).map_err(planner)?;
-        let candidate = Reference::Line {
-            origin: now.position,
-            direction,
-            start_time: t,
-            profile,
+        let at_rest = speed == 0.0 && now.acceleration.norm() == 0.0;
+        let maneuver = if self.plan.tilt_reference.is_some() && at_rest && distance != 0.0 {
+            // a tilting plan from rest glides, as smoothly as its tilt
+            // turns, in the shortest time the arm and the payload take
+            let mut duration = WARP_SHORTEST.max(self.plan.period);
+            let candidate = loop {
+                let candidate = Reference::Glide {
+                    origin: now.position,
+                    direction,
+                    start_time: t,
+                    distance,
+                    duration,
+                };
+                if self.fits(&candidate, t, duration, false) {
+                    break candidate;
+                }
+                duration *= WARP_GROWTH;
+                if duration > GLIDE_LONGEST {
+                    return Err(refused(format!(
+                        "no move to it within {GLIDE_LONGEST} s keeps the payload within the \
+                         plan's margin and the joints within {:.0}% of their limits",
+                        WARP_JOINT_SHARE * 1e2
+                    )));
+                }
+            };
+            self.replay(&candidate, t, t + duration).map_err(refused)?;
+            self.reference = candidate;
+            Maneuver {
+                start_time: t,
+                duration,
+                distance: distance.abs(),
+                limits: (self.plan.limits.speed_up, self.plan.limits.braking),
+            }
+        } else {
+            let start = LineState {
+                position: 0.0,
+                velocity: speed,
+                acceleration: now.acceleration.dot(&direction),
+            };
+            let (limits, used) = self.line_limits(&direction, &start);
+            let profile = waiter_mintime::to_rest(start, distance, &limits).map_err(planner)?;
+            let candidate = Reference::Line {
+                origin: now.position,
+                direction,
+                start_time: t,
+                profile,
+            };
+            self.replay(&candidate, t, t + profile.duration())
+                .map_err(refused)?;
+            self.follow(t, now.position, direction, profile, used)
         };
-        self.replay(&candidate, t, t + profile.duration())
-            .map_err(|reason| WaiterError::Refused {
-                what: format!(
-                    "target [{}, {}, {}]",
-                    crate::error::short(asked[0]),
-                    crate::error::short(asked[1]),
-                    crate::error::short(asked[2])
-                ),
-                reason,
-            })?;
-        let maneuver = self.follow(t, now.position, direction, profile, used);
         // (a new motion: a stop the tracker made on its own is over)
         self.stopping = false;
         self.stopped_itself = None;

@@ -56,7 +56,8 @@
 //! [`Tracker::brake`] gives the command to send instead. A re-target is
 //! replayed on the arm's kinematics from the measured joints before it is
 //! accepted. On a tilting plan the orientation reference is the planned
-//! tilt, and a stop or re-target tilts with its own acceleration.
+//! tilt, and a stop or re-target tilts with its own acceleration (a
+//! re-target from rest glides, as smoothly as the tilt turns).
 //!
 //! An arm that reaches its commands through a first-order lag of known
 //! time constant ([`TrackerSettings::arm_lag`], off by default) is modelled:
@@ -119,9 +120,10 @@ use waiter_stability::TrayMotion;
 
 pub use correction::CORRECTION_JOINT_SHARE;
 pub use filter::{
-    FilterMode, Filtered, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY, JOINT_BRAKING_FLOOR,
-    POSITION_BRAKING_SHARE, VELOCITY_APPROACH,
+    FilterMode, Filtered, HOLD_LEVELLING, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY,
+    JOINT_BRAKING_FLOOR, POSITION_BRAKING_SHARE, VELOCITY_APPROACH,
 };
+pub use maneuver::{GLIDE_LONGEST, WARP_GROWTH, WARP_JOINT_SHARE, WARP_SHORTEST};
 use reference::{RefState, Reference};
 pub use settings::{TrackerSettings, MIN_SINGULAR_VALUE};
 pub use status::{

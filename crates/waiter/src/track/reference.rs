@@ -36,6 +36,34 @@ pub(super) enum Reference {
         tau: f64,
         duration: f64,
     },
+    /// A tilting plan's re-target from rest: `distance` (m) along
+    /// `direction` from `origin` over `duration` (s) from `start_time`, the
+    /// position `distance G(u)`, `G` the nonic smoothstep, so that the
+    /// tray's acceleration and its first two derivatives start and end at
+    /// zero and its tilt turns without a step in its angular acceleration
+    /// (a jerk-limited line steps the tilt's angular velocity at its jerk's
+    /// corners: a re-target from rest ran 22 mm off at the filter's bound).
+    Glide {
+        origin: Vector3<f64>,
+        direction: Vector3<f64>,
+        start_time: f64,
+        distance: f64,
+        duration: f64,
+    },
+}
+
+/// The nonic smoothstep `G(u) = 126u^5 - 420u^6 + 540u^7 - 315u^8 + 70u^9`
+/// on `[0, 1]` and its first two derivatives; its first four vanish at
+/// both ends.
+fn glide(u: f64) -> (f64, f64, f64) {
+    let u = u.clamp(0.0, 1.0);
+    let v = 1.0 - u;
+    let (u2, v2) = (u * u, v * v);
+    (
+        u2 * u2 * u * (126.0 + u * (-420.0 + u * (540.0 + u * (-315.0 + 70.0 * u)))),
+        630.0 * u2 * u2 * v2 * v2,
+        2520.0 * u2 * u * v2 * v * (1.0 - 2.0 * u),
+    )
 }
 
 /// The septic smoothstep `S(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7` on
@@ -131,6 +159,22 @@ pub(super) fn level_at(plan: &Plan, reference: &Reference, t: f64) -> LevelState
                 false,
             )
         }
+        Reference::Glide {
+            origin,
+            direction,
+            start_time,
+            distance,
+            duration,
+        } => {
+            let local = t - start_time;
+            let (g, slope, curvature) = glide(local / duration);
+            LevelState {
+                position: origin + direction * (distance * g),
+                velocity: direction * (distance * slope / duration),
+                acceleration: direction * (distance * curvature / (duration * duration)),
+                ended: local >= duration,
+            }
+        }
         Reference::Line {
             origin,
             direction,
@@ -216,35 +260,65 @@ pub(super) fn state_at(
 
 #[cfg(test)]
 mod tests {
-    use super::smoothstep;
+    use super::{glide, smoothstep};
+
+    /// `df` is the derivative of `f` on `(0, 1)` (central differences,
+    /// within `tolerance`).
+    fn derivative_of(f: impl Fn(f64) -> f64, df: impl Fn(f64) -> f64, tolerance: f64) {
+        let h = 1e-5;
+        for k in 1..100 {
+            let u = k as f64 / 100.0;
+            let numeric = (f(u + h) - f(u - h)) / (2.0 * h);
+            assert!(
+                (numeric - df(u)).abs() < tolerance,
+                "{u}: {numeric} vs {}",
+                df(u)
+            );
+        }
+    }
+
+    /// The first two derivatives of `f` at both ends of `[0, 1]` (one-sided
+    /// differences over `d`), within `first` and `second`.
+    fn flat_at_the_ends(f: impl Fn(f64) -> f64, d: f64, first: f64, second: f64) {
+        for u in [0.0, 1.0] {
+            let d = if u == 0.0 { d } else { -d };
+            let (a, b, c) = (f(u), f(u + d), f(u + 2.0 * d));
+            assert!(((b - a) / d).abs() < first, "first derivative at {u}");
+            assert!(
+                ((c - 2.0 * b + a) / (d * d)).abs() < second,
+                "second at {u}"
+            );
+        }
+    }
+
+    /// The nonic glide: 0 to 1, its slope and curvature the derivatives of
+    /// its value and slope, its slope, curvature and the next two
+    /// derivatives vanishing at both ends.
+    #[test]
+    fn the_glide_is_smooth_to_its_fourth_derivative_at_both_ends() {
+        assert_eq!(glide(0.0), (0.0, 0.0, 0.0));
+        let (g, slope, curvature) = glide(1.0);
+        assert!((g - 1.0).abs() < 1e-12 && slope.abs() < 1e-12 && curvature.abs() < 1e-12);
+        derivative_of(|u| glide(u).0, |u| glide(u).1, 1e-7);
+        derivative_of(|u| glide(u).1, |u| glide(u).2, 1e-6);
+        // the curvature's first two derivatives (the third and fourth)
+        flat_at_the_ends(|u| glide(u).2, 1e-3, 1e-2, 30.0);
+    }
 
     /// The septic smoothstep: 0 to 1, its integral 1/2 over `[0, 1]`, its
     /// slope the derivative of its value and its value the derivative of
-    /// its integral (central differences), and its second and third
-    /// derivatives vanishing at both ends (the warped stop starts and ends
-    /// with the plan's snap), which the quintic's third does not.
+    /// its integral, and its second and third derivatives vanishing at both
+    /// ends (the warped stop starts and ends with the plan's snap), which
+    /// the quintic's third does not.
     #[test]
     fn the_smoothstep_is_smooth_to_its_third_derivative_at_both_ends() {
         assert_eq!(smoothstep(0.0), (0.0, 0.0, 0.0));
         let (s, integral, slope) = smoothstep(1.0);
         assert!((s - 1.0).abs() < 1e-15 && (integral - 0.5).abs() < 1e-15 && slope == 0.0);
-        let h = 1e-5;
-        for k in 1..100 {
-            let u = k as f64 / 100.0;
-            let (s, _, slope) = smoothstep(u);
-            let (s1, i1, _) = smoothstep(u + h);
-            let (s0, i0, _) = smoothstep(u - h);
-            assert!(((s1 - s0) / (2.0 * h) - slope).abs() < 1e-8, "{u}");
-            assert!(((i1 - i0) / (2.0 * h) - s).abs() < 1e-8, "{u}");
-        }
-        // S'' and S''' from the slope by differences at the ends
-        let slope = |u: f64| smoothstep(u).2;
-        for u in [0.0, 1.0] {
-            let d = if u == 0.0 { 1e-4 } else { -1e-4 };
-            let (a, b, c) = (slope(u), slope(u + d), slope(u + 2.0 * d));
-            assert!(((b - a) / d).abs() < 1e-4, "S'' at {u}");
-            assert!(((c - 2.0 * b + a) / (d * d)).abs() < 0.5, "S''' at {u}");
-        }
+        derivative_of(|u| smoothstep(u).0, |u| smoothstep(u).2, 1e-8);
+        derivative_of(|u| smoothstep(u).1, |u| smoothstep(u).0, 1e-8);
+        // the slope's first two derivatives (the second and third)
+        flat_at_the_ends(|u| smoothstep(u).2, 1e-4, 1e-4, 0.5);
         // the quintic's third derivative is 60 at 0
         let quintic = |u: f64| 30.0 * u * u * (1.0 - u) * (1.0 - u);
         let d = 1e-4;
