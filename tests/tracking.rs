@@ -841,31 +841,34 @@ fn braking_never_speeds_a_joint_up() {
     }
 }
 
-/// A tilting plan's re-target is replayed without the level plans'
-/// acceleration check (its line starts by turning the tray from its tilt,
-/// a step the filter spreads: with the check every tilting re-target was
-/// refused, "joint 3 would accelerate at -53.6 rad/s^2"), and a refusal in
-/// `simulate` names the target as asked, from the start tray position.
+/// A tilting plan re-targeted while it moves is refused, naming the
+/// target as asked and what to do (its line's jerk steps at the start, so
+/// the tilt's angular acceleration spikes: 11-17 times the payload's limit
+/// in the reference itself; accepted, a re-target at 1.4-1.5 s of the
+/// default tilted move ran 0.2-0.7 m off, one at 0.8 s reached 0.80); from
+/// rest it glides (`a_tilting_plan_glides_to_a_new_target_from_rest`). A
+/// level plan's refusal in `simulate` names the target as asked, from the
+/// start tray position.
 #[test]
 fn a_tilting_plan_retargets_and_a_refusal_names_the_target_as_asked() {
     let (robot, tilted) = tilted_plan();
-    let settings = SimulationSettings {
-        event: Some(Event::Retarget {
-            at: 0.8,
-            to: [0.0, 0.3, 0.0],
-        }),
-        ..SimulationSettings::default()
-    };
-    let closed = simulate(&robot, &tilted, &settings, true).unwrap();
-    assert!(
-        closed.done && closed.final_target_error_m < 1e-3,
-        "{closed:?}"
-    );
-    assert!(
-        closed.payload.max_tipping_usage <= 0.85,
-        "{:?}",
-        closed.payload
-    );
+    for at in [0.8, 1.4, 1.5] {
+        let settings = SimulationSettings {
+            event: Some(Event::Retarget {
+                at,
+                to: [0.0, 0.3, 0.0],
+            }),
+            ..SimulationSettings::default()
+        };
+        let err = simulate(&robot, &tilted, &settings, true)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("target [0, 0.3, 0] refused: ")
+                && err.contains("stop, then re-target from rest"),
+            "{at}: {err}"
+        );
+    }
     let (robot, level) = default_plan();
     let settings = SimulationSettings {
         event: Some(Event::Retarget {

@@ -299,6 +299,17 @@ impl Tracker<'_> {
         let maneuver = if self.plan.tilt_reference.is_some() && at_rest && distance != 0.0 {
             // a tilting plan from rest glides, as smoothly as its tilt
             // turns, in the shortest time the arm and the payload take
+            // (out of reach or past a joint limit at any pace: refused
+            // with that reason first)
+            let slowest = Reference::Glide {
+                origin: now.position,
+                direction,
+                start_time: t,
+                distance,
+                duration: GLIDE_LONGEST,
+            };
+            self.replay(&slowest, t, t + GLIDE_LONGEST)
+                .map_err(refused)?;
             let mut duration = WARP_SHORTEST.max(self.plan.period);
             let candidate = loop {
                 let candidate = Reference::Glide {
@@ -344,6 +355,23 @@ impl Tracker<'_> {
             };
             self.replay(&candidate, t, t + profile.duration())
                 .map_err(refused)?;
+            // (a tilting plan's line, its tilt following the line's
+            // acceleration, whose jerk steps at the start: its angular
+            // acceleration spikes, 11-17 times the payload's limit in the
+            // reference itself. Checked on the kinematics as a stop is, it
+            // is refused; accepted, re-targeted at 1.4-1.5 s of the default
+            // tilted move it ran 0.2-0.7 m off)
+            let from_plan = matches!(self.reference, Reference::Plan);
+            if self.plan.tilt_reference.is_some()
+                && !self.fits(&candidate, t, profile.duration(), from_plan)
+            {
+                return Err(refused(format!(
+                    "a tilting tray cannot follow this re-target while it moves (the payload \
+                     beyond the plan's margin or a joint beyond {:.0}% of its limits on the \
+                     arm's kinematics): stop, then re-target from rest",
+                    WARP_JOINT_SHARE * 1e2
+                )));
+            }
             self.follow(t, now.position, direction, profile, used)
         };
         // (a new motion: a stop the tracker made on its own is over)

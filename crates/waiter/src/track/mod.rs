@@ -104,6 +104,9 @@
 //!   the turning part of the reference acceleration at once.
 //! - A new target off the current line of motion is refused (a blend from
 //!   the current motion is not built); stop, then plan a new move.
+//! - A tilting plan re-targets only from rest: while it moves the line's
+//!   step in jerk spikes the tilt's angular acceleration, and the re-target
+//!   is refused (stop, then re-target).
 
 mod checks;
 mod correction;
