@@ -6,7 +6,7 @@ use crate::tilt::TRACKED_JOINT_SHARE;
 use nalgebra::Vector6;
 use waiter_kinematics::orientation_error;
 
-use super::reference::{self, Reference};
+use super::reference::{self, RefState, Reference};
 use super::{check_time, round_ms, Tracker, REACH_TOLERANCE, REPLAY_STRIDE};
 use crate::error::{Result, WaiterError};
 
@@ -178,6 +178,38 @@ impl Tracker<'_> {
         false
     }
 
+    /// Put the probe's joints where a replay from stream time `t` starts:
+    /// the last measured joints, or the plan's at that tick (`from_plan`,
+    /// the reference's own motion judged rather than the correction of a
+    /// bumped or lagging arm; or nothing measured yet).
+    pub(super) fn start_probe(&mut self, t: f64, from_plan: bool) {
+        if from_plan || self.last_time.is_none() {
+            let dt = self.plan.period;
+            let tick = ((t / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
+            self.probe_q.copy_from_slice(self.plan.position(tick));
+        } else {
+            self.probe_q.copy_from_slice(&self.last_q);
+        }
+    }
+
+    /// One replay step towards `state` from the probe's joints: the
+    /// resolved rate of the reference's twist with the position and
+    /// orientation feedback, into `scratch`; returns the probe's tip frame
+    /// (before the step). Allocation-free.
+    pub(super) fn probe_step(&mut self, state: &RefState) -> Result<waiter_kinematics::Frame> {
+        let tip = self.probe.linearize(self.chain, &self.probe_q)?.tip;
+        let linear =
+            state.velocity + (state.position - tip.translation) * self.settings.position_gain;
+        let angular = state.angular_velocity
+            + orientation_error(&state.rotation, &tip.rotation) * self.settings.orientation_gain;
+        let twist = Vector6::new(
+            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+        );
+        self.probe
+            .solve(&self.probe_q, &twist, &self.rest, &mut self.scratch)?;
+        Ok(tip)
+    }
+
     /// Replay `candidate` from `from` to `to` (stream time) on the arm's
     /// kinematics from the last measured joints, with the resolved rate
     /// and the position and orientation feedback: every joint strictly
@@ -191,13 +223,7 @@ impl Tracker<'_> {
         to: f64,
     ) -> std::result::Result<(), String> {
         let dt = self.plan.period;
-        if self.last_time.is_some() {
-            self.probe_q.copy_from_slice(&self.last_q);
-        } else {
-            // not measured yet: where the plan's stream has the arm
-            let tick = ((from / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
-            self.probe_q.copy_from_slice(self.plan.position(tick));
-        }
+        self.start_probe(from, false);
         // at REPLAY_STRIDE periods a step (the joints' limits are checked
         // at every step; the kinematics are smooth over 5 ms)
         let step = dt * REPLAY_STRIDE as f64;
@@ -209,11 +235,7 @@ impl Tracker<'_> {
         for k in 0..=ticks {
             let t = (from + k as f64 * step).min(to);
             let state = reference::state_at(self.plan, candidate, &self.level, t);
-            let tip = self
-                .probe
-                .linearize(self.chain, &self.probe_q)
-                .map_err(|e| e.to_string())?
-                .tip;
+            let tip = self.probe_step(&state).map_err(|e| e.to_string())?;
             let error = state.position - tip.translation;
             if k == 0 {
                 allowed = error.norm() + REACH_TOLERANCE;
@@ -226,16 +248,6 @@ impl Tracker<'_> {
                     to - from
                 ));
             }
-            let linear = state.velocity + error * self.settings.position_gain;
-            let angular = state.angular_velocity
-                + orientation_error(&state.rotation, &tip.rotation)
-                    * self.settings.orientation_gain;
-            let twist = Vector6::new(
-                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
-            );
-            self.probe
-                .solve(&self.probe_q, &twist, &self.rest, &mut self.scratch)
-                .map_err(|e| e.to_string())?;
             for (i, joint) in self.chain.joints().iter().enumerate() {
                 let l = joint.limits;
                 let v = self.scratch[i];

@@ -1,8 +1,7 @@
 //! What a [`Tracker`] is asked besides its ticks: a safe stop and a
 //! re-target, each a new reference from the reference's state.
 
-use nalgebra::{Vector3, Vector6};
-use waiter_kinematics::orientation_error;
+use nalgebra::Vector3;
 use waiter_mintime::{LineState, StateLimits, StateTrajectory};
 
 use super::reference::{self, Reference};
@@ -41,7 +40,8 @@ impl Tracker<'_> {
     /// [`WaiterError::InvalidArgument`] for a non-finite time.
     pub fn stop(&mut self, t: f64) -> Result<Maneuver> {
         self.check_maneuver_time(t)?;
-        let moving = self.reference_at(t).level.velocity.norm() > 0.0;
+        let now = reference::level_at(self.plan, &self.reference, t);
+        let moving = now.velocity.norm() > 0.0;
         if let (Some(_), Reference::Plan, true) =
             (&self.plan.tilt_reference, &self.reference, moving)
         {
@@ -76,7 +76,6 @@ impl Tracker<'_> {
                 limits: (self.plan.limits.speed_up, self.plan.limits.braking),
             });
         }
-        let now = self.reference_at(t).level;
         let speed = now.velocity.norm();
         let direction = if speed > 0.0 {
             now.velocity / speed
@@ -103,14 +102,27 @@ impl Tracker<'_> {
     /// than the `remaining` stream time of the plan (finishing the plan is
     /// a stop too, verified); `None` when none fits.
     fn warp_duration(&mut self, t: f64, tau: f64, remaining: f64) -> Option<f64> {
+        let warp = |duration| Reference::Warp {
+            start_time: t,
+            tau,
+            duration,
+        };
+        self.shortest(warp, t, remaining, true)
+    }
+
+    /// The shortest duration of the series from [`WARP_SHORTEST`] by
+    /// [`WARP_GROWTH`], below `longest`, whose reference `make(duration)`
+    /// [`Self::fits`] from stream time `t`; `None` when none does.
+    fn shortest(
+        &mut self,
+        make: impl Fn(f64) -> Reference,
+        t: f64,
+        longest: f64,
+        from_plan: bool,
+    ) -> Option<f64> {
         let mut duration = WARP_SHORTEST.max(self.plan.period);
-        while duration < remaining {
-            let candidate = Reference::Warp {
-                start_time: t,
-                tau,
-                duration,
-            };
-            if self.fits(&candidate, t, duration, true) {
+        while duration < longest {
+            if self.fits(&make(duration), t, duration, from_plan) {
                 return Some(duration);
             }
             duration *= WARP_GROWTH;
@@ -134,12 +146,7 @@ impl Tracker<'_> {
     /// into its acceleration limit and lost the block.) Allocation-free.
     fn fits(&mut self, candidate: &Reference, t: f64, duration: f64, from_plan: bool) -> bool {
         let dt = self.plan.period;
-        if from_plan || self.last_time.is_none() {
-            let tick = ((t / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
-            self.probe_q.copy_from_slice(self.plan.position(tick));
-        } else {
-            self.probe_q.copy_from_slice(&self.last_q);
-        }
+        self.start_probe(t, from_plan);
         let steps = ((duration / dt).ceil() as usize).max(1);
         let step = duration / steps as f64;
         let margin = self.plan.margin;
@@ -163,23 +170,7 @@ impl Tracker<'_> {
             if !payload {
                 return false;
             }
-            let Ok(linearised) = self.probe.linearize(self.chain, &self.probe_q) else {
-                return false;
-            };
-            let tip = linearised.tip;
-            let linear =
-                state.velocity + (state.position - tip.translation) * self.settings.position_gain;
-            let angular = state.angular_velocity
-                + orientation_error(&state.rotation, &tip.rotation)
-                    * self.settings.orientation_gain;
-            let twist = Vector6::new(
-                linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
-            );
-            if self
-                .probe
-                .solve(&self.probe_q, &twist, &self.rest, &mut self.scratch)
-                .is_err()
-            {
+            if self.probe_step(&state).is_err() {
                 return false;
             }
             for (i, joint) in self.chain.joints().iter().enumerate() {
@@ -310,27 +301,23 @@ impl Tracker<'_> {
             };
             self.replay(&slowest, t, t + GLIDE_LONGEST)
                 .map_err(refused)?;
-            let mut duration = WARP_SHORTEST.max(self.plan.period);
-            let candidate = loop {
-                let candidate = Reference::Glide {
-                    origin: now.position,
-                    direction,
-                    start_time: t,
-                    distance,
-                    duration,
-                };
-                if self.fits(&candidate, t, duration, false) {
-                    break candidate;
-                }
-                duration *= WARP_GROWTH;
-                if duration > GLIDE_LONGEST {
-                    return Err(refused(format!(
+            let glide = |duration| Reference::Glide {
+                origin: now.position,
+                direction,
+                start_time: t,
+                distance,
+                duration,
+            };
+            let duration = self
+                .shortest(glide, t, GLIDE_LONGEST, false)
+                .ok_or_else(|| {
+                    refused(format!(
                         "no move to it within {GLIDE_LONGEST} s keeps the payload within the \
                          plan's margin and the joints within {:.0}% of their limits",
                         WARP_JOINT_SHARE * 1e2
-                    )));
-                }
-            };
+                    ))
+                })?;
+            let candidate = glide(duration);
             self.replay(&candidate, t, t + duration).map_err(refused)?;
             self.reference = candidate;
             Maneuver {
