@@ -216,24 +216,21 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
 
 /// 252 cases, all within the payload's and the joints' bounds (without
 /// the arm's lag modelled, joint 5 +0.02 rad at 0.4 s with a 0.03 s lag
-/// reached 0.868, its open loop 0.928). 6 settle only after 0.81-1.10 s:
-/// a -0.02 rad bump on joint 4, 5 or 6 at 1.2 s. The plan then brakes at
-/// its margin (0.7); the bump's tilt takes the braking the payload has
-/// left while the tray is levelled, the tray runs ahead of its reference
-/// on the path, and with the 0.1 between the plan's margin and the
-/// filter's bound it cannot stop at the path's end: up to 11.5 mm past
-/// it, and back at rest there. (With the correction braking at half the
-/// payload's deceleration, not a quarter, 15 did, 0.85-1.09 s: joints 1
-/// and 3 too, whose set-back was caught up faster than the payload could
-/// then brake.)
+/// reached 0.868, its open loop 0.928), all back within 1 mm for good in
+/// 0.5 s (the slowest 0.41 s). A -0.02 rad bump on joint 4, 5 or 6 at
+/// 1.2 s sets the tray about 3 mm back along the path while it cruises;
+/// caught up, that speed could not be braked again once the plan braked at
+/// its margin (0.7, the filter's bound 0.8): the tray ran up to 11.5 mm
+/// past the path's end, back there 0.81-1.10 s after the bump (6 cases).
+/// The step along the path now re-times the plan (`retime` module).
 #[test]
 fn the_default_plan_keeps_the_payload_through_every_bump() {
     matrix(
         "default",
         &plans()[0].1,
         &[0.0, 0.01, 0.03],
-        6,
-        (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
+        0,
+        (PAYLOAD_BOUND, RECOVERY),
     );
 }
 

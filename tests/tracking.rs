@@ -883,3 +883,102 @@ fn a_tilting_plan_retargets_and_a_refusal_names_the_target_as_asked() {
         "{err}"
     );
 }
+
+/// The tray's position on an ideal arm (no lag) tracked from `from` to
+/// `to` (s), `q` advanced by each command; the tracker's status of the
+/// last tick.
+fn track_ideal(
+    tracker: &mut Tracker,
+    q: &mut [f64],
+    from: f64,
+    to: f64,
+) -> waiter::track::TrackStatus {
+    let mut dq = [0.0; 7];
+    let mut status = None;
+    let mut t = from;
+    while t < to - 0.5 * DT {
+        status = Some(tracker.step(t, q, &mut dq).unwrap());
+        q.iter_mut().zip(&dq).for_each(|(q, v)| *q += v * DT);
+        t += DT;
+    }
+    status.unwrap()
+}
+
+/// A bump's step along the path while the default move cruises re-times
+/// the plan: its time moves by the step's part along the path over the
+/// speed (a joint-1 bump of +-0.01 rad: about 2.6 mm, 9 ms), the tray is
+/// then compared with the plan there, only across it, and it ends on the
+/// plan's end at the delay's later (or earlier) time. Where the path's
+/// velocity changes over the step (speeding up at 0.1 s) or on a tilting
+/// plan the plan is not re-timed; without a bump, through a 0.02 s lag the
+/// tracker is not told of, it never is.
+#[test]
+fn a_bump_along_the_path_re_times_the_plan() {
+    let (robot, plan) = default_plan();
+    let chain = robot.working_chain();
+    let end = plan.path.position(plan.path.duration());
+    for angle in [0.01, -0.01] {
+        let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+        let mut q = plan.position(0).to_vec();
+        track_ideal(&mut tracker, &mut q, 0.0, 1.0);
+        assert_eq!(tracker.plan_delay(), 0.0);
+        let before = chain.tip_frame(&q).unwrap().translation;
+        let velocity = (plan.path.position(tracker.path_time(1.0) + 1e-4)
+            - plan.path.position(tracker.path_time(1.0)))
+            / 1e-4;
+        q[0] += angle;
+        let step = chain.tip_frame(&q).unwrap().translation - before;
+        let along = step.dot(&velocity.normalize());
+        assert!(along.abs() > 2e-3, "{along}");
+        let status = track_ideal(&mut tracker, &mut q, 1.0, 1.001);
+        // (the tray moved on by one tick of the plan's velocity meanwhile)
+        let delay = tracker.plan_delay();
+        assert!(
+            (delay + along / velocity.norm()).abs() < 1e-4,
+            "{angle}: delay {delay}, step along {along} at {}",
+            velocity.norm()
+        );
+        // compared across the path only
+        let across = (step - velocity.normalize() * along).norm();
+        assert!(
+            (status.position_error - across).abs() < 2e-4,
+            "{angle}: {} vs {across}",
+            status.position_error
+        );
+        let finish = plan.duration() + delay;
+        let status = track_ideal(&mut tracker, &mut q, 1.001, finish + 0.3);
+        assert!(status.done, "{angle}");
+        let at = chain.tip_frame(&q).unwrap().translation;
+        assert!((at - end).norm() < 1e-4, "{angle}: {}", (at - end).norm());
+    }
+    // speeding up: the velocity would step by more than a centimetre per
+    // second, not re-timed
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    track_ideal(&mut tracker, &mut q, 0.0, 0.1);
+    q[0] += 0.01;
+    track_ideal(&mut tracker, &mut q, 0.1, 0.2);
+    assert_eq!(tracker.plan_delay(), 0.0);
+    // a tilting plan: its tilt follows its time
+    let (robot, tilted) = tilted_plan();
+    let mut tracker = Tracker::new(&robot, &tilted, TrackerSettings::default()).unwrap();
+    let mut q = tilted.position(0).to_vec();
+    track_ideal(&mut tracker, &mut q, 0.0, 1.0);
+    q[0] += 0.01;
+    track_ideal(&mut tracker, &mut q, 1.0, 1.1);
+    assert_eq!(tracker.plan_delay(), 0.0);
+    // a lag the tracker is not told of
+    let (robot, plan) = default_plan();
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    let mut actual = [0.0; 7];
+    let mut dq = [0.0; 7];
+    for k in 0..plan.ticks() {
+        tracker.step(k as f64 * DT, &q, &mut dq).unwrap();
+        for i in 0..7 {
+            actual[i] += (dq[i] - actual[i]) * (DT / 0.02);
+            q[i] += actual[i] * DT;
+        }
+        assert_eq!(tracker.plan_delay(), 0.0, "tick {k}");
+    }
+}

@@ -388,7 +388,7 @@ impl Tracker<'_> {
     pub(super) fn reference_delay(&self) -> f64 {
         let following = matches!(
             self.reference,
-            super::reference::Reference::Plan | super::reference::Reference::Glide { .. }
+            super::reference::Reference::Plan { .. } | super::reference::Reference::Glide { .. }
         );
         if self.settings.arm_lag > self.plan.period
             && self.plan.tilt_reference.is_some()

@@ -42,12 +42,12 @@ impl Tracker<'_> {
         self.check_maneuver_time(t)?;
         let now = reference::level_at(self.plan, &self.reference, t);
         let moving = now.velocity.norm() > 0.0;
-        if let (Some(_), Reference::Plan, true) =
+        if let (Some(_), Reference::Plan { .. }, true) =
             (&self.plan.tilt_reference, &self.reference, moving)
         {
             // a tilting plan slows along its own path, as smoothly as it
             // moves (its tilt follows)
-            let tau = reference::path_time(self.plan, t);
+            let tau = reference::path_time(self.plan, t - reference::plan_delay(&self.reference));
             // (the path ends at rest: a stop never runs past it)
             let remaining = (self.plan.path.duration() - tau) / self.plan.time_scale;
             let duration = self.warp_duration(t, tau, remaining);
@@ -348,7 +348,7 @@ impl Tracker<'_> {
             // reference itself. Checked on the kinematics as a stop is, it
             // is refused; accepted, re-targeted at 1.4-1.5 s of the default
             // tilted move it ran 0.2-0.7 m off)
-            let from_plan = matches!(self.reference, Reference::Plan);
+            let from_plan = matches!(self.reference, Reference::Plan { .. });
             if self.plan.tilt_reference.is_some()
                 && !self.fits(&candidate, t, profile.duration(), from_plan)
             {

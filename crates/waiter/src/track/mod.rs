@@ -40,6 +40,11 @@
 //! (`waiter_mintime::to_rest`, Ruckig's state-to-state optimum). Both are
 //! closed-form and allocation-free, like every tick.
 //!
+//! A bump's step along the path is not caught up: while the path's
+//! velocity hardly changes over it, the plan is re-timed to where the tray
+//! is ([`Tracker::plan_delay`], [`RETIME_STEP`]), and only the step across
+//! the path and the tilt are corrected.
+//!
 //! Every command then passes the safety filter (its `filter` module): the tray
 //! motion it makes from the measured joints, as the robot differentiates
 //! commands, is judged by every carried object's 3D balance condition at
@@ -91,9 +96,11 @@
 //!   to follow the corner, and the 50-80 mm/s it falls behind and across
 //!   is removed within the 0.1 left between the plan's margin (0.7) and
 //!   the filter's bound (0.8). The payload stays within 0.85 (the open
-//!   loop reaches 1.06). Where the default plan brakes at its margin, a
-//!   tilting bump runs the tray up to 11.5 mm past the path's end: back
-//!   there 0.81-1.10 s after the bump.
+//!   loop reaches 1.06).
+//! - A bump while the plan speeds up or brakes is not re-timed (the
+//!   path's velocity changes over its step): on the default move braking
+//!   at its margin, a 0.02 rad bump along the path settles in up to 0.84 s
+//!   (16 of 196 bumps at 1.1-1.7 s).
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command continued
 //!   at its rate towards the payload's point (`admitted: false` if that fails).
@@ -114,6 +121,7 @@ mod filter;
 mod maneuver;
 mod objects;
 mod reference;
+mod retime;
 mod settings;
 mod status;
 
@@ -128,6 +136,7 @@ pub use filter::{
 };
 pub use maneuver::{GLIDE_LONGEST, WARP_GROWTH, WARP_JOINT_SHARE, WARP_SHORTEST};
 use reference::{RefState, Reference};
+pub use retime::{RETIME_LONGEST, RETIME_SPEED, RETIME_STEP, RETIME_VELOCITY_CHANGE};
 pub use settings::{TrackerSettings, MIN_SINGULAR_VALUE};
 pub use status::{
     Maneuver, TrackStatus, JOINTS_AT_SPEED, JOINTS_CANNOT_CORRECT, JOINT_LIMITED_TICKS,
@@ -238,6 +247,8 @@ pub struct Tracker<'a> {
     /// joints' motion under the commands since then (rad).
     braked: usize,
     braked_motion: Vec<f64>,
+    /// The joints' last step beyond the commands (rad).
+    unexplained: Vec<f64>,
     reference: Reference,
     /// The reference is a stop.
     stopping: bool,
@@ -321,8 +332,9 @@ impl<'a> Tracker<'a> {
             lead: vec![0.0; n],
             braked: 0,
             braked_motion: vec![0.0; n],
+            unexplained: vec![0.0; n],
             rest,
-            reference: Reference::Plan,
+            reference: Reference::Plan { delay: 0.0 },
             stopping: false,
             joint_limited: 0,
             at_speed_limit: 0,
@@ -334,9 +346,19 @@ impl<'a> Tracker<'a> {
     }
 
     /// The path time at stream time `t` (s): the path starts at the second
-    /// command and is stretched to whole ticks by the plan's time scale.
+    /// command and is stretched to whole ticks by the plan's time scale;
+    /// while the plan is followed, less the delay bumps along the path
+    /// have re-timed it by ([`Self::plan_delay`]).
     pub fn path_time(&self, t: f64) -> f64 {
-        reference::path_time(self.plan, t)
+        reference::path_time(self.plan, t - reference::plan_delay(&self.reference))
+    }
+
+    /// How far (s) the tracker runs the plan behind the stream's time: a
+    /// bump's step along the path moves the plan's time to where the tray
+    /// is ([`RETIME_STEP`]; negative: ahead). 0 once a stop or re-target has
+    /// replaced the plan.
+    pub fn plan_delay(&self) -> f64 {
+        reference::plan_delay(&self.reference)
     }
 
     /// The reference tray position at stream time `t` (m, base frame): the
@@ -403,12 +425,17 @@ impl<'a> Tracker<'a> {
             } else {
                 &self.last_command
             };
-            for (((lead, command), now), before) in
-                self.lead.iter_mut().zip(moved).zip(q).zip(&self.last_q)
-            {
+            // (and the joints' step beyond the commands and the braking
+            // answers since the last measurement: a bump's)
+            let since = gap - self.braked as f64 * self.plan.period;
+            for (i, ((lead, command), now)) in self.lead.iter_mut().zip(moved).zip(q).enumerate() {
+                let before = self.last_q[i];
                 let step = (command * gap - (now - before)).clamp(-LEAD_STEP, LEAD_STEP);
                 *lead = (*lead + step) * keep;
+                self.unexplained[i] = now - before - self.braked_motion[i] - command * since;
             }
+            let step = self.rate.twist(&self.unexplained)?;
+            self.retime(t, &Vector3::new(step[0], step[1], step[2]));
         }
         // the orientation the commands are executed at: the measured one,
         // turned by the lead

@@ -16,8 +16,10 @@ use crate::tilt::TiltReference;
 #[derive(Clone, Copy, Debug)]
 #[allow(clippy::large_enum_variant)]
 pub(super) enum Reference {
-    /// The plan's tray path.
-    Plan,
+    /// The plan's tray path, `delay` (s) behind the stream's time: a bump's
+    /// step along the path re-times it (`retime` module) instead of being
+    /// caught up.
+    Plan { delay: f64 },
     /// A jerk-limited motion along a line (a stop or a re-target).
     Line {
         origin: Vector3<f64>,
@@ -114,10 +116,20 @@ pub(super) fn path_time(plan: &Plan, t: f64) -> f64 {
     ((t - plan.period) * plan.time_scale).clamp(0.0, plan.path.duration())
 }
 
+/// How far (s) `reference` runs the plan behind the stream's time (0 for a
+/// maneuver).
+pub(super) fn plan_delay(reference: &Reference) -> f64 {
+    match *reference {
+        Reference::Plan { delay } => delay,
+        _ => 0.0,
+    }
+}
+
 /// The level point's motion of `reference` at stream time `t`.
 pub(super) fn level_at(plan: &Plan, reference: &Reference, t: f64) -> LevelState {
     match *reference {
-        Reference::Plan => {
+        Reference::Plan { delay } => {
+            let t = t - delay;
             let path = &plan.path;
             let tau = path_time(plan, t);
             let state = path.state_at(tau);
