@@ -153,7 +153,8 @@ fn bench_plan(c: &mut Criterion) {
         )
     });
     // a tilting plan's stop: the shortest warp of its path the arm and the
-    // payload take, replayed on the kinematics one period a step for each
+    // payload take, replayed on the kinematics (the payload every period,
+    // the kinematics every FITS_KINEMATICS_STRIDE periods) for each
     // duration tried (or the plan itself to its end); stopped every 0.1 s
     let tilted = plan(
         &robot,
@@ -178,6 +179,15 @@ fn bench_plan(c: &mut Criterion) {
                 tilt_at = (tilt_at + 1) % 17;
                 black_box(t.stop(0.1 * (tilt_at + 1) as f64).ok())
             },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    // its longest search: stopped at 0.1 s, while it tilts up (a 1.3 s
+    // warp)
+    c.bench_function("plan/a tilting plan's stop planned at 0.1 s", |b| {
+        b.iter_batched_ref(
+            || tilt_stopper.clone(),
+            |t| black_box(t.stop(0.1).ok()),
             criterion::BatchSize::SmallInput,
         )
     });

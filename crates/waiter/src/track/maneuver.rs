@@ -22,6 +22,14 @@ pub const GLIDE_LONGEST: f64 = 10.0;
 /// 0.05 s found no warp and ran its whole move).
 pub const WARP_JOINT_SHARE: f64 = 0.95;
 
+/// A stop's or glide's replay ([`Tracker::fits`]) judges the payload every
+/// period and steps the kinematics every this many: on the default tilting
+/// move, stopped every 0.1 s, the durations found at 1 and 2 are the same
+/// and the search takes 0.6 times as long; at 3 and more the stops early in
+/// the move come out longer (the feedback's integration over the longer
+/// steps).
+pub const FITS_KINEMATICS_STRIDE: usize = 2;
+
 impl Tracker<'_> {
     /// Stop at stream time `t`: from the reference's state there (moving
     /// and accelerating), the time-optimal jerk-limited stop along its
@@ -137,7 +145,8 @@ impl Tracker<'_> {
     /// limits: the motion replayed on the arm's kinematics from the plan's
     /// joints at `t` (`from_plan`: the reference's own motion, not the
     /// correction of a bumped or lagging arm) or the last measured ones,
-    /// one period a step, with the resolved rate and the position and
+    /// the payload judged every period and the kinematics stepped every
+    /// [`FITS_KINEMATICS_STRIDE`] periods, with the resolved rate and the position and
     /// orientation feedback of a re-target's replay, its joints' rates and
     /// jerks differenced over the steps. (A warp's tray derivatives are no
     /// measure: its tilt follows its own acceleration, which asks the wrist
@@ -145,15 +154,51 @@ impl Tracker<'_> {
     /// plan's snap cap, the fast tilted plan's stop at 0.6 s ran its wrist
     /// into its acceleration limit and lost the block.) Allocation-free.
     fn fits(&mut self, candidate: &Reference, t: f64, duration: f64, from_plan: bool) -> bool {
+        self.fits_with(candidate, t, duration, from_plan, FITS_KINEMATICS_STRIDE)
+    }
+
+    /// [`Self::fits`], the kinematics stepped every `stride` periods.
+    fn fits_with(
+        &mut self,
+        candidate: &Reference,
+        t: f64,
+        duration: f64,
+        from_plan: bool,
+        stride: usize,
+    ) -> bool {
         let dt = self.plan.period;
         self.start_probe(t, from_plan);
         let steps = ((duration / dt).ceil() as usize).max(1);
-        let step = duration / steps as f64;
+        // (a tilting reference one period a step: each step's three poses
+        // are the last step's two and one more)
+        let plan = self.plan;
+        let mut window = plan.tilt_reference.as_ref().map(|tilt| {
+            let level = reference::level_at(plan, candidate, t);
+            (
+                tilt,
+                reference::TiltWindow::new(plan, tilt, candidate, t, level),
+            )
+        });
+        let step = if window.is_some() {
+            dt
+        } else {
+            duration / steps as f64
+        };
         let margin = self.plan.margin;
         // (the steps' joint velocities and rates: `delta` and `hold`, the
         // filter's buffers, free between ticks)
-        for k in 0..=steps + 1 {
-            let state = reference::state_at(self.plan, candidate, &self.level, t + k as f64 * step);
+        // (to a whole number of the kinematics' strides)
+        let last = (steps + 1).div_ceil(stride) * stride;
+        for k in 0..=last {
+            let state = match window.as_mut() {
+                Some((tilt, w)) => {
+                    if k > 0 {
+                        w.advance(plan, tilt, candidate);
+                    }
+                    w.state(dt)
+                }
+                None => reference::state_at(plan, candidate, &self.level, t + k as f64 * step),
+            };
             self.place_objects(&state.rotation);
             let payload = (0..self.plan.carried.len()).all(|i| {
                 let motion = self.carried_motion(
@@ -170,6 +215,12 @@ impl Tracker<'_> {
             if !payload {
                 return false;
             }
+            // (the kinematics every FITS_KINEMATICS_STRIDE-th step)
+            if k % stride != 0 {
+                continue;
+            }
+            let k = k / stride;
+            let step = step * stride as f64;
             if self.probe_step(&state).is_err() {
                 return false;
             }
@@ -461,4 +512,61 @@ impl Tracker<'_> {
 
 fn planner(e: waiter_mintime::MintimeError) -> WaiterError {
     WaiterError::from(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Reference, WARP_GROWTH};
+    use crate::plan::{plan, PlanRequest, PlanSettings};
+    use crate::robot::Robot;
+    use crate::track::{reference, Tracker, TrackerSettings};
+
+    /// The tilting stop's search with the kinematics stepped every second
+    /// period finds, at every 0.1 s of the default tilting move, the
+    /// duration a replay stepping them every period finds: that warp fits
+    /// one period a step, the one a step shorter in the series does not.
+    #[test]
+    fn the_strided_stop_search_finds_what_a_replay_every_period_finds() {
+        let robot = Robot::panda().unwrap();
+        let request = PlanRequest {
+            order: 5,
+            tilt: Some(crate::tilt::Tilt {
+                joint_share: crate::tilt::TRACKED_JOINT_SHARE,
+                ..crate::tilt::Tilt::default()
+            }),
+            ..PlanRequest::paper_default().unwrap()
+        };
+        let planned = plan(&robot, &request, &PlanSettings::default()).unwrap();
+        let tracker = Tracker::new(&robot, &planned, TrackerSettings::default()).unwrap();
+        let mut warps = 0;
+        for k in 1..18 {
+            let t = 0.1 * k as f64;
+            let mut stopped = tracker.clone();
+            let stop = stopped.stop(t).unwrap();
+            let Reference::Warp { tau, duration, .. } = stopped.reference else {
+                continue;
+            };
+            warps += 1;
+            assert_eq!(stop.duration, duration);
+            assert_eq!(tau, reference::path_time(&planned, t));
+            let warp = |duration| Reference::Warp {
+                start_time: t,
+                tau,
+                duration,
+            };
+            let mut check = tracker.clone();
+            assert!(
+                check.fits_with(&warp(duration), t, duration, true, 1),
+                "{t}: {duration}"
+            );
+            let shorter = duration / WARP_GROWTH;
+            if shorter >= super::WARP_SHORTEST {
+                assert!(
+                    !check.fits_with(&warp(shorter), t, shorter, true, 1),
+                    "{t}: {shorter} fits too"
+                );
+            }
+        }
+        assert!(warps >= 10, "{warps} warps");
+    }
 }

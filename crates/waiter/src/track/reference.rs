@@ -250,22 +250,77 @@ pub(super) fn state_at(
             angular_velocity: Vector3::zeros(),
             angular_acceleration: Vector3::zeros(),
         },
-        Some(tilt) => {
-            let dt = plan.period;
-            let (p0, r0) = pose(tilt, &level);
-            let (p1, r1) = pose(tilt, &level_at(plan, reference, t + dt));
-            let (p2, r2) = pose(tilt, &level_at(plan, reference, t + 2.0 * dt));
-            let w0 = rotation_log(&(r1 * r0.transpose())) / dt;
-            let w1 = rotation_log(&(r2 * r1.transpose())) / dt;
-            RefState {
-                level,
-                position: p0,
-                velocity: (p1 - p0) / dt,
-                acceleration: (p2 - p1 * 2.0 + p0) / (dt * dt),
-                rotation: r0,
-                angular_velocity: w0,
-                angular_acceleration: (w1 - w0) / dt,
-            }
+        Some(tilt) => TiltWindow::new(plan, tilt, reference, t, level).state(plan.period),
+    }
+}
+
+/// A tilting reference's poses at three consecutive ticks from a stream
+/// time, and the rotations' logs between them: the reference there
+/// ([`state_at`]), and the next tick's at the cost of one pose
+/// ([`Self::advance`]) where `state_at` evaluates three. Allocation-free.
+pub(super) struct TiltWindow {
+    t: f64,
+    level: LevelState,
+    next_level: LevelState,
+    poses: [(Vector3<f64>, Matrix3<f64>); 3],
+    spins: [Vector3<f64>; 2],
+}
+
+impl TiltWindow {
+    /// The window at stream time `t`, `level` the level state there.
+    pub(super) fn new(
+        plan: &Plan,
+        tilt: &TiltReference,
+        reference: &Reference,
+        t: f64,
+        level: LevelState,
+    ) -> Self {
+        let dt = plan.period;
+        let next_level = level_at(plan, reference, t + dt);
+        let poses = [
+            pose(tilt, &level),
+            pose(tilt, &next_level),
+            pose(tilt, &level_at(plan, reference, t + 2.0 * dt)),
+        ];
+        let spins = [
+            rotation_log(&(poses[1].1 * poses[0].1.transpose())) / dt,
+            rotation_log(&(poses[2].1 * poses[1].1.transpose())) / dt,
+        ];
+        Self {
+            t,
+            level,
+            next_level,
+            poses,
+            spins,
+        }
+    }
+
+    /// The window one period later.
+    pub(super) fn advance(&mut self, plan: &Plan, tilt: &TiltReference, reference: &Reference) {
+        let dt = plan.period;
+        self.t += dt;
+        self.level = self.next_level;
+        self.next_level = level_at(plan, reference, self.t + dt);
+        let third = pose(tilt, &level_at(plan, reference, self.t + 2.0 * dt));
+        self.poses = [self.poses[1], self.poses[2], third];
+        self.spins = [
+            self.spins[1],
+            rotation_log(&(self.poses[2].1 * self.poses[1].1.transpose())) / dt,
+        ];
+    }
+
+    /// The reference at the window's time (forward differences over `dt`).
+    pub(super) fn state(&self, dt: f64) -> RefState {
+        let [(p0, r0), (p1, _), (p2, _)] = self.poses;
+        let [w0, w1] = self.spins;
+        RefState {
+            level: self.level,
+            position: p0,
+            velocity: (p1 - p0) / dt,
+            acceleration: (p2 - p1 * 2.0 + p0) / (dt * dt),
+            rotation: r0,
+            angular_velocity: w0,
+            angular_acceleration: (w1 - w0) / dt,
         }
     }
 }
