@@ -165,7 +165,7 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
             .map(|chunk| {
                 scope.spawn(move || {
                     let mut failures = Vec::new();
-                    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+                    let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
                     for &(lag, push) in chunk {
                         // (a dropped cycle doubles one tick's acceleration
                         // on an arm without lag: 1.4 = 2 x 0.7 in the open
@@ -175,6 +175,7 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
                         worst.0 = worst.0.max(closed.payload.max_tipping_usage);
                         worst.1 = worst.1.max(open.payload.max_tipping_usage);
                         worst.2 = worst.2.max(closed.settled_within_1mm_after_s.unwrap_or(9.0));
+                        worst.3 = worst.3.max(closed.max_path_error_after_recovery_m.unwrap_or(0.0));
                         let case = |wrong: String| {
                             format!(
                                 "{name}: joint {} {:+} rad at {} s, lag {lag}: {wrong} (open loop {:.3})",
@@ -191,8 +192,8 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
                         }
                     }
                     println!(
-                        "{name}: worst closed-loop tipping usage {:.3} (open loop {:.3}), slowest recovery {:.3} s",
-                        worst.0, worst.1, worst.2
+                        "{name}: worst closed-loop tipping usage {:.3} (open loop {:.3}), slowest recovery {:.3} s, farthest from the path 0.2 s after the bump {:.1} mm",
+                        worst.0, worst.1, worst.2, worst.3 * 1e3
                     );
                     failures
                 })

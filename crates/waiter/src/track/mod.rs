@@ -134,9 +134,13 @@ pub use filter::{
     FilterMode, Filtered, HOLD_LEVELLING, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY,
     JOINT_BRAKING_FLOOR, POSITION_BRAKING_SHARE, VELOCITY_APPROACH,
 };
-pub use maneuver::{GLIDE_LONGEST, WARP_GROWTH, WARP_JOINT_SHARE, WARP_SHORTEST};
+pub use maneuver::{
+    FITS_KINEMATICS_STRIDE, GLIDE_LONGEST, WARP_GROWTH, WARP_JOINT_SHARE, WARP_SHORTEST,
+};
 use reference::{RefState, Reference};
-pub use retime::{RETIME_LONGEST, RETIME_SPEED, RETIME_STEP, RETIME_VELOCITY_CHANGE};
+pub use retime::{
+    RETIME_JOINT_STEP, RETIME_LONGEST, RETIME_SPEED, RETIME_STEP, RETIME_VELOCITY_CHANGE,
+};
 pub use settings::{TrackerSettings, MIN_SINGULAR_VALUE};
 pub use status::{
     Maneuver, TrackStatus, JOINTS_AT_SPEED, JOINTS_CANNOT_CORRECT, JOINT_LIMITED_TICKS,
@@ -428,14 +432,18 @@ impl<'a> Tracker<'a> {
             // (and the joints' step beyond the commands and the braking
             // answers since the last measurement: a bump's)
             let since = gap - self.braked as f64 * self.plan.period;
+            let mut largest = 0.0f64;
             for (i, ((lead, command), now)) in self.lead.iter_mut().zip(moved).zip(q).enumerate() {
                 let before = self.last_q[i];
                 let step = (command * gap - (now - before)).clamp(-LEAD_STEP, LEAD_STEP);
                 *lead = (*lead + step) * keep;
                 self.unexplained[i] = now - before - self.braked_motion[i] - command * since;
+                largest = largest.max(self.unexplained[i].abs());
             }
-            let step = self.rate.twist(&self.unexplained)?;
-            self.retime(t, &Vector3::new(step[0], step[1], step[2]));
+            if largest > RETIME_JOINT_STEP {
+                let step = self.rate.twist(&self.unexplained)?;
+                self.retime(t, &Vector3::new(step[0], step[1], step[2]));
+            }
         }
         // the orientation the commands are executed at: the measured one,
         // turned by the lead

@@ -22,6 +22,11 @@ use super::Tracker;
 /// 0.02 s, 1 ms), above which its part along the path re-times the plan.
 pub const RETIME_STEP: f64 = 2e-4;
 
+/// No joint's step beyond the commands larger than this (rad): the tray's
+/// step is below [`RETIME_STEP`] on any arm of less than 2 m reach, and is
+/// not computed (the tick saves a Jacobian product).
+pub const RETIME_JOINT_STEP: f64 = 1e-4;
+
 /// The plan is re-timed only while the tray moves at least this fast along
 /// the path (m/s): slower, a step along it is a long time.
 pub const RETIME_SPEED: f64 = 0.02;
