@@ -245,9 +245,20 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
 /// 0.85, but while the tray is levelled the payload has no room to follow
 /// the corner: the tray falls behind and across by 50-80 mm/s, which the
 /// 0.1 left between the plan's margin and the filter's bound removes in
-/// 0.50-1.01 s (a plan at margin 0.6 still took 0.56-0.62 s). The others,
+/// 0.50-1.01 s (a plan at margin 0.6 still took 0.56-0.62 s). About what
+/// the physics leaves: levelled at the orientation correction's 1 rad/s^2
+/// (faster loads the block through the rotation: 2x took the default
+/// plan to 0.850), the tilt takes about 0.4 s to go, the hold command
+/// meanwhile runs the tray about 8 mm and 40 mm/s off the path, and the
+/// 0.1 x 0.56 m/s^2 left removes 40 mm/s in about 0.7 s. The others,
 /// +0.02 rad on joints 1 and 3 at 0.8 s (and -0.02 on joint 2), come back
-/// at once and leave again in the corner (0.505-0.64 s). With a lag of 0.01 s, the tick after a
+/// at once and leave again in the corner (0.505-0.66 s): the correction
+/// across the path before the corner, at up to 0.11 m/s within the
+/// block's wide axis, must then be braked along its narrow one, which the
+/// corner uses (the room of the correction's rate falls to 0.1 of it; held
+/// back along the tray's axes one by one instead, 17 cases were late, as
+/// many braked within the room the reference leaves 0.1-0.3 s ahead).
+/// With a lag of 0.01 s, the tick after a
 /// tilting bump reached 0.89-0.97 while the filter, held by the joints,
 /// kept the tracker's command: it now also tries the command the measured
 /// tilt compensates (as far as the joints admit) and takes the least

@@ -111,6 +111,11 @@
 //!   the turning part of the reference acceleration at once.
 //! - A new target off the current line of motion is refused (a blend from
 //!   the current motion is not built); stop, then plan a new move.
+//! - A tilting plan's stop is searched inside the tick that asks for it:
+//!   0.27 ms on average over the default tilted move's stops, 0.77 ms at
+//!   0.1 s (a 1.3 s warp, criterion `plan/a tilting plan's stop planned at
+//!   0.1 s`); a loop whose tick must return sooner has to call
+//!   [`Tracker::stop`] outside it. A level plan's stop takes 0.2 us.
 //! - A tilting plan re-targets only from rest: while it moves the line's
 //!   step in jerk spikes the tilt's angular acceleration, and the re-target
 //!   is refused (stop, then re-target).
