@@ -97,6 +97,16 @@
 //!   is removed within the 0.1 left between the plan's margin (0.7) and
 //!   the filter's bound (0.8). The payload stays within 0.85 (the open
 //!   loop reaches 1.06).
+//! - Re-timing changes the correction's course after a large bump: on the
+//!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
+//!   of it along the path) runs 43 mm off the path where it ran 19.7 mm,
+//!   settling in 0.46-0.79 s where it took 0.16 s; through a 0.01 s lag the
+//!   tracker is not told of, a -0.05 rad joint-5 bump at 0.6 s of a 0.2 m/s
+//!   move reaches 0.855 (0.811 caught up). Over a new user's 8,565 bumped
+//!   level runs (0.002-0.05 rad, every joint and 0.1 s, six moves, lags
+//!   0-0.03 s told or not), settling improved in 644 and worsened in 54,
+//!   the payload's usage improved in 591 and worsened in 245 (by 0.01 or
+//!   more); 381 runs exceed 0.85 (382 before).
 //! - A bump while the plan speeds up or brakes is not re-timed (the
 //!   path's velocity changes over its step): on the default move braking
 //!   at its margin, a 0.02 rad bump along the path settles in up to 0.84 s
