@@ -22,7 +22,7 @@ pub const GLIDE_LONGEST: f64 = 10.0;
 /// 0.05 s found no warp and ran its whole move).
 pub const WARP_JOINT_SHARE: f64 = 0.95;
 
-/// A stop's or glide's replay ([`Tracker::fits`]) judges the payload every
+/// A tilting stop's or glide's replay on the kinematics judges the payload every
 /// period and steps the kinematics every this many: on the default tilting
 /// move, stopped every 0.1 s, the durations found at 1 and 2 are the same
 /// and the search takes 0.6 times as long; at 3 and more the stops early in
