@@ -904,6 +904,17 @@ fn track_ideal(
     status.unwrap()
 }
 
+/// The plan's delay 0.1 s after a +0.01 rad joint-1 bump at `at` (s) of an
+/// ideal arm tracking `plan`.
+fn delay_after_a_bump(robot: &Robot, plan: &Plan, at: f64) -> f64 {
+    let mut tracker = Tracker::new(robot, plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    track_ideal(&mut tracker, &mut q, 0.0, at);
+    q[0] += 0.01;
+    track_ideal(&mut tracker, &mut q, at, at + 0.1);
+    tracker.plan_delay()
+}
+
 /// A bump's step along the path while the default move cruises re-times
 /// the plan: its time moves by the step's part along the path over the
 /// speed (a joint-1 bump of +-0.01 rad: about 2.6 mm, 9 ms), the tray is
@@ -951,22 +962,12 @@ fn a_bump_along_the_path_re_times_the_plan() {
         let at = chain.tip_frame(&q).unwrap().translation;
         assert!((at - end).norm() < 1e-4, "{angle}: {}", (at - end).norm());
     }
-    // speeding up: the velocity would step by more than a centimetre per
+    // speeding up: the velocity would step by more than a millimetre per
     // second, not re-timed
-    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
-    let mut q = plan.position(0).to_vec();
-    track_ideal(&mut tracker, &mut q, 0.0, 0.1);
-    q[0] += 0.01;
-    track_ideal(&mut tracker, &mut q, 0.1, 0.2);
-    assert_eq!(tracker.plan_delay(), 0.0);
+    assert_eq!(delay_after_a_bump(&robot, &plan, 0.1), 0.0);
     // a tilting plan: its tilt follows its time
     let (robot, tilted) = tilted_plan();
-    let mut tracker = Tracker::new(&robot, &tilted, TrackerSettings::default()).unwrap();
-    let mut q = tilted.position(0).to_vec();
-    track_ideal(&mut tracker, &mut q, 0.0, 1.0);
-    q[0] += 0.01;
-    track_ideal(&mut tracker, &mut q, 1.0, 1.1);
-    assert_eq!(tracker.plan_delay(), 0.0);
+    assert_eq!(delay_after_a_bump(&robot, &tilted, 1.0), 0.0);
     // a lag the tracker is not told of
     let (robot, plan) = default_plan();
     let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
