@@ -235,18 +235,25 @@ def test_ctrl_c_interrupts_a_long_plan():
     # a tilting plan through two via points, a 2 s path, takes about 0.5 s
     # (the default move's takes 20 ms since its candidates are screened);
     # the interrupt comes after 50 ms
-    timer = threading.Timer(0.05, lambda: signal.raise_signal(signal.SIGINT))
-    start = time.perf_counter()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        waiter.plan(
-            via=[[0.0, 0.2], [0.15, 0.25, 0.05]],
-            move=[0.2, 0.05, 0.05],
-            tilt=True,
-            velocity=0.8,
-            jerk=20.0,
-        )
-    assert time.perf_counter() - start < 0.3
+    # (Python's own Ctrl-C handler, as in an interactive session: a process
+    # started in the background by a non-interactive shell inherits SIGINT
+    # ignored, and Python then installs none)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        timer = threading.Timer(0.05, lambda: signal.raise_signal(signal.SIGINT))
+        start = time.perf_counter()
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            waiter.plan(
+                via=[[0.0, 0.2], [0.15, 0.25, 0.05]],
+                move=[0.2, 0.05, 0.05],
+                tilt=True,
+                velocity=0.8,
+                jerk=20.0,
+            )
+        assert time.perf_counter() - start < 0.3
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_state_at_releases_the_gil_on_large_arrays():
