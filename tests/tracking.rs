@@ -983,3 +983,64 @@ fn a_bump_along_the_path_re_times_the_plan() {
         assert_eq!(tracker.plan_delay(), 0.0, "tick {k}");
     }
 }
+
+/// A re-target 20-200 ms after a 0.02 rad bump on any joint, either sign,
+/// back or forward along the line, through no lag or a 0.02 s lag the
+/// tracker is told of, is accepted and ends on its target within the
+/// payload's 0.85: its replay closes the bump's offset as the tracker's
+/// correction does (braking-aware), not at the proportional gain at once,
+/// which asked joint 2 for 12-15 rad/s^2 and refused 154 of these 168. A
+/// target out of reach is still refused.
+#[test]
+fn a_re_target_right_after_a_bump_is_replayed_as_the_tracker_corrects() {
+    let (robot, plan) = default_plan();
+    let mut refused = Vec::new();
+    for joint in 0..7 {
+        for angle in [0.02, -0.02] {
+            for (at, to, lag) in [(1.02, 0.3, 0.0), (1.1, 0.5, 0.02), (1.2, 0.3, 0.02)] {
+                let mut settings = SimulationSettings {
+                    lag,
+                    drop_every: if lag > 0.0 { 100 } else { 0 },
+                    push: Some(Push {
+                        at: 1.0,
+                        joint,
+                        angle,
+                    }),
+                    event: Some(Event::Retarget {
+                        at,
+                        to: [0.0, to, 0.0],
+                    }),
+                    ..SimulationSettings::default()
+                };
+                settings.tracker.arm_lag = lag;
+                match simulate(&robot, &plan, &settings, true) {
+                    Ok(closed) => {
+                        let case = format!("joint {} {angle} at {at} to {to}", joint + 1);
+                        assert!(
+                            closed.done && closed.final_target_error_m < 1e-3,
+                            "{case}: {} m off",
+                            closed.final_target_error_m
+                        );
+                        assert!(
+                            closed.payload.max_tipping_usage <= 0.85,
+                            "{case}: {}",
+                            closed.payload.max_tipping_usage
+                        );
+                    }
+                    Err(e) => refused.push(format!("joint {} {angle} at {at}: {e}", joint + 1)),
+                }
+            }
+        }
+    }
+    assert!(refused.is_empty(), "{refused:#?}");
+    let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
+    let mut q = plan.position(0).to_vec();
+    track_ideal(&mut tracker, &mut q, 0.0, 1.0);
+    q[3] -= 0.02;
+    track_ideal(&mut tracker, &mut q, 1.0, 1.05);
+    let origin = plan.path.points()[0];
+    let err = tracker
+        .retarget(1.05, [origin.x, origin.y + 0.75, origin.z])
+        .unwrap_err();
+    assert_eq!(err.exit_code(), 3, "{err}");
+}

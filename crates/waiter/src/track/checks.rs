@@ -197,12 +197,36 @@ impl Tracker<'_> {
     /// resolved rate of the reference's twist with the position and
     /// orientation feedback, into `scratch`; returns the probe's tip frame
     /// (before the step). Allocation-free.
-    pub(super) fn probe_step(&mut self, state: &RefState) -> Result<waiter_kinematics::Frame> {
+    ///
+    /// `shaped`: the feedback as the tracker's correction closes an error,
+    /// proportional near the motion and no faster than braking at a quarter
+    /// of the payload's smaller limit and of the orientation correction's
+    /// angular acceleration (`approach_rate`), so that the replay of a
+    /// bumped arm does not ask the joints for the proportional feedback's
+    /// start (0.5 m/s at once from 10 mm, 12-15 rad/s^2 on joint 2: a
+    /// reachable target refused after every 0.02 rad bump).
+    pub(super) fn probe_step(
+        &mut self,
+        state: &RefState,
+        shaped: bool,
+    ) -> Result<waiter_kinematics::Frame> {
         let tip = self.probe.linearize(self.chain, &self.probe_q)?.tip;
-        let linear =
-            state.velocity + (state.position - tip.translation) * self.settings.position_gain;
-        let angular = state.angular_velocity
-            + orientation_error(&state.rotation, &tip.rotation) * self.settings.orientation_gain;
+        let off = state.position - tip.translation;
+        let turn = orientation_error(&state.rotation, &tip.rotation);
+        let (position, orientation) = (self.settings.position_gain, self.settings.orientation_gain);
+        let (linear, angular) = if shaped {
+            let braking = self.plan.limits.braking.min(self.plan.limits.speed_up);
+            let spin = self.settings.max_angular_acceleration;
+            (
+                state.velocity + super::approach_rate(&off, position, braking),
+                state.angular_velocity + super::approach_rate(&turn, orientation, spin),
+            )
+        } else {
+            (
+                state.velocity + off * position,
+                state.angular_velocity + turn * orientation,
+            )
+        };
         let twist = Vector6::new(
             linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
         );
@@ -236,7 +260,7 @@ impl Tracker<'_> {
         for k in 0..=ticks {
             let t = (from + k as f64 * step).min(to);
             let state = reference::state_at(self.plan, candidate, &self.level, t);
-            let tip = self.probe_step(&state).map_err(|e| e.to_string())?;
+            let tip = self.probe_step(&state, true).map_err(|e| e.to_string())?;
             let error = state.position - tip.translation;
             if k == 0 {
                 allowed = error.norm() + REACH_TOLERANCE;

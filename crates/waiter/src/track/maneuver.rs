@@ -221,7 +221,7 @@ impl Tracker<'_> {
             }
             let k = k / stride;
             let step = step * stride as f64;
-            if self.probe_step(&state).is_err() {
+            if self.probe_step(&state, false).is_err() {
                 return false;
             }
             for (i, joint) in self.chain.joints().iter().enumerate() {

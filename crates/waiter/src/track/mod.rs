@@ -60,7 +60,8 @@
 //! from where the last commands put them are refused, and
 //! [`Tracker::brake`] gives the command to send instead. A re-target is
 //! replayed on the arm's kinematics from the measured joints before it is
-//! accepted. On a tilting plan the orientation reference is the planned
+//! accepted (its feedback closing a bump's offset as the correction does,
+//! braking-aware). On a tilting plan the orientation reference is the planned
 //! tilt, and a stop or re-target tilts with its own acceleration (a
 //! re-target from rest glides, as smoothly as the tilt turns).
 //!
