@@ -185,7 +185,7 @@ impl Tracker<'_> {
     pub(super) fn start_probe(&mut self, t: f64, from_plan: bool) {
         if from_plan || self.last_time.is_none() {
             let dt = self.plan.period;
-            let t = t - super::reference::plan_delay(&self.reference);
+            let t = t - self.plan_delay();
             let tick = ((t / dt).round().max(0.0) as usize).min(self.plan.ticks() - 1);
             self.probe_q.copy_from_slice(self.plan.position(tick));
         } else {

@@ -55,7 +55,7 @@ impl Tracker<'_> {
         {
             // a tilting plan slows along its own path, as smoothly as it
             // moves (its tilt follows)
-            let tau = reference::path_time(self.plan, t - reference::plan_delay(&self.reference));
+            let tau = self.path_time(t);
             // (the path ends at rest: a stop never runs past it)
             let remaining = (self.plan.path.duration() - tau) / self.plan.time_scale;
             let duration = self.warp_duration(t, tau, remaining);
