@@ -105,16 +105,17 @@ pub const VELOCITY_APPROACH: f64 = 0.5;
 
 /// On a tilting plan the hold command turns the tray level at up to this
 /// many times
-/// [`TrackerSettings::max_angular_acceleration`](super::TrackerSettings):
+/// [`TrackerSettings::hold_angular_acceleration`](super::TrackerSettings):
 /// a tilted tray's hold accelerates along its tilt, so the tilt must go
 /// quickly. At 1 rad/s^2 a tray turning away from level at 0.25 rad/s after
 /// a tilting plan's end went on to 0.11 rad while the hold accelerated it
 /// along that tilt, 263 mm off; and a tray bumped while a stop slowed it,
 /// through an untold lag, still tilted to speed up, ended 60 mm from the
 /// stop's end (135 mm levelled harder only when turning away from level).
-/// The joints' bounds still hold its jerk. (On a level plan, 4x took the
-/// blended corner's bumps from 0.825 to 0.858.)
-pub const HOLD_LEVELLING: f64 = 4.0;
+/// The joints' bounds still hold its jerk. (Turned about the tray's
+/// origin, 4 rad/s^2 on a level plan took the blended corner's bumps from
+/// 0.825 to 0.858.)
+pub const HOLD_LEVELLING: f64 = 2.0;
 
 /// How the filter shrinks a closed-form step that its own angular velocity
 /// puts a hair outside: by a millionth first (the edge moves by that
@@ -585,12 +586,13 @@ impl Tracker<'_> {
 
     /// The hold command into `self.hold`: the tray acceleration its
     /// measured tilt compensates (the load along the tray normal; none on a
-    /// level tray), from the last command, the tray turned level at
-    /// [`TrackerSettings::max_angular_acceleration`] (a hold that kept a
+    /// level tray), from the last command, the tray turned level about the
+    /// payload's centre of mass at
+    /// [`TrackerSettings::hold_angular_acceleration`] (a hold that kept a
     /// tilting tray turning tilted it on, and compensated ever more: a
     /// tilting plan bumped 0.15 s before its end ran 0.49 m off).
     ///
-    /// [`TrackerSettings::max_angular_acceleration`]: super::TrackerSettings::max_angular_acceleration
+    /// [`TrackerSettings::hold_angular_acceleration`]: super::TrackerSettings::hold_angular_acceleration
     fn hold_command(&mut self, rotation: &Matrix3<f64>, bias: &Vector6<f64>) -> Result<()> {
         let dt = self.plan.period;
         let n = self.hold.len();
@@ -614,9 +616,9 @@ impl Tracker<'_> {
         };
         // (a tilting plan's tray: levelled harder)
         let most = if self.plan.tilt_reference.is_some() {
-            self.settings.max_angular_acceleration * HOLD_LEVELLING
+            self.settings.hold_angular_acceleration * HOLD_LEVELLING
         } else {
-            self.settings.max_angular_acceleration
+            self.settings.hold_angular_acceleration
         };
         let level = super::approach_rate(&tilt, self.settings.orientation_gain, most);
         let change = level - w;
@@ -625,7 +627,10 @@ impl Tracker<'_> {
         } else {
             change * (most / change.norm())
         };
-        let want = Vector6::new(centre.x, centre.y, 0.0, al.x, al.y, al.z) - bias;
+        // (turned about the payload's centre of mass: the tray's origin
+        // accelerates by `-al x r` so that the centre of mass does not)
+        let origin = Vector3::new(centre.x, centre.y, 0.0) - al.cross(&(rotation * self.pivot));
+        let want = Vector6::new(origin.x, origin.y, origin.z, al.x, al.y, al.z) - bias;
         self.rate.pseudo_inverse(&want, &mut self.scratch)?;
         let lead = dt / self.lag_gain();
         for i in 0..n {

@@ -27,7 +27,11 @@
 //! reaches its commands through a lag (a weighted average of past
 //! commands) moves the tray within it too. The orientation correction
 //! `w_c` follows the same law at
-//! [`TrackerSettings::max_angular_acceleration`]. Each joint's command is
+//! [`TrackerSettings::max_angular_acceleration`], and turns the tray about
+//! the payload's centre of mass `r` (the origin is commanded `c - w_c x r`,
+//! and `e` is the centre of mass's error): turned about the tray's origin,
+//! a levelling at `al` accelerates the centre of mass by `al x r`, which
+//! loads the payload. Each joint's command is
 //! then held within [`RATE_LIMIT_SHARE`] of its velocity, acceleration and
 //! jerk limits as the robot differentiates commands (a bump is a step in
 //! the measurement; the commands must not step with it).
@@ -92,12 +96,16 @@
 //! - Near a singularity a bump cannot be corrected: a plan nearer than
 //!   [`TrackerSettings::min_singular_value`] is refused ([`MIN_SINGULAR_VALUE`]).
 //! - Inside a blended corner the plan's own motion uses most of the bound.
-//!   A 0.02 rad bump that tilts the tray there (joints 2, 4) is corrected
-//!   in up to 1.01 s: while the tray is levelled the payload has no room
-//!   to follow the corner, and the 50-80 mm/s it falls behind and across
-//!   is removed within the 0.1 left between the plan's margin (0.7) and
-//!   the filter's bound (0.8). The payload stays within 0.85 (the open
-//!   loop reaches 1.06).
+//!   A 0.02 rad bump that tilts the tray there (joints 2, 4, 6) is
+//!   corrected in up to 0.83 s: while the tray is levelled (0.19 s)
+//!   the payload has no room to brake along the first leg as the corner
+//!   needs, the tray runs up to 13 mm past it, and the 0.1 left between
+//!   the plan's margin (0.7) and the filter's bound (0.8) brings it back.
+//!   A bump across the path before the corner (joints 1, 3) is corrected
+//!   along the block's wide axis and must be braked along its narrow one in
+//!   the corner: up to 0.66 s. The payload stays within 0.85 (the open loop
+//!   reaches 1.06); 12 of tests/disturbances.rs's 168 corner cases settle
+//!   after 0.5 s.
 //! - Re-timing changes the correction's course after a large bump: on the
 //!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
 //!   of it along the path) runs 43 mm off the path where it ran 19.7 mm,
@@ -284,6 +292,9 @@ pub struct Tracker<'a> {
     rate_of_correction: Vector3<f64>,
     /// The orientation correction `w_c` (rad/s).
     spin: Vector3<f64>,
+    /// The point the corrections turn the tray about (tray frame, m): the
+    /// payload's centre of mass ([`objects::pivot`]).
+    pivot: Vector3<f64>,
 }
 
 /// A re-target is replayed on the kinematics at this many periods a step.
@@ -362,6 +373,7 @@ impl<'a> Tracker<'a> {
             correction: Vector3::zeros(),
             rate_of_correction: Vector3::zeros(),
             spin: Vector3::zeros(),
+            pivot: objects::pivot(plan),
         })
     }
 
@@ -482,7 +494,11 @@ impl<'a> Tracker<'a> {
             reference
         };
         let dt = self.plan.period;
-        let error = reference.position - tip.translation;
+        // (the error of the payload's centre of mass, which the corrections
+        // turn the tray about: a tilt corrected about the tray's origin
+        // accelerates it by `al x r`, which loads the payload)
+        let lever = tip.rotation * self.pivot;
+        let error = reference.position + reference.rotation * self.pivot - tip.translation - lever;
         let distance = error.norm();
 
         // the correction's target: proportional near the path, braking-aware
@@ -566,7 +582,9 @@ impl<'a> Tracker<'a> {
         let turn_lead = reference.angular_acceleration * lag;
         let (v, w) = (ahead.velocity + lead, ahead.angular_velocity + turn_lead);
         let twist = Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z);
-        let (c, s) = (self.correction, self.spin);
+        // (the tray's origin moves so that the centre of mass does not turn
+        // with the orientation correction: `c - w_c x r`)
+        let (c, s) = (self.correction - self.spin.cross(&lever), self.spin);
         self.resolve(q, &twist, &Vector6::new(c.x, c.y, c.z, s.x, s.y, s.z), dq)?;
         let (filtered, emitted) = self.filter(
             &executed,
@@ -575,10 +593,11 @@ impl<'a> Tracker<'a> {
         )?;
         // the corrections are what was emitted (no wind-up while the filter
         // holds them back)
-        self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - ahead.velocity - lead;
-        self.rate_of_correction = (self.correction - previous_correction) / dt;
         self.spin =
             Vector3::new(emitted[3], emitted[4], emitted[5]) - ahead.angular_velocity - turn_lead;
+        self.correction = Vector3::new(emitted[0], emitted[1], emitted[2]) - ahead.velocity - lead
+            + self.spin.cross(&lever);
+        self.rate_of_correction = (self.correction - previous_correction) / dt;
         // the joints cannot give what the correction asks: after
         // JOINT_LIMITED_TICKS of it, stop (the reference slows, which frees
         // the joints for the correction) rather than chase the path
@@ -602,10 +621,12 @@ impl<'a> Tracker<'a> {
                 JOINTS_AT_SPEED
             });
         }
+        // (the status reports the tray's own point)
+        let off = (reference.position - tip.translation).norm();
         Ok(TrackStatus {
-            position_error: distance,
+            position_error: off,
             orientation_error: angle,
-            done: reference.level.ended && distance <= DONE_TOLERANCE,
+            done: reference.level.ended && off <= DONE_TOLERANCE,
             filter: filtered,
             stopped_itself: self.stopped_itself,
         })

@@ -13,6 +13,34 @@ use waiter_stability::TrayMotion;
 
 use super::reference::RefState;
 use super::Tracker;
+use crate::plan::Plan;
+
+/// The point a tracker's corrections turn the tray about (tray frame, m):
+/// a tilting plan's pivot, else the common centre of mass of the objects
+/// carried (each one's mass at its own centre of mass, at its place); the
+/// tray's origin when an object's parts are unknown (its rotation terms
+/// are then not judged either).
+pub(super) fn pivot(plan: &Plan) -> Vector3<f64> {
+    if let Some(tilt) = &plan.tilt_reference {
+        return tilt.centre_of_mass;
+    }
+    let mut moment = Vector3::zeros();
+    let mut mass = 0.0;
+    for c in &plan.carried {
+        let (Some(_), Some(geometry)) = (c.balance.mass_distribution(), c.payload.geometry())
+        else {
+            return Vector3::zeros();
+        };
+        let own = geometry.centre_of_mass();
+        moment += geometry.mass() * (c.offset + c.in_tray * Vector3::from(own));
+        mass += geometry.mass();
+    }
+    if mass > 0.0 && moment.iter().all(|m| m.is_finite()) {
+        moment / mass
+    } else {
+        Vector3::zeros()
+    }
+}
 
 /// The rows of a rotation, as [`TrayMotion::from_world`] takes them.
 fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {

@@ -19,9 +19,20 @@ pub struct TrackerSettings {
     /// and dropped cycles of a real arm add a few percent on top).
     pub payload_bound: f64,
     /// The largest angular acceleration of the orientation correction
-    /// (rad/s^2). Default 1: a step of it in one tick asks the wrist for
-    /// about 1,000 rad/s^3 of joint jerk, against the Panda's 7,500.
+    /// (rad/s^2), which turns the tray about the payload's centre of mass
+    /// (the tray's origin then moves, the centre of mass does not). Default
+    /// 3: a step of it in one tick asks the wrist for about 3,000 rad/s^3
+    /// of joint jerk, against the Panda's 7,500. (At 1, turned about the
+    /// tray's origin, a 0.02 rad tilt in a blended corner took up to 1.0 s
+    /// to correct; at 5, through a 0.01 s lag, the block reached 0.92.)
     pub max_angular_acceleration: f64,
+    /// The largest angular acceleration (rad/s^2) of the hold command's
+    /// turn to level (the filter's fallback when a bump left even the
+    /// reference inadmissible), about the payload's centre of mass as
+    /// well; a tilting plan's hold turns at [`super::HOLD_LEVELLING`]
+    /// times it. Default 2 (at 3 the default move through a 0.03 s lag
+    /// reached 0.874 after a bump, against 0.859).
+    pub hold_angular_acceleration: f64,
     /// The largest jerk of the position correction (m/s^3). Default 1000:
     /// its acceleration may change by 1 m/s^2 in a tick, so a bump is
     /// countered from the first; the safety filter then holds the
@@ -91,7 +102,8 @@ impl Default for TrackerSettings {
             position_gain: 50.0,
             orientation_gain: 50.0,
             payload_bound: 0.8,
-            max_angular_acceleration: 1.0,
+            max_angular_acceleration: 3.0,
+            hold_angular_acceleration: 2.0,
             max_correction_jerk: 1000.0,
             resolved_rate: ResolvedRateSettings {
                 posture_gain: 0.0,
@@ -115,6 +127,7 @@ impl TrackerSettings {
         crate::error::positive("position_gain", self.position_gain)?;
         crate::error::positive("orientation_gain", self.orientation_gain)?;
         crate::error::positive("max_angular_acceleration", self.max_angular_acceleration)?;
+        crate::error::positive("hold_angular_acceleration", self.hold_angular_acceleration)?;
         crate::error::positive("max_correction_jerk", self.max_correction_jerk)?;
         crate::error::positive("payload_bound", self.payload_bound)?;
         crate::error::positive("max_time_step", self.max_time_step)?;
