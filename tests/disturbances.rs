@@ -236,28 +236,30 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
 }
 
 /// 168 cases, all within the payload's and the joints' bounds (worst
-/// 0.825); 12 settle only after 0.536-0.829 s (a gap of the tracker; 15
+/// 0.825); 4 settle only after 0.536-0.829 s (a gap of the tracker; 15
 /// in 0.505-1.007 s while the tilt was corrected about the tray's origin
-/// at 1 rad/s^2; 16 in 0.50-0.96 s with the correction braking at half
-/// the payload's deceleration). 7 are a 0.02 rad bump on joint 2, 4 or 6,
-/// which tilts the tray by about as much: its gravity alone loads the
-/// block by 0.35 of its braking limit, on top of the plan's 0.7 in the
-/// corner (the open loop reaches 1.05). The closed loop keeps 0.85, but
-/// while the tray is levelled (within 0.002 rad after 0.19 s, about the
-/// block's centre of mass at 3 rad/s^2; 0.32 s at 1 rad/s^2) the payload has no room to brake along the first
-/// leg as the corner needs: the tray runs up to 13 mm past it, which the
-/// 0.1 left between the plan's margin and the filter's bound removes in
-/// 0.54-0.83 s (a plan at margin 0.6 still took 0.56-0.62 s at 1 rad/s^2;
-/// levelled at 5 rad/s^2, the block reached 0.92 through a 0.01 s lag).
-/// The others, +0.02 rad on joints 1 and 3 at 0.8 s (and -0.02 on joint
-/// 2), come back at once and leave again in the corner (0.55-0.66 s): the
-/// correction across the path before the corner, at up to 0.11 m/s within
-/// the block's wide axis, must then be braked along its narrow one, which
-/// the corner uses (the room of the correction's rate falls to 0.1 of it;
-/// held back along the tray's axes one by one instead, 17 cases were late,
-/// as many braked within the room the reference leaves 0.1-0.3 s ahead;
-/// planned with only the room between the plan's margin and the bound,
-/// joints 1 and 3 settled in time but the tilting bumps took 1.2-1.5 s).
+/// at 1 rad/s^2, the step back along the path caught up while the plan
+/// braked, and the correction's rate split across and along the turning
+/// path). The 4 are +0.02 rad on joint 2 at 0.8 and 1.2 s: it tilts the
+/// tray by about as much, and its gravity alone loads the block by 0.35
+/// of its braking limit, on top of the plan's 0.7 in the corner (the open
+/// loop reaches 1.05), and it steps the tray 4 mm ahead along the first
+/// leg while the plan brakes there at its margin. The closed loop keeps
+/// 0.85, but while the tray is levelled (within 0.002 rad after 0.19 s,
+/// about the block's centre of mass at 3 rad/s^2; 0.32 s at 1 rad/s^2)
+/// the payload has no room to brake as the corner needs: the tray runs up
+/// to 13 mm past the first leg, which the 0.1 left between the plan's
+/// margin and the filter's bound removes in 0.54-0.83 s (a plan at margin
+/// 0.6 still took 0.56-0.62 s at 1 rad/s^2; levelled at 5 rad/s^2, the
+/// block reached 0.92 through a 0.01 s lag; re-timed to where the tray
+/// is, the reference brakes less than the tray still must, 0.86-0.87 s).
+/// The same bump the other way steps the tray back, and the plan is
+/// re-timed (`RETIME_EASING_CHANGE`): 0.18-0.20 s. +0.02 rad on joints 1
+/// and 3 at 0.8 s correct across the path before the corner, and braked
+/// in it along the block's narrow axis they took 0.60-0.66 s while the
+/// correction's rate was split across and along the turning tangent (the
+/// part across it a quarter of what the payload admits of the whole);
+/// taken whole, 0.12-0.13 s.
 /// With a lag of 0.01 s, the tick after a
 /// tilting bump reached 0.89-0.97 while the filter, held by the joints,
 /// kept the tracker's command: it now also tries the command the measured
@@ -273,7 +275,7 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
         "corner",
         &plans()[1].1,
         &[0.0, 0.01],
-        12,
+        4,
         (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
     );
 }

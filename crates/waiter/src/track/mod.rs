@@ -21,8 +21,9 @@
 //! back from the reference's acceleration until the commanded tray
 //! acceleration `a_ref + dc/dt` is inside the balance condition at
 //! [`TrackerSettings::payload_bound`] (the closed-form
-//! [`BalanceCondition::level_step`](waiter_stability::BalanceCondition::level_step)),
-//! the part across the path first, the part along it with what is left.
+//! [`BalanceCondition::level_step`](waiter_stability::BalanceCondition::level_step)):
+//! whole when it is inside, else the part across the path first and the
+//! part along it with what is left.
 //! Because the admissible accelerations form a convex set, an arm that
 //! reaches its commands through a lag (a weighted average of past
 //! commands) moves the tray within it too. The orientation correction
@@ -45,9 +46,10 @@
 //! closed-form and allocation-free, like every tick.
 //!
 //! A bump's step along the path is not caught up: while the path's
-//! velocity hardly changes over it, the plan is re-timed to where the tray
-//! is ([`Tracker::plan_delay`], [`RETIME_STEP`]), and only the step across
-//! the path and the tilt are corrected.
+//! velocity hardly changes over it, or changes so that the tray has less
+//! of the plan's acceleration to follow, the plan is re-timed to where the
+//! tray is ([`Tracker::plan_delay`], [`RETIME_STEP`]), and only the step
+//! across the path and the tilt are corrected.
 //!
 //! Every command then passes the safety filter (its `filter` module): the tray
 //! motion it makes from the measured joints, as the robot differentiates
@@ -96,16 +98,14 @@
 //! - Near a singularity a bump cannot be corrected: a plan nearer than
 //!   [`TrackerSettings::min_singular_value`] is refused ([`MIN_SINGULAR_VALUE`]).
 //! - Inside a blended corner the plan's own motion uses most of the bound.
-//!   A 0.02 rad bump that tilts the tray there (joints 2, 4, 6) is
-//!   corrected in up to 0.83 s: while the tray is levelled (0.19 s)
-//!   the payload has no room to brake along the first leg as the corner
-//!   needs, the tray runs up to 13 mm past it, and the 0.1 left between
-//!   the plan's margin (0.7) and the filter's bound (0.8) brings it back.
-//!   A bump across the path before the corner (joints 1, 3) is corrected
-//!   along the block's wide axis and must be braked along its narrow one in
-//!   the corner: up to 0.66 s. The payload stays within 0.85 (the open loop
-//!   reaches 1.06); 12 of tests/disturbances.rs's 168 corner cases settle
-//!   after 0.5 s.
+//!   A +0.02 rad joint-2 bump there, which tilts the tray by as much and
+//!   steps it 4 mm ahead while the plan brakes at its margin, is corrected
+//!   in up to 0.83 s: while the tray is levelled (0.19 s) the payload has
+//!   no room to brake as the corner needs, the tray runs up to 13 mm past
+//!   the first leg, and the 0.1 left between the plan's margin (0.7) and
+//!   the filter's bound (0.8) brings it back. The payload stays within
+//!   0.85 (the open loop reaches 1.06); 4 of tests/disturbances.rs's 168
+//!   corner cases settle after 0.5 s.
 //! - Re-timing changes the correction's course after a large bump: on the
 //!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
 //!   of it along the path) runs 43 mm off the path where it ran 19.7 mm,
@@ -116,10 +116,11 @@
 //!   0-0.03 s told or not), settling improved in 644 and worsened in 54,
 //!   the payload's usage improved in 591 and worsened in 245 (by 0.01 or
 //!   more); 381 runs exceed 0.85 (382 before).
-//! - A bump while the plan speeds up or brakes is not re-timed (the
-//!   path's velocity changes over its step): on the default move braking
-//!   at its margin, a 0.02 rad bump along the path settles in up to 0.84 s
-//!   (16 of 196 bumps at 1.1-1.7 s).
+//! - A bump ahead along the path while the plan speeds up or brakes is
+//!   not re-timed (the reference would then ask for more of the plan's
+//!   acceleration than it has; one back is, [`RETIME_EASING_CHANGE`]): on
+//!   the default move braking at its margin, 5 of 196 bumps at 1.1-1.7 s
+//!   (0.005-0.02 rad, every joint, lag 0.02 s told) settle after 0.5 s.
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command continued
 //!   at its rate towards the payload's point (`admitted: false` if that fails).
@@ -163,7 +164,8 @@ pub use maneuver::{
 };
 use reference::{RefState, Reference};
 pub use retime::{
-    RETIME_JOINT_STEP, RETIME_LONGEST, RETIME_SPEED, RETIME_STEP, RETIME_VELOCITY_CHANGE,
+    RETIME_EASING_CHANGE, RETIME_JOINT_STEP, RETIME_LONGEST, RETIME_SPEED, RETIME_STEP,
+    RETIME_VELOCITY_CHANGE,
 };
 pub use settings::{TrackerSettings, MIN_SINGULAR_VALUE};
 pub use status::{
@@ -543,22 +545,31 @@ impl<'a> Tracker<'a> {
         }
         let rate = self.rate_of_correction + change;
         let speed = reference.velocity.norm();
-        let (across, along) = if speed > 0.0 {
-            let tangent = reference.velocity / speed;
-            let along = tangent * rate.dot(&tangent);
-            (rate - along, along)
+        // (the whole rate when the payload admits it: split, a rate across
+        // a turning path has a part across its tangent that the payload
+        // may refuse while the whole is well inside, and a bump across the
+        // path before a blended corner, braked in it at a quarter of the
+        // room, settled in 0.60-0.66 s)
+        let admitted = if self.room(&no_shift, &rate) >= 1.0 {
+            rate
         } else {
-            (rate, Vector3::zeros())
+            let (across, along) = if speed > 0.0 {
+                let tangent = reference.velocity / speed;
+                let along = tangent * rate.dot(&tangent);
+                (rate - along, along)
+            } else {
+                (rate, Vector3::zeros())
+            };
+            let w_across = self.room(&no_shift, &across);
+            let across = across * w_across;
+            // no faster along the path than across it: on a curving path an
+            // along-the-tangent correction the payload admits while the
+            // across one is held back is across the path a moment later (a
+            // joint-1 bump leaving a corner ran 7.7 mm off to 22.7 mm)
+            across + along * self.room(&across, &along).min(w_across)
         };
-        let w_across = self.room(&no_shift, &across);
-        let across = across * w_across;
-        // no faster along the path than across it: on a curving path an
-        // along-the-tangent correction the payload admits while the
-        // across one is held back is across the path a moment later (a
-        // joint-1 bump leaving a corner ran 7.7 mm off to 22.7 mm)
-        let along = along * self.room(&across, &along).min(w_across);
         let previous_correction = self.correction;
-        self.correction += (across + along) * dt;
+        self.correction += admitted * dt;
 
         let rotation = orientation_error(&reference.rotation, &tip.rotation);
         let angle = rotation.norm();

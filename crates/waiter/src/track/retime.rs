@@ -7,10 +7,11 @@
 //! 1.2 s caught up 3 mm while it cruised, then could not brake that speed
 //! back while the plan braked at its margin (0.7; the filter's bound 0.85)
 //! and ran 11.5 mm past the path's end, back there 0.8-1.1 s after the bump.
-//! Where the path's velocity hardly changes over the step, the plan's time
-//! is moved instead (ahead or back), so the reference is where the tray
-//! is and moves as it does; the path and its verified profile are the same,
-//! only later or earlier.
+//! Where the path's velocity hardly changes over the step, or changes so
+//! that the tray has less of the plan's acceleration to follow (a bump back
+//! while the plan brakes or speeds up), the plan's time is moved instead
+//! (ahead or back), so the reference is where the tray is; the path and its
+//! verified profile are the same, only later or earlier.
 
 use nalgebra::Vector3;
 
@@ -36,6 +37,17 @@ pub const RETIME_SPEED: f64 = 0.02;
 /// would have to be caught up.
 pub const RETIME_VELOCITY_CHANGE: f64 = 1e-3;
 
+/// The most the reference's velocity may change by a re-timing that eases
+/// the plan's acceleration (m/s): a bump back along the path while the
+/// plan brakes (or speeds up) re-times it to where it moved faster (or
+/// slower), and the tray then brakes (or speeds up) less than the plan to
+/// follow it. Caught up instead, 11 of 196 bumps at 1.1-1.7 s of the
+/// default move (0.005-0.02 rad, every joint, lag 0.02 s told), while it
+/// braked at its margin, settled after 0.5 s (5 so re-timed); in a
+/// blended corner, a -0.02 rad joint-2 bump took 0.55-0.57 s (0.18-0.20
+/// s so re-timed).
+pub const RETIME_EASING_CHANGE: f64 = 0.02;
+
 /// The most one bump re-times the plan by (s).
 pub const RETIME_LONGEST: f64 = 0.1;
 
@@ -46,8 +58,9 @@ impl Tracker<'_> {
     /// Re-time the followed plan at stream time `t` by the tray's `step`
     /// (m, base frame) beyond what the commands moved it: the plan's time
     /// where the path has moved by the step's part along it, if the path's
-    /// velocity there is within [`RETIME_VELOCITY_CHANGE`] of now's. A
-    /// tilting plan is not re-timed (its tilt follows its time).
+    /// velocity there is within [`RETIME_VELOCITY_CHANGE`] of now's, or
+    /// within [`RETIME_EASING_CHANGE`] and changed against the plan's
+    /// acceleration. A tilting plan is not re-timed (its tilt follows its time).
     /// Allocation-free.
     pub(super) fn retime(&mut self, t: f64, step: &Vector3<f64>) {
         let Reference::Plan { delay } = self.reference else {
@@ -86,7 +99,12 @@ impl Tracker<'_> {
             s = clamp(s - off / slope);
         }
         let there = level_at(self.plan, &plan, s);
-        if (there.velocity - now.velocity).norm() <= RETIME_VELOCITY_CHANGE {
+        // (the tray keeps its velocity: a reference that moves faster where
+        // the plan brakes, or slower where it speeds up, asks for less of
+        // the plan's acceleration to be followed)
+        let change = there.velocity - now.velocity;
+        let eases = change.dot(&now.acceleration) <= 0.0 && change.norm() <= RETIME_EASING_CHANGE;
+        if change.norm() <= RETIME_VELOCITY_CHANGE || eases {
             self.reference = Reference::Plan { delay: t - s };
         }
         debug_assert!(plan_delay(&self.reference).is_finite());
