@@ -15,7 +15,8 @@
 //! `c* = e/|e| min(K_p |e|, sqrt(2 b |e|))` for the tray position error
 //! `e`: proportional near the path, and far from it no faster than it can
 //! brake at `b`, a quarter of the deceleration the payload allows along `-e`
-//! ([`CORRECTION_BRAKING_SHARE`]). Its
+//! ([`CORRECTION_BRAKING_SHARE`]), for the horizontal and the vertical part
+//! of `e` each. Its
 //! rate moves towards what reaches `c*` by at most
 //! [`TrackerSettings::max_correction_jerk`] per second, and is then drawn
 //! back from the reference's acceleration until the commanded tray
@@ -510,21 +511,35 @@ impl<'a> Tracker<'a> {
         // tilting plan, around the tilted tray's)
         let no_shift = Vector3::zeros();
         self.place_reference(&reference);
-        let wanted = if distance > 0.0 {
+        // (the vertical part and the horizontal part each braking-aware at
+        // what the payload allows along it: a tray moved down brakes its way
+        // back up against the effective gravity, one moved sideways against
+        // the tipping limit; at the braking of their sum, the default move's
+        // slowest bump settled in 0.40 s, 0.20 s so)
+        let mut wanted = Vector3::zeros();
+        if distance > 0.0 {
             let towards = error / distance;
-            // as hard as the payload allows and the joints can: the tray
-            // acceleration along it that takes the first joint to its
-            // share of its acceleration limit (a correction the payload
-            // lets grow faster than the arm can brake it overshoots)
-            let payload = PROBE * self.room(&no_shift, &(towards * -PROBE));
+            // as hard as the joints can: the tray acceleration along the
+            // error that takes the first joint to its share of its
+            // acceleration limit (a correction the payload lets grow faster
+            // than the arm can brake it overshoots)
             let joints = self.joint_braking(&towards, distance)?;
-            let braking = payload.min(joints);
-            let speed = (self.settings.position_gain * distance)
-                .min((2.0 * CORRECTION_BRAKING_SHARE * braking * distance).sqrt());
-            towards * speed
-        } else {
-            Vector3::zeros()
-        };
+            for part in [
+                Vector3::new(error.x, error.y, 0.0),
+                Vector3::new(0.0, 0.0, error.z),
+            ] {
+                let size = part.norm();
+                if size > 0.0 {
+                    let along = part / size;
+                    // as hard as the payload allows along it
+                    let payload = PROBE * self.room(&no_shift, &(along * -PROBE));
+                    let braking = payload.min(joints);
+                    let speed = (self.settings.position_gain * size)
+                        .min((2.0 * CORRECTION_BRAKING_SHARE * braking * size).sqrt());
+                    wanted += along * speed;
+                }
+            }
+        }
         // the correction's acceleration: towards what reaches `wanted`
         // without overshoot at the correction's jerk, changed by at most
         // that jerk, and kept inside the payload's balance with the
