@@ -701,14 +701,11 @@ fn a_stop_the_tracker_makes_itself_is_reported_and_exits_3() {
 /// 0.000 mm from its target").
 #[test]
 fn a_stop_the_tracker_makes_on_its_own_that_reaches_the_target_passes() {
-    // (a -0.06 rad joint-2 bump at 0.6 s, the lag told: a joint is held at
-    // its speed limit, and the tilting stop, no warp fitting, is the plan
-    // to its end; the -0.02 rad joint-2 bump this test used before no
-    // longer stops the tracker, the correction braking at a quarter of the
-    // payload's deceleration, nor a -0.04 rad joint-4 bump at 1.0 s since
-    // the orientation correction turns the tray about the payload's centre
-    // of mass, nor -0.04 rad on joint 2 since the correction brakes its
-    // vertical and horizontal parts each at what the payload allows)
+    // (a -0.04 rad joint-4 bump late in the move, the lag told: a joint is
+    // held at its speed limit, and the tilting stop, no warp fitting, is
+    // the plan to its end; the -0.02 rad joint-2 bump this test used
+    // before no longer stops the tracker, the correction braking at a
+    // quarter of the payload's deceleration)
     let v = success_json(&[
         "simulate",
         "--tray",
@@ -724,11 +721,11 @@ fn a_stop_the_tracker_makes_on_its_own_that_reaches_the_target_passes() {
         "--move",
         "0,0.6",
         "--push-at",
-        "0.6",
+        "1.0",
         "--push",
-        "-0.06",
+        "-0.04",
         "--push-joint",
-        "2",
+        "4",
         "--lag",
         "0.01",
         "--arm-lag",

@@ -216,7 +216,7 @@ impl Tracker<'_> {
         let (position, orientation) = (self.settings.position_gain, self.settings.orientation_gain);
         let (linear, angular) = if shaped {
             let braking = self.plan.limits.braking.min(self.plan.limits.speed_up);
-            let spin = self.settings.max_angular_acceleration;
+            let spin = self.settings.turn_for(self.plan);
             (
                 state.velocity + super::approach_rate(&off, position, braking),
                 state.angular_velocity + super::approach_rate(&turn, orientation, spin),

@@ -15,25 +15,29 @@
 //! `c* = e/|e| min(K_p |e|, sqrt(2 b |e|))` for the tray position error
 //! `e`: proportional near the path, and far from it no faster than it can
 //! brake at `b`, a quarter of the deceleration the payload allows along `-e`
-//! ([`CORRECTION_BRAKING_SHARE`]), for the horizontal and the vertical part
-//! of `e` each. Its
+//! ([`CORRECTION_BRAKING_SHARE`]); on a level plan for the horizontal and
+//! the vertical part of `e` each. Its
 //! rate moves towards what reaches `c*` by at most
 //! [`TrackerSettings::max_correction_jerk`] per second, and is then drawn
 //! back from the reference's acceleration until the commanded tray
 //! acceleration `a_ref + dc/dt` is inside the balance condition at
 //! [`TrackerSettings::payload_bound`] (the closed-form
 //! [`BalanceCondition::level_step`](waiter_stability::BalanceCondition::level_step)):
-//! whole when it is inside, else the part across the path first and the
-//! part along it with what is left.
+//! on a level plan whole when it is inside, else the part across the path
+//! first and the part along it with what is left. (A tilting plan is
+//! tracked as before these level-plan refinements: its error as one, its
+//! rate split, its tilt corrected about the tray's origin.)
 //! Because the admissible accelerations form a convex set, an arm that
 //! reaches its commands through a lag (a weighted average of past
 //! commands) moves the tray within it too. The orientation correction
 //! `w_c` follows the same law at
-//! [`TrackerSettings::max_angular_acceleration`], and turns the tray about
-//! the payload's centre of mass `r` (the origin is commanded `c - w_c x r`,
-//! and `e` is the centre of mass's error): turned about the tray's origin,
-//! a levelling at `al` accelerates the centre of mass by `al x r`, which
-//! loads the payload. Each joint's command is
+//! [`TrackerSettings::max_angular_acceleration`], and on a level plan turns
+//! the tray about the payload's centre of mass `r` (the origin is commanded
+//! `c - w_c x r`, and `e` is the centre of mass's error): turned about the
+//! tray's origin, a levelling at `al` accelerates the centre of mass by
+//! `al x r`, which loads the payload. (A tilting plan's correction turns
+//! about the origin at [`TrackerSettings::tilting_angular_acceleration`].)
+//! Each joint's command is
 //! then held within [`RATE_LIMIT_SHARE`] of its velocity, acceleration and
 //! jerk limits as the robot differentiates commands (a bump is a step in
 //! the measurement; the commands must not step with it).
@@ -117,6 +121,16 @@
 //!   0-0.03 s told or not), settling improved in 644 and worsened in 54,
 //!   the payload's usage improved in 591 and worsened in 245 (by 0.01 or
 //!   more); 381 runs exceed 0.85 (382 before).
+//! - Turning the tray about the payload's centre of mass moves the tray's
+//!   origin by `w_c x r`: a tall payload's correction uses more of the
+//!   bound (the tall glass after a 0.05 rad joint-4 bump at 1.1 s through
+//!   a told 0.02 s lag: 0.693, 0.420 about the origin), and through a
+//!   0.03 s lag the tracker is not told of, a -0.05 rad joint-4 bump at
+//!   0.7 s of the -0.2,0.2 move settles in 1.01 s (0.31 s about the
+//!   origin). Over a new user's bumped level runs (five moves, every joint,
+//!   0.002-0.05 rad, lags 0-0.03 s told or not, 392 each) the runs above
+//!   0.85 went from 97 to 91 and those settling after 0.5 s from 190 to
+//!   120.
 //! - A bump ahead along the path while the plan speeds up or brakes is
 //!   not re-timed (the reference would then ask for more of the plan's
 //!   acceleration than it has; one back is, [`RETIME_EASING_CHANGE`]): on
@@ -295,8 +309,8 @@ pub struct Tracker<'a> {
     rate_of_correction: Vector3<f64>,
     /// The orientation correction `w_c` (rad/s).
     spin: Vector3<f64>,
-    /// The point the corrections turn the tray about (tray frame, m): the
-    /// payload's centre of mass ([`objects::pivot`]).
+    /// The point the corrections turn the tray about (tray frame, m): on a
+    /// level plan the payload's centre of mass ([`objects::pivot`]).
     pivot: Vector3<f64>,
 }
 
@@ -516,6 +530,7 @@ impl<'a> Tracker<'a> {
         // back up against the effective gravity, one moved sideways against
         // the tipping limit; at the braking of their sum, the default move's
         // slowest bump settled in 0.40 s, 0.20 s so)
+        let level = self.plan.tilt_reference.is_none();
         let mut wanted = Vector3::zeros();
         if distance > 0.0 {
             let towards = error / distance;
@@ -524,10 +539,18 @@ impl<'a> Tracker<'a> {
             // acceleration limit (a correction the payload lets grow faster
             // than the arm can brake it overshoots)
             let joints = self.joint_braking(&towards, distance)?;
-            for part in [
-                Vector3::new(error.x, error.y, 0.0),
-                Vector3::new(0.0, 0.0, error.z),
-            ] {
+            // (a tilting plan's error as one: its tray is not level, and
+            // parted so the fast tilted move through an untold 0.03 s lag
+            // ran 132 mm off its path without a bump, 13 mm as one)
+            let parts = if level {
+                [
+                    Vector3::new(error.x, error.y, 0.0),
+                    Vector3::new(0.0, 0.0, error.z),
+                ]
+            } else {
+                [error, Vector3::zeros()]
+            };
+            for part in parts {
                 let size = part.norm();
                 if size > 0.0 {
                     let along = part / size;
@@ -560,12 +583,12 @@ impl<'a> Tracker<'a> {
         }
         let rate = self.rate_of_correction + change;
         let speed = reference.velocity.norm();
-        // (the whole rate when the payload admits it: split, a rate across
+        // (on a level plan, the whole rate when the payload admits it: split, a rate across
         // a turning path has a part across its tangent that the payload
         // may refuse while the whole is well inside, and a bump across the
         // path before a blended corner, braked in it at a quarter of the
         // room, settled in 0.60-0.66 s)
-        let admitted = if self.room(&no_shift, &rate) >= 1.0 {
+        let admitted = if level && self.room(&no_shift, &rate) >= 1.0 {
             rate
         } else {
             let (across, along) = if speed > 0.0 {
@@ -588,7 +611,7 @@ impl<'a> Tracker<'a> {
 
         let rotation = orientation_error(&reference.rotation, &tip.rotation);
         let angle = rotation.norm();
-        let turn = self.settings.max_angular_acceleration;
+        let turn = self.settings.turn_for(self.plan);
         let spin_wanted = approach_rate(&rotation, self.settings.orientation_gain, turn);
         let spin_change = spin_wanted - self.spin;
         let most = turn * dt;

@@ -16,13 +16,18 @@ use super::Tracker;
 use crate::plan::Plan;
 
 /// The point a tracker's corrections turn the tray about (tray frame, m):
-/// a tilting plan's pivot, else the common centre of mass of the objects
-/// carried (each one's mass at its own centre of mass, at its place); the
-/// tray's origin when an object's parts are unknown (its rotation terms
-/// are then not judged either).
+/// on a level plan the common centre of mass of the objects carried (each
+/// one's mass at its own centre of mass, at its place), or the tray's
+/// origin when an object's parts are unknown (its rotation terms are then
+/// not judged either); on a tilting plan the tray's origin (its reference
+/// turns all the time, and an arm lagging it, untold, shows the tracker an
+/// orientation error at every tick: turned about the centre of mass, 26 of
+/// 672 bumped runs of the default tilted move through an untold lag
+/// exceeded 0.85 and 504 settled after 0.5 s, against 21 and 337 about the
+/// origin).
 pub(super) fn pivot(plan: &Plan) -> Vector3<f64> {
-    if let Some(tilt) = &plan.tilt_reference {
-        return tilt.centre_of_mass;
+    if plan.tilt_reference.is_some() {
+        return Vector3::zeros();
     }
     let mut moment = Vector3::zeros();
     let mut mass = 0.0;

@@ -18,19 +18,27 @@ pub struct TrackerSettings {
     /// (0.7 by default), a correction may use the rest up to 0.8 (the lag
     /// and dropped cycles of a real arm add a few percent on top).
     pub payload_bound: f64,
-    /// The largest angular acceleration of the orientation correction
-    /// (rad/s^2), which turns the tray about the payload's centre of mass
-    /// (the tray's origin then moves, the centre of mass does not). Default
-    /// 3: a step of it in one tick asks the wrist for about 3,000 rad/s^3
-    /// of joint jerk, against the Panda's 7,500. (At 1, turned about the
-    /// tray's origin, a 0.02 rad tilt in a blended corner took up to 1.0 s
-    /// to correct; at 5, through a 0.01 s lag, the block reached 0.92.)
+    /// The largest angular acceleration of the orientation correction on a
+    /// level plan (rad/s^2), which turns the tray about the payload's
+    /// centre of mass (the tray's origin then moves, the centre of mass does
+    /// not). Default 3: a step of it in one tick asks the wrist for about
+    /// 3,000 rad/s^3 of joint jerk, against the Panda's 7,500. (At 1,
+    /// turned about the tray's origin, a 0.02 rad tilt in a blended corner
+    /// took up to 1.0 s to correct; at 5, through a 0.01 s lag, the block
+    /// reached 0.92.)
     pub max_angular_acceleration: f64,
+    /// The same on a tilting plan (rad/s^2), about the tray's origin.
+    /// Default 1: its orientation reference turns all the time, and an arm
+    /// that lags it (the lag not given, [`Self::arm_lag`]) shows the
+    /// tracker an orientation error at every tick; corrected at 3 rad/s^2,
+    /// the default tilted move through an untold 0.03 s lag reached 0.85
+    /// without a bump, against 0.65.
+    pub tilting_angular_acceleration: f64,
     /// The largest angular acceleration (rad/s^2) of the hold command's
     /// turn to level (the filter's fallback when a bump left even the
-    /// reference inadmissible), about the payload's centre of mass as
-    /// well; a tilting plan's hold turns at [`super::HOLD_LEVELLING`]
-    /// times it. Default 2 (at 3 the default move through a 0.03 s lag
+    /// reference inadmissible), about the payload's centre of mass on a
+    /// level plan; a tilting plan's hold turns at [`super::HOLD_LEVELLING`]
+    /// times it, about the tray's origin (4 rad/s^2, as before). Default 2 (at 3 the default move through a 0.03 s lag
     /// reached 0.874 after a bump, against 0.859).
     pub hold_angular_acceleration: f64,
     /// The largest jerk of the position correction (m/s^3). Default 1000:
@@ -103,6 +111,7 @@ impl Default for TrackerSettings {
             orientation_gain: 50.0,
             payload_bound: 0.8,
             max_angular_acceleration: 3.0,
+            tilting_angular_acceleration: 1.0,
             hold_angular_acceleration: 2.0,
             max_correction_jerk: 1000.0,
             resolved_rate: ResolvedRateSettings {
@@ -119,6 +128,17 @@ impl Default for TrackerSettings {
 }
 
 impl TrackerSettings {
+    /// The orientation correction's largest angular acceleration (rad/s^2)
+    /// on `plan`: [`Self::tilting_angular_acceleration`] on a tilting plan,
+    /// else [`Self::max_angular_acceleration`].
+    pub fn turn_for(&self, plan: &crate::plan::Plan) -> f64 {
+        if plan.tilt_reference.is_some() {
+            self.tilting_angular_acceleration
+        } else {
+            self.max_angular_acceleration
+        }
+    }
+
     /// Check every field.
     ///
     /// # Errors
@@ -128,6 +148,10 @@ impl TrackerSettings {
         crate::error::positive("orientation_gain", self.orientation_gain)?;
         crate::error::positive("max_angular_acceleration", self.max_angular_acceleration)?;
         crate::error::positive("hold_angular_acceleration", self.hold_angular_acceleration)?;
+        crate::error::positive(
+            "tilting_angular_acceleration",
+            self.tilting_angular_acceleration,
+        )?;
         crate::error::positive("max_correction_jerk", self.max_correction_jerk)?;
         crate::error::positive("payload_bound", self.payload_bound)?;
         crate::error::positive("max_time_step", self.max_time_step)?;
