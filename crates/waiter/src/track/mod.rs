@@ -127,7 +127,8 @@
 //!   a told 0.02 s lag: 0.693, 0.420 about the origin), and through a
 //!   0.03 s lag the tracker is not told of, a -0.05 rad joint-4 bump at
 //!   0.7 s of the -0.2,0.2 move settles in 1.01 s (0.31 s about the
-//!   origin). Over a new user's bumped level runs (five moves, every joint,
+//!   origin), and a +0.05 rad joint-6 bump at 0.6 s of the blended corner
+//!   in 0.78 s (0.08 s). Over a new user's bumped level runs (five moves, every joint,
 //!   0.002-0.05 rad, lags 0-0.03 s told or not, 392 each) the runs above
 //!   0.85 went from 97 to 91 and those settling after 0.5 s from 190 to
 //!   120.
