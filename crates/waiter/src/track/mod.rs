@@ -124,14 +124,17 @@
 //! - Turning the tray about the payload's centre of mass moves the tray's
 //!   origin by `w_c x r`: a tall payload's correction uses more of the
 //!   bound (the tall glass after a 0.05 rad joint-4 bump at 1.1 s through
-//!   a told 0.02 s lag: 0.693, 0.420 about the origin), and through a
-//!   0.03 s lag the tracker is not told of, a -0.05 rad joint-4 bump at
-//!   0.7 s of the -0.2,0.2 move settles in 1.01 s (0.31 s about the
-//!   origin), and a +0.05 rad joint-6 bump at 0.6 s of the blended corner
-//!   in 0.78 s (0.08 s). Over a new user's bumped level runs (five moves, every joint,
-//!   0.002-0.05 rad, lags 0-0.03 s told or not, 392 each) the runs above
-//!   0.85 went from 97 to 91 and those settling after 0.5 s from 190 to
-//!   120.
+//!   a told 0.02 s lag: 0.693, 0.420 about the origin). With the faster
+//!   turn (3 rad/s^2, 1 before), through a 0.03 s lag the tracker is not
+//!   told of, some large bumps settle later: a -0.05 rad joint-4 bump at
+//!   0.7 s of the -0.2,0.2 move in 1.01 s (0.31 s about the origin), a
+//!   +0.05 rad joint-6 bump at 0.6 s of the blended corner in 0.78 s (0.08
+//!   s about the origin at 1 rad/s^2), +0.02 rad on joint 6 at 1.7 s of
+//!   the 0.3,0.2 move at 0.2 m/s in 0.60 s (0.05 s at 1 rad/s^2). Both
+//!   are what the corner's tilting bumps need. Over a new user's bumped
+//!   level runs (five moves, every joint, 0.002-0.05 rad, lags 0-0.03 s
+//!   told or not, 392 each) the runs above 0.85 went from 97 to 91 and
+//!   those settling after 0.5 s from 190 to 120.
 //! - A bump ahead along the path while the plan speeds up or brakes is
 //!   not re-timed (the reference would then ask for more of the plan's
 //!   acceleration than it has; one back is, [`RETIME_EASING_CHANGE`]): on
