@@ -7,7 +7,7 @@ use nalgebra::Vector6;
 use waiter_kinematics::orientation_error;
 
 use super::reference::{self, RefState, Reference};
-use super::{check_time, round_ms, Tracker, REACH_TOLERANCE, REPLAY_STRIDE};
+use super::{check_time, round_ms, round_us, Tracker, REACH_TOLERANCE, REPLAY_STRIDE};
 use crate::error::{Result, WaiterError};
 
 impl Tracker<'_> {
@@ -32,7 +32,7 @@ impl Tracker<'_> {
                 reason: format!(
                     "{} s after the last good measurement ({} s): must advance by about one \
                      period ({} s), at most {} s after the last tick answered",
-                    round_ms(gap),
+                    round_us(gap),
                     round_ms(last),
                     crate::error::short(dt),
                     crate::error::short(self.settings.max_time_step)

@@ -709,6 +709,20 @@ fn round_ms(t: f64) -> String {
     }
 }
 
+/// A time step `t` (s) to the microsecond, for messages (a step back by
+/// half a period reads -0.0005, not -0.001).
+fn round_us(t: f64) -> String {
+    if t.abs() >= 1e6 {
+        return crate::error::short(t);
+    }
+    let text = format!("{:.6}", t);
+    let text = text.trim_end_matches('0').trim_end_matches('.');
+    match text {
+        "" | "-" | "-0" => "0".into(),
+        _ => text.into(),
+    }
+}
+
 fn check_time(t: f64) -> Result<()> {
     if t.is_finite() {
         Ok(())
@@ -718,5 +732,22 @@ fn check_time(t: f64) -> Result<()> {
             value: crate::error::short(t),
             reason: "must be finite (s)".into(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_us;
+
+    #[test]
+    fn a_time_step_in_a_message_reads_to_the_microsecond() {
+        // (a step back by half a period read -0.001 s at the millisecond)
+        assert_eq!(round_us(-0.0005), "-0.0005");
+        assert_eq!(round_us(0.001), "0.001");
+        assert_eq!(round_us(0.1234567), "0.123457");
+        assert_eq!(round_us(0.0), "0");
+        assert_eq!(round_us(-1e-9), "0");
+        assert_eq!(round_us(2.0), "2");
+        assert!(round_us(1e300).len() < 20);
     }
 }
