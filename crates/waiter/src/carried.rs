@@ -424,3 +424,27 @@ pub struct PathObject<'a> {
     /// first segment.
     pub first_direction: [f64; 2],
 }
+
+/// The common centre of mass of `objects` in the tray frame (m): each
+/// one's own mass at its own centre of mass, at its place (a stack's lower
+/// object's condition holds the composite's; its own parts are its own).
+///
+/// # Errors
+/// The first object whose parts (its mass distribution and geometry) are
+/// unknown.
+pub(crate) fn common_centre_of_mass<'a>(
+    objects: impl IntoIterator<Item = &'a Carried>,
+) -> std::result::Result<Vector3<f64>, &'a Carried> {
+    let mut moment = Vector3::zeros();
+    let mut mass = 0.0;
+    for c in objects {
+        let (Some(_), Some(geometry)) = (c.balance.mass_distribution(), c.payload.geometry())
+        else {
+            return Err(c);
+        };
+        let own = geometry.centre_of_mass();
+        moment += geometry.mass() * (c.offset + c.in_tray * Vector3::from(own));
+        mass += geometry.mass();
+    }
+    Ok(moment / mass)
+}

@@ -423,32 +423,23 @@ pub(crate) fn stream_reference<'a>(
 /// # Errors
 /// [`WaiterError::InvalidArgument`] naming an object without parts.
 fn common_centre_of_mass(objects: &[Placed]) -> Result<Vector3<f64>> {
-    let mut moment = Vector3::zeros();
-    let mut mass = 0.0;
-    for o in objects {
-        let c = &o.carried;
-        let (Some(distribution), Some(geometry)) =
-            (c.balance.mass_distribution(), c.payload.geometry())
+    let without_parts = |c: &Carried| WaiterError::InvalidArgument {
+        name: if c.on_tray { "tray" } else { "payload" },
+        value: format!("`{}`", c.name),
+        reason: "a tilting tray needs the payload's parts (its centre of mass and \
+                 inertia) for the rotation terms"
+            .into(),
+    };
+    if let [only] = objects {
+        let c = &only.carried;
+        let (Some(distribution), Some(_)) = (c.balance.mass_distribution(), c.payload.geometry())
         else {
-            return Err(WaiterError::InvalidArgument {
-                name: if c.on_tray { "tray" } else { "payload" },
-                value: format!("`{}`", c.name),
-                reason: "a tilting tray needs the payload's parts (its centre of mass and \
-                         inertia) for the rotation terms"
-                    .into(),
-            });
+            return Err(without_parts(c));
         };
-        if objects.len() == 1 {
-            let m = distribution.centre_of_mass;
-            return Ok(c.in_tray * Vector3::new(m[0], m[1], m[2]));
-        }
-        // the object's own centre of mass (a stack's lower object's
-        // condition holds the composite's)
-        let own = geometry.centre_of_mass();
-        moment += geometry.mass() * (c.offset + c.in_tray * Vector3::new(own[0], own[1], own[2]));
-        mass += geometry.mass();
+        let m = distribution.centre_of_mass;
+        return Ok(c.in_tray * Vector3::new(m[0], m[1], m[2]));
     }
-    Ok(moment / mass)
+    crate::carried::common_centre_of_mass(objects.iter().map(|o| &o.carried)).map_err(without_parts)
 }
 
 /// The start configuration (the request's, else the robot's default: the

@@ -587,11 +587,11 @@ impl<'a> Tracker<'a> {
         }
         let rate = self.rate_of_correction + change;
         let speed = reference.velocity.norm();
-        // (on a level plan, the whole rate when the payload admits it: split, a rate across
-        // a turning path has a part across its tangent that the payload
-        // may refuse while the whole is well inside, and a bump across the
-        // path before a blended corner, braked in it at a quarter of the
-        // room, settled in 0.60-0.66 s)
+        // (on a level plan, the whole rate when the payload admits it:
+        // split, a rate across a turning path has a part across its tangent
+        // that the payload may refuse while the whole is well inside, and a
+        // bump across the path before a blended corner, braked in it at a
+        // quarter of the room, settled in 0.60-0.66 s)
         let admitted = if level && self.room(&no_shift, &rate) >= 1.0 {
             rate
         } else {

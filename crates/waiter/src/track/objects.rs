@@ -29,21 +29,9 @@ pub(super) fn pivot(plan: &Plan) -> Vector3<f64> {
     if plan.tilt_reference.is_some() {
         return Vector3::zeros();
     }
-    let mut moment = Vector3::zeros();
-    let mut mass = 0.0;
-    for c in &plan.carried {
-        let (Some(_), Some(geometry)) = (c.balance.mass_distribution(), c.payload.geometry())
-        else {
-            return Vector3::zeros();
-        };
-        let own = geometry.centre_of_mass();
-        moment += geometry.mass() * (c.offset + c.in_tray * Vector3::from(own));
-        mass += geometry.mass();
-    }
-    if mass > 0.0 && moment.iter().all(|m| m.is_finite()) {
-        moment / mass
-    } else {
-        Vector3::zeros()
+    match crate::carried::common_centre_of_mass(&plan.carried) {
+        Ok(centre) if centre.iter().all(|c| c.is_finite()) => centre,
+        _ => Vector3::zeros(),
     }
 }
 
