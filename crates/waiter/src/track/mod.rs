@@ -37,6 +37,18 @@
 //! tray's origin, a levelling at `al` accelerates the centre of mass by
 //! `al x r`, which loads the payload. (A tilting plan's correction turns
 //! about the origin at [`TrackerSettings::tilting_angular_acceleration`].)
+//! On a level plan, the part of the rate the payload refuses leans the
+//! tray: its orientation target turns by `phi = z x u / g`, `u` that
+//! part's horizontal acceleration, so that gravity carries `g phi` of it
+//! (a tray braking at its margin has only the room between the margin and
+//! the bound to brake harder); at most
+//! [`TrackerSettings::lean_share`] times the tilt that carries the
+//! reference's acceleration along `u` over the next [`LEAN_LOOKAHEAD`]
+//! (plus what the orientation correction turns back in that time), so the
+//! lean is gone when the plan's acceleration is. The rate is then admitted
+//! at the tray's measured tilt off its reference, which loads the payload
+//! as the acceleration `g (e_o x z)` would (`e_o` the orientation error),
+//! when that admits more of it.
 //! Each joint's command is
 //! then held within [`RATE_LIMIT_SHARE`] of its velocity, acceleration and
 //! jerk limits as the robot differentiates commands (a bump is a step in
@@ -104,13 +116,17 @@
 //!   [`TrackerSettings::min_singular_value`] is refused ([`MIN_SINGULAR_VALUE`]).
 //! - Inside a blended corner the plan's own motion uses most of the bound.
 //!   A +0.02 rad joint-2 bump there, which tilts the tray by as much and
-//!   steps it 4 mm ahead while the plan brakes at its margin, is corrected
-//!   in up to 0.83 s: while the tray is levelled (0.19 s) the payload has
-//!   no room to brake as the corner needs, the tray runs up to 13 mm past
-//!   the first leg, and the 0.1 left between the plan's margin (0.7) and
-//!   the filter's bound (0.8) brings it back. The payload stays within
-//!   0.85 (the open loop reaches 1.06); 4 of tests/disturbances.rs's 168
-//!   corner cases settle after 0.5 s.
+//!   steps it 4 mm ahead while the plan brakes at its margin, leaves a
+//!   level tray only the 0.1 between the plan's margin (0.7) and the
+//!   filter's bound (0.8) to brake harder: kept level
+//!   (`lean_share: 0`), the tray ran 4.9 mm past the first leg and settled
+//!   in up to 0.83 s (4 of tests/disturbances.rs's 168 corner cases after
+//!   0.5 s). Leaned, the slowest of the 168 settles in 0.498 s: the margin
+//!   of the 0.5 s promise there is 2 ms.
+//! - The lean turns the tray off its planned orientation while a
+//!   correction is refused, by up to the tilt that carries the plan's
+//!   acceleration (0.04 rad for the plywood block braking at its margin;
+//!   [`TrackStatus::orientation_error`] includes it).
 //! - Re-timing changes the correction's course after a large bump: on the
 //!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
 //!   of it along the path) runs 43 mm off the path where it ran 19.7 mm,
@@ -125,21 +141,24 @@
 //!   origin by `w_c x r`: a tall payload's correction uses more of the
 //!   bound (the tall glass after a 0.05 rad joint-4 bump at 1.1 s through
 //!   a told 0.02 s lag: 0.693, 0.420 about the origin). With the faster
-//!   turn (3 rad/s^2, 1 before), through a 0.03 s lag the tracker is not
-//!   told of, some large bumps settle later: a -0.05 rad joint-4 bump at
-//!   0.7 s of the -0.2,0.2 move in 1.01 s (0.31 s about the origin), a
-//!   +0.05 rad joint-6 bump at 0.6 s of the blended corner in 0.78 s (0.08
-//!   s about the origin at 1 rad/s^2), +0.02 rad on joint 6 at 1.7 s of
-//!   the 0.3,0.2 move at 0.2 m/s in 0.60 s (0.05 s at 1 rad/s^2). Both
-//!   are what the corner's tilting bumps need. Over a new user's bumped
-//!   level runs (five moves, every joint, 0.002-0.05 rad, lags 0-0.03 s
-//!   told or not, 392 each) the runs above 0.85 went from 97 to 91 and
-//!   those settling after 0.5 s from 190 to 120.
+//!   turn (3 rad/s^2, 1 before) some large bumps through a 0.03 s lag the
+//!   tracker is not told of settled later until the tray leaned (a -0.05
+//!   rad joint-4 bump at 0.7 s of the -0.2,0.2 move: 1.01 s, 0.31 s about
+//!   the origin, 0.23 s leaned; +0.05 rad on joint 6 at 0.6 s of the
+//!   blended corner: 0.78, 0.08 and 0.18 s; +0.02 rad on joint 6 at 1.7 s
+//!   of the 0.3,0.2 move at 0.2 m/s: 0.60, 0.05 and 0.05 s).
+//! - Leaning, the blended corner through a 0.02 s lag the tracker is not
+//!   told of keeps the payload a little worse after some bumps that lose
+//!   it anyway: of 448 bumped runs (every joint, +-0.02 and +-0.05 rad,
+//!   0.2-1.6 s, lags 0 and 0.02 s), 31 exceed 0.85 (40 level) and 37
+//!   settle after 0.5 s (63), but 8 of those above 0.85 rose by 0.013-0.06
+//!   (e.g. -0.02 rad on joint 4 at 1.2 s: 0.936 to 0.992).
 //! - A bump ahead along the path while the plan speeds up or brakes is
 //!   not re-timed (the reference would then ask for more of the plan's
 //!   acceleration than it has; one back is, [`RETIME_EASING_CHANGE`]): on
-//!   the default move braking at its margin, 5 of 196 bumps at 1.1-1.7 s
-//!   (0.005-0.02 rad, every joint, lag 0.02 s told) settle after 0.5 s.
+//!   the default move braking at its margin, 1 of 196 bumps at 1.1-1.7 s
+//!   (0.005-0.02 rad, every joint, lag 0.02 s told) settles after 0.5 s
+//!   (0.515 s; 4 level).
 //! - Right after a bump, the joints' jerk limits can leave no admissible
 //!   command for a tick or two. The filter then takes the last command continued
 //!   at its rate towards the payload's point (`admitted: false` if that fails).
@@ -173,7 +192,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use waiter_kinematics::{orientation_error, Chain, ResolvedRate};
 use waiter_stability::TrayMotion;
 
-pub use correction::CORRECTION_JOINT_SHARE;
+pub use correction::{CORRECTION_JOINT_SHARE, LEAN_LOOKAHEAD, LEAN_SAMPLES};
 pub use filter::{
     FilterMode, Filtered, HOLD_LEVELLING, JOINT_BRAKING_ALIGNED, JOINT_BRAKING_EVERY,
     JOINT_BRAKING_FLOOR, POSITION_BRAKING_SHARE, VELOCITY_APPROACH,
@@ -610,11 +629,32 @@ impl<'a> Tracker<'a> {
             // joint-1 bump leaving a corner ran 7.7 mm off to 22.7 mm)
             across + along * self.room(&across, &along).min(w_across)
         };
+        // the lean: a level tray leaned into the correction the payload
+        // refuses, and the correction admitted as the tray's tilt off its
+        // reference lets it (the tilt `e` loads the payload as the
+        // acceleration `g (e x z)` would; admitted radially, when that comes
+        // nearer the correction's rate than the level tray's admission)
+        let rotation = orientation_error(&reference.rotation, &tip.rotation);
+        let refused = rate - admitted;
+        let (admitted, lean) =
+            if level && self.settings.lean_share > 0.0 && refused != Vector3::zeros() {
+                let lean = self.lean(t - delay, &reference.acceleration, &refused);
+                let tilt = rotation.cross(&Vector3::z()) * self.plan.balance.region().gravity();
+                let leaned = rate * self.room(&Vector3::new(tilt.x, tilt.y, 0.0), &rate);
+                if (leaned - rate).norm() < refused.norm() {
+                    (leaned, lean)
+                } else {
+                    (admitted, lean)
+                }
+            } else {
+                (admitted, Vector3::zeros())
+            };
         let previous_correction = self.correction;
         self.correction += admitted * dt;
 
-        let rotation = orientation_error(&reference.rotation, &tip.rotation);
         let angle = rotation.norm();
+        // (the tray turned to its reference leaned: `e + lean`, small angles)
+        let rotation = rotation + lean;
         let turn = self.settings.turn_for(self.plan);
         let spin_wanted = approach_rate(&rotation, self.settings.orientation_gain, turn);
         let spin_change = spin_wanted - self.spin;

@@ -41,6 +41,22 @@ pub struct TrackerSettings {
     /// times it, about the tray's origin (4 rad/s^2, as before). Default 2 (at 3 the default move through a 0.03 s lag
     /// reached 0.874 after a bump, against 0.859).
     pub hold_angular_acceleration: f64,
+    /// How far the tray leans into a position correction the payload
+    /// refuses on a level plan, as a share of the tilt that carries the
+    /// reference's own acceleration along it (a tilting plan's tray is not
+    /// leaned). A level tray braking at its margin has only the room
+    /// between the margin and [`Self::payload_bound`] for a correction that
+    /// brakes harder; tilted back by `phi`, gravity carries `g phi` of the
+    /// braking. The tray's normal turns towards the refused part of the
+    /// correction's acceleration, by at most the tilt whose gravity carries
+    /// it, and by at most `lean_share` times the tilt that carries the
+    /// reference's acceleration along it over the next
+    /// [`super::LEAN_LOOKAHEAD`] (plus what the orientation correction
+    /// turns back in that time), so that the lean is gone when the plan's
+    /// acceleration is. Default 1; 0 keeps the tray level (the blended
+    /// corner bumped by +0.02 rad on joint 2 at 0.8 s ran 4.9 mm past its
+    /// first leg and settled after 0.83 s, leaned 1.0 mm and 0.50 s).
+    pub lean_share: f64,
     /// The largest jerk of the position correction (m/s^3). Default 1000:
     /// its acceleration may change by 1 m/s^2 in a tick, so a bump is
     /// countered from the first; the safety filter then holds the
@@ -113,6 +129,7 @@ impl Default for TrackerSettings {
             max_angular_acceleration: 3.0,
             tilting_angular_acceleration: 1.0,
             hold_angular_acceleration: 2.0,
+            lean_share: 1.0,
             max_correction_jerk: 1000.0,
             resolved_rate: ResolvedRateSettings {
                 posture_gain: 0.0,
@@ -175,6 +192,15 @@ impl TrackerSettings {
                 name: "min_singular_value",
                 value: crate::error::short(self.min_singular_value),
                 reason: "must be finite and >= 0".into(),
+            });
+        }
+        if !(self.lean_share.is_finite() && (0.0..=1.0).contains(&self.lean_share)) {
+            return Err(WaiterError::InvalidArgument {
+                name: "lean_share",
+                value: crate::error::short(self.lean_share),
+                reason:
+                    "must be in [0, 1] (1: the tilt that carries the reference's own acceleration)"
+                        .into(),
             });
         }
         if self.payload_bound > 1.0 {
