@@ -7,11 +7,10 @@
 //! 3D balance condition on the simulated tray's motion, either side of the
 //! bump), the commands within 95% of every joint limit, and the tray is
 //! back within 1 mm of its path for good (settled, to the end of the run)
-//! within 0.5 s, and ends on its target; the exceptions below are counted
-//! and held to looser bounds. The open loop of the same case is measured
-//! beside it. (Judged at the first return within 1 mm instead, a tray that
-//! came back and left again passed: the default plan's exceptions below
-//! were "back" in 0.15 s.)
+//! within 0.5 s, and ends on its target. The open loop of the same case is
+//! measured beside it. (Judged at the first return within 1 mm instead, a
+//! tray that came back and left again passed: the default plan's late
+//! cases below were "back" in 0.15 s.)
 
 mod common;
 
@@ -32,8 +31,6 @@ const JOINT_BOUND: f64 = 0.95;
 /// Back within 1 mm of the path for good within this time after the bump
 /// (s).
 const RECOVERY: f64 = 0.5;
-/// The exceptions' recovery time (s).
-const LOOSE_RECOVERY: f64 = 1.5;
 
 fn robot() -> &'static Robot {
     static ROBOT: OnceLock<Robot> = OnceLock::new();
@@ -135,9 +132,8 @@ fn judge(closed: &LoopReport, bound: f64, recovery: f64) -> Option<String> {
 }
 
 /// Every case of the matrix for one plan (2 cores: two threads).
-/// Every case within `PAYLOAD_BOUND` and `RECOVERY` but at most `exceptions`,
-/// and those within `loose` (payload usage, recovery time).
-fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64, f64)) {
+/// Every case within `PAYLOAD_BOUND` and `RECOVERY`.
+fn matrix(name: &str, plan: &Plan, lags: &[f64]) {
     let times = [0.4, 0.8, 1.2].map(|t: f64| t.min(plan.duration() - 0.1));
     let mut cases = Vec::new();
     for joint in 0..7 {
@@ -158,7 +154,7 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
             }
         }
     }
-    let failures: Vec<(bool, String)> = std::thread::scope(|scope| {
+    let failures: Vec<String> = std::thread::scope(|scope| {
         let half = cases.len() / 2;
         let handles: Vec<_> = [&cases[..half], &cases[half..]]
             .into_iter()
@@ -185,10 +181,8 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
                                 open.payload.max_tipping_usage
                             )
                         };
-                        if let Some(wrong) = judge(&closed, loose.0, loose.1) {
-                            failures.push((true, case(wrong)));
-                        } else if let Some(wrong) = judge(&closed, PAYLOAD_BOUND, RECOVERY) {
-                            failures.push((false, case(wrong)));
+                        if let Some(wrong) = judge(&closed, PAYLOAD_BOUND, RECOVERY) {
+                            failures.push(case(wrong));
                         }
                     }
                     println!(
@@ -204,21 +198,19 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
             .flat_map(|h| h.join().unwrap())
             .collect()
     });
-    let text: Vec<&str> = failures.iter().map(|(_, f)| f.as_str()).collect();
-    println!("{}", text.join("\n"));
     assert!(
-        failures.len() <= exceptions && failures.iter().all(|(loose, _)| !loose),
+        failures.is_empty(),
         "{} of {} cases:\n{}",
         failures.len(),
         cases.len(),
-        text.join("\n")
+        failures.join("\n")
     );
 }
 
 /// 252 cases, all within the payload's and the joints' bounds (without
 /// the arm's lag modelled, joint 5 +0.02 rad at 0.4 s with a 0.03 s lag
 /// reached 0.868, its open loop 0.928), all back within 1 mm for good in
-/// 0.5 s (the slowest 0.41 s). A -0.02 rad bump on joint 4, 5 or 6 at
+/// 0.5 s (the slowest 0.20 s). A -0.02 rad bump on joint 4, 5 or 6 at
 /// 1.2 s sets the tray about 3 mm back along the path while it cruises;
 /// caught up, that speed could not be braked again once the plan braked at
 /// its margin (0.7, the filter's bound 0.8): the tray ran up to 11.5 mm
@@ -226,33 +218,27 @@ fn matrix(name: &str, plan: &Plan, lags: &[f64], exceptions: usize, loose: (f64,
 /// The step along the path now re-times the plan (`retime` module).
 #[test]
 fn the_default_plan_keeps_the_payload_through_every_bump() {
-    matrix(
-        "default",
-        &plans()[0].1,
-        &[0.0, 0.01, 0.03],
-        0,
-        (PAYLOAD_BOUND, RECOVERY),
-    );
+    matrix("default", &plans()[0].1, &[0.0, 0.01, 0.03]);
 }
 
 /// 168 cases, all within the payload's and the joints' bounds (worst
-/// 0.825); 4 settle only after 0.536-0.829 s (a gap of the tracker; 15
-/// in 0.505-1.007 s while the tilt was corrected about the tray's origin
-/// at 1 rad/s^2, the step back along the path caught up while the plan
-/// braked, and the correction's rate split across and along the turning
-/// path). The 4 are +0.02 rad on joint 2 at 0.8 and 1.2 s: it tilts the
-/// tray by about as much, and its gravity alone loads the block by 0.35
-/// of its braking limit, on top of the plan's 0.7 in the corner (the open
-/// loop reaches 1.05), and it steps the tray 4 mm ahead along the first
-/// leg while the plan brakes there at its margin. The closed loop keeps
-/// 0.85, but while the tray is levelled (within 0.002 rad after 0.19 s,
-/// about the block's centre of mass at 3 rad/s^2; 0.32 s at 1 rad/s^2)
-/// the payload has no room to brake as the corner needs: the tray runs up
-/// to 13 mm past the first leg, which the 0.1 left between the plan's
-/// margin and the filter's bound removes in 0.54-0.83 s (a plan at margin
-/// 0.6 still took 0.56-0.62 s at 1 rad/s^2; levelled at 5 rad/s^2, the
-/// block reached 0.92 through a 0.01 s lag; re-timed to where the tray
-/// is, the reference brakes less than the tray still must, 0.86-0.87 s).
+/// 0.825), all settled within 0.5 s (at most 0.498 s). The hardest are
+/// +0.02 rad on joint 2 at 0.8 and 1.2 s: it tilts the tray by about as
+/// much, and its gravity alone loads the block by 0.35 of its braking
+/// limit, on top of the plan's 0.7 in the corner (the open loop reaches
+/// 1.05), and it steps the tray 4 mm ahead along the first leg while the
+/// plan brakes there at its margin. On a level tray the payload then has
+/// only the 0.1 between the plan's margin and the filter's bound to brake
+/// harder: the tray ran up to 13 mm past the first leg and settled after
+/// 0.53-0.83 s (4 cases; 15 in 0.505-1.007 s while the tilt was corrected
+/// about the tray's origin at 1 rad/s^2, the step back along the path
+/// caught up while the plan braked, and the correction's rate was split
+/// across and along the turning path). Leaned back into the braking
+/// (`TrackerSettings::lean_share`), gravity carries the braking the level
+/// tray refuses (a plan at margin 0.6 still took 0.56-0.62 s level at 1
+/// rad/s^2; levelled at 5 rad/s^2, the block reached 0.92 through a 0.01
+/// s lag; re-timed to where the tray is, the reference brakes less than
+/// the tray still must, 0.86-0.87 s).
 /// The same bump the other way steps the tray back, and the plan is
 /// re-timed (`RETIME_EASING_CHANGE`): 0.18-0.20 s. +0.02 rad on joints 1
 /// and 3 at 0.8 s correct across the path before the corner, and braked
@@ -271,13 +257,7 @@ fn the_default_plan_keeps_the_payload_through_every_bump() {
 /// one was held back, ran the tray off the curving path.)
 #[test]
 fn a_blended_corner_keeps_the_payload_through_every_bump() {
-    matrix(
-        "corner",
-        &plans()[1].1,
-        &[0.0, 0.01],
-        4,
-        (PAYLOAD_BOUND + 1e-3, LOOSE_RECOVERY),
-    );
+    matrix("corner", &plans()[1].1, &[0.0, 0.01]);
 }
 
 /// 252 cases, tracked with the arm's lag given: the feedback compares the
@@ -302,14 +282,8 @@ fn a_blended_corner_keeps_the_payload_through_every_bump() {
 #[test]
 fn a_tilting_plan_keeps_the_payload_through_every_bump() {
     let plan = &plans()[2].1;
-    matrix("tilted", plan, &[0.0, 0.01], 0, (PAYLOAD_BOUND, RECOVERY));
-    matrix(
-        "tilted, lag 0.03 s",
-        plan,
-        &[0.03],
-        0,
-        (PAYLOAD_BOUND, RECOVERY),
-    );
+    matrix("tilted", plan, &[0.0, 0.01]);
+    matrix("tilted, lag 0.03 s", plan, &[0.03]);
 }
 
 /// A tilting plan bumped 0.2 and 0.15 s before its end (-0.02 rad on joint
@@ -523,4 +497,68 @@ fn near_the_arms_reach_a_plan_is_refused_and_a_bounded_correction_keeps_the_payl
         closed.final_target_error_m,
         closed.stopped_itself
     );
+}
+
+/// The blended corner bumped +0.02 rad on joint 2 at 0.8 s: the tray is
+/// 4 mm ahead on its first leg, where the plan brakes at its margin, and
+/// tilted by the bump the wrong way. Leaned back into the braking
+/// (`TrackerSettings::lean_share`), it settles within 0.5 s; kept level,
+/// only after 0.8 s, having run past the leg. The lean turns the tray's
+/// normal towards the braking (its x part negative), by no more than the
+/// tilt that carries the plan's acceleration, and is gone at the end.
+#[test]
+fn a_tray_ahead_in_the_corner_leans_back_into_the_braking() {
+    let plan = &plans()[1].1;
+    let push = Push {
+        at: 0.8,
+        joint: 1,
+        angle: 0.02,
+    };
+    let report = |lean_share: f64| {
+        let mut settings = SimulationSettings {
+            lag: 0.0,
+            drop_every: 0,
+            push: Some(push),
+            ..SimulationSettings::default()
+        };
+        settings.tracker.lean_share = lean_share;
+        simulate(robot(), plan, &settings, true).unwrap()
+    };
+    let (leaned, level) = (report(1.0), report(0.0));
+    let normal_x = |r: &LoopReport, from: f64, to: f64| {
+        let dt = plan.period;
+        let ticks = (from / dt) as usize..(to / dt) as usize;
+        let xs: Vec<f64> = ticks.map(|k| r.tray[k].1[(0, 2)]).collect();
+        (
+            xs.iter().copied().fold(f64::INFINITY, f64::min),
+            xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    // (the tilt that carries the plan's braking: 0.040 rad)
+    let carried = plan.limits.braking / plan.balance.region().gravity();
+    let mut leans = Vec::new();
+    for (name, r) in [("leaned", &leaned), ("level", &level)] {
+        let (lo, hi) = normal_x(r, 0.85, 1.5);
+        println!(
+            "{name}: settled {:?} tipping {:.3} 0.2 s after the bump {:.2} mm off; normal x \
+             {lo:.4}..{hi:.4}, at the end {:.1e}; braking carried at {carried:.4}",
+            r.settled_within_1mm_after_s,
+            r.payload.max_tipping_usage,
+            r.max_path_error_after_recovery_m.unwrap() * 1e3,
+            r.tray.last().unwrap().1[(0, 2)]
+        );
+        assert!(r.payload.max_tipping_usage <= PAYLOAD_BOUND);
+        assert!(r.done && r.final_target_error_m <= 1e-3);
+        assert!(r.tray.last().unwrap().1[(0, 2)].abs() < 1e-9);
+        leans.push(lo);
+    }
+    assert!(leaned.settled_within_1mm_after_s.unwrap() <= RECOVERY);
+    assert!(level.settled_within_1mm_after_s.unwrap() > RECOVERY + 0.2);
+    // leaned into the braking by more than a quarter of the tilt that
+    // carries it (0.0205 rad), and no further than it; level, never
+    assert!(
+        leans[0] < -0.25 * carried && leans[0] >= -carried,
+        "{leans:?}"
+    );
+    assert!(leans[1] > -1e-3, "{leans:?}");
 }

@@ -675,8 +675,10 @@ fn a_tilting_plan_glides_to_a_new_target_from_rest() {
 /// A lagging arm with its lag modelled (`TrackerSettings::arm_lag`): the
 /// filter's prediction is the simulated tray's balance, and the commands
 /// lead the lag, so the tray keeps to the reference. Without the model the
-/// arm trails by about `lag v`, and the correction catching up runs the
-/// payload at the filter's bound.
+/// arm trails by about `lag v`, and the correction catching up uses more
+/// of the payload: at the filter's bound through 0.01 and 0.02 s (0.80),
+/// 0.73 through 0.05 s, where the tray leans into the refused catching up
+/// (`TrackerSettings::lean_share`; 0.80 level).
 #[test]
 fn a_modelled_lag_is_led_and_its_tray_judged_as_it_moves() {
     let (robot, plan) = default_plan();
@@ -710,7 +712,10 @@ fn a_modelled_lag_is_led_and_its_tray_judged_as_it_moves() {
             unled.payload.max_tipping_usage,
             unled.max_reference_error_m
         );
-        assert!(unled.payload.max_tipping_usage > 0.75, "{lag}");
+        assert!(
+            unled.payload.max_tipping_usage > led.payload.max_tipping_usage + 0.015,
+            "{lag}"
+        );
         assert!(
             led.max_reference_error_m < 0.5 * unled.max_reference_error_m,
             "lag {lag}: {} against {}",
