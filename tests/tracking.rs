@@ -317,6 +317,21 @@ fn a_tracker_refuses_bad_input() {
     ] {
         assert!(Tracker::new(&robot, &plan, bad).is_err());
     }
+    // the lean's share: in [0, 1], named
+    for share in [-0.1, 1.5, f64::NAN, f64::INFINITY] {
+        let err = Tracker::new(
+            &robot,
+            &plan,
+            TrackerSettings {
+                lean_share: share,
+                ..TrackerSettings::default()
+            },
+        )
+        .err()
+        .expect("refused");
+        assert!(err.to_string().contains("lean_share"), "{err}");
+        assert_eq!(err.exit_code(), 2);
+    }
     let mut tracker = Tracker::new(&robot, &plan, TrackerSettings::default()).unwrap();
     let mut dq = [0.0; 7];
     assert!(tracker.step(f64::NAN, plan.position(0), &mut dq).is_err());
