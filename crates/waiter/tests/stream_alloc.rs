@@ -144,6 +144,55 @@ fn zero_allocations_per_closed_loop_tick() {
     }
 }
 
+/// A bump the tracker corrects through the safety filter, and leans into:
+/// the blended corner bumped +0.02 rad on joint 2 at 0.8 s (the tray then
+/// leans back into the braking, `TrackerSettings::lean_share`, the
+/// reference's acceleration looked up ahead), on an arm that reaches each
+/// command.
+#[test]
+fn zero_allocations_while_a_bump_is_corrected_and_leaned_into() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robot = Robot::panda().unwrap();
+    let corner = plan(
+        &robot,
+        &PlanRequest {
+            points: vec![[0.25, 0.0, 0.0], [0.25, 0.25, 0.0]],
+            blend: 0.03,
+            ..PlanRequest::paper_default().unwrap()
+        },
+        &PlanSettings::default(),
+    )
+    .unwrap();
+    let mut tracker =
+        waiter::track::Tracker::new(&robot, &corner, waiter::track::TrackerSettings::default())
+            .unwrap();
+    let mut q = corner.position(0).to_vec();
+    let mut dq = [0.0f64; 7];
+    let mut filtered = 0usize;
+    let mut leaned = 0.0f64;
+    let before = allocations();
+    for k in 0..corner.ticks() + 500 {
+        let t = k as f64 * corner.period;
+        if k == 800 {
+            q[1] += 0.02;
+        }
+        let status = tracker.step(t, &q, &mut dq).unwrap();
+        if status.filter.scale < 1.0 {
+            filtered += 1;
+        }
+        // (the bump's own tilt is levelled by 1.0 s: what is left leans)
+        if t > 1.05 && t < 1.4 {
+            leaned = leaned.max(status.orientation_error);
+        }
+        for (qi, v) in q.iter_mut().zip(&dq) {
+            *qi += v * corner.period;
+        }
+    }
+    let after = allocations();
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+    assert!(filtered > 10 && leaned > 0.005, "{filtered} {leaned}");
+}
+
 #[test]
 fn zero_allocations_for_a_stop_or_a_retarget_inside_the_loop() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
