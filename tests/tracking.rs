@@ -327,8 +327,7 @@ fn a_tracker_refuses_bad_input() {
                 ..TrackerSettings::default()
             },
         )
-        .err()
-        .expect("refused");
+        .expect_err("refused");
         assert!(err.to_string().contains("lean_share"), "{err}");
         assert_eq!(err.exit_code(), 2);
     }
