@@ -123,6 +123,63 @@ fn bench_plan(c: &mut Criterion) {
     c.bench_function("plan/one closed-loop Tracker tick, arm lag modelled", |b| {
         b.iter(&mut with_lag)
     });
+    // the ticks after a bump the filter holds back and the tray leans into
+    // (`TrackerSettings::lean_share`): the blended corner bumped +0.02 rad
+    // on joint 2 at 0.8 s, the joints the simulated arm reached recorded
+    // over the next 0.6 s (outside the timing) and replayed from the
+    // tracker as it was at the bump
+    let corner = plan(
+        &robot,
+        &PlanRequest {
+            points: vec![[0.25, 0.0, 0.0], [0.25, 0.25, 0.0]],
+            blend: 0.03,
+            ..request.clone()
+        },
+        &settings,
+    )
+    .expect("blended corner");
+    let (bump, window) = (800usize, 600usize);
+    let mut leaning = waiter::track::Tracker::new(&robot, &corner, Default::default())
+        .expect("tracker of the corner");
+    let mut q = corner.position(0).to_vec();
+    let mut dq_lean = [0.0; 7];
+    let mut at_bump = None;
+    let mut recorded = Vec::with_capacity(window);
+    for k in 0..bump + window {
+        if k == bump {
+            q[1] += 0.02;
+            at_bump = Some(leaning.clone());
+        }
+        if k >= bump {
+            recorded.push(q.clone());
+        }
+        leaning
+            .step(k as f64 * corner.period, &q, &mut dq_lean)
+            .expect("a tick of the bumped corner");
+        for (qi, v) in q.iter_mut().zip(&dq_lean) {
+            *qi += v * corner.period;
+        }
+    }
+    let at_bump = at_bump.expect("the bump's tick");
+    let mut leaning = at_bump.clone();
+    let mut lean_tick = 0usize;
+    let mut leaned = || {
+        if lean_tick == window {
+            lean_tick = 0;
+            leaning = at_bump.clone();
+        }
+        let t = (bump + lean_tick) as f64 * corner.period;
+        black_box(
+            leaning
+                .step(t, black_box(&recorded[lean_tick]), &mut dq_lean)
+                .ok(),
+        );
+        lean_tick += 1;
+    };
+    c.bench_function(
+        "plan/one closed-loop Tracker tick, leaning into a bump in a corner",
+        |b| b.iter(&mut leaned),
+    );
     // a safe stop planned inside a tick (target <= 10 us); a re-target,
     // replayed on the kinematics over its whole motion before it is
     // accepted (issue 23), takes about half a microsecond per tick of it
@@ -224,6 +281,7 @@ fn bench_plan(c: &mut Criterion) {
     let closed = per_call(100_000, &mut on_path);
     let correcting = per_call(100_000, &mut off_path);
     let led = per_call(100_000, &mut with_lag);
+    let lean = per_call(100_000, &mut leaned);
     let open = per_call(1_000_000, &mut open_tick);
     let peer = per_call(100_000, &mut k_step);
     let maneuver = |retarget: bool| {
@@ -240,12 +298,13 @@ fn bench_plan(c: &mut Criterion) {
     };
     let (stop, retarget) = (maneuver(false), maneuver(true));
     println!(
-        "closed-loop tick: {:.2} us on the path, {:.2} us correcting, {:.2} us with the arm's lag modelled (with the safety filter, target <= 2 us); open-loop tick {:.1} ns; \
+        "closed-loop tick: {:.2} us on the path, {:.2} us correcting, {:.2} us with the arm's lag modelled, {:.2} us leaning into a bump in a corner (with the safety filter, target <= 2 us); open-loop tick {:.1} ns; \
          k Jacobian + pseudo-inverse {:.2} us = {:.1}x the closed-loop tick; safe stop planned in {:.2} us, \
          re-target replayed on the kinematics in {:.2} us (target <= 10 us for the stop)",
         closed * 1e6,
         correcting * 1e6,
         led * 1e6,
+        lean * 1e6,
         open * 1e9,
         peer * 1e6,
         peer / closed,
