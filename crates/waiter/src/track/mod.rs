@@ -126,7 +126,17 @@
 //! - The lean turns the tray off its planned orientation while a
 //!   correction is refused, by up to the tilt that carries the plan's
 //!   acceleration (0.04 rad for the plywood block braking at its margin;
-//!   [`TrackStatus::orientation_error`] includes it).
+//!   [`TrackStatus::orientation_error`] includes it). It turns about the
+//!   payload's centre of mass, so the tray's origin, whose path is judged,
+//!   moves by about `phi x r` (1 mm per 0.02 rad for the block's 48 mm):
+//!   through a 0.03 s lag the tracker is not told of, the blended corner
+//!   runs 1.19 mm off its path without a bump (0.70 mm level; told, 0.19
+//!   mm either way), and bumps there before 0.25 s settle only when the
+//!   lean ends, after 0.85-0.9 s. Over a new user's 12,096 bumped level
+//!   runs (six moves, every joint, 0.002-0.05 rad, lags 0-0.03 s told or
+//!   not) the runs above 0.85 went from 665 to 538 and those settling
+//!   after 0.5 s from 939 to 698; 431 rose by 0.02 or more (514 fell), 262
+//!   settled 0.1 s or more later (882 sooner).
 //! - Re-timing changes the correction's course after a large bump: on the
 //!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
 //!   of it along the path) runs 43 mm off the path where it ran 19.7 mm,
