@@ -129,20 +129,25 @@
 //!   [`TrackStatus::orientation_error`] includes it). It turns about the
 //!   payload's centre of mass, so the tray's origin, whose path is judged,
 //!   moves by about `phi x r` (1 mm per 0.02 rad for the block's 48 mm):
-//!   through a 0.03 s lag the tracker is not told of, the blended corner
-//!   runs 1.19 mm off its path without a bump (0.70 mm level; told, 0.19
-//!   mm either way), and bumps there before 0.25 s settle only when the
-//!   lean ends, after 0.85-0.9 s. Over a new user's 12,096 bumped level
+//!   an arm whose lag the tracker is not told of trails the reference on
+//!   every speed-up and braking, and the tray leans into that without any
+//!   bump (0.021-0.034 rad through 0.03 s): the blended corner runs 1.19
+//!   mm off its path (0.70 mm level; told, 0.19 mm either way), the
+//!   zigzag `--move 0,0.3 --via 0.15,0.15` 1.55 mm (0.86 mm), a re-target
+//!   1.02-1.04 mm (0.73-0.80 mm), and bumps there, even of 0.002 rad,
+//!   settle only when the lean ends (after 0.85-0.9 s on the corner).
+//!   Give the tracker the lag ([`TrackerSettings::arm_lag`]). Over a new user's 12,096 bumped level
 //!   runs (six moves, every joint, 0.002-0.05 rad, lags 0-0.03 s told or
 //!   not) the runs above 0.85 went from 665 to 538 and those settling
 //!   after 0.5 s from 939 to 698; 431 rose by 0.02 or more (514 fell), 262
 //!   settled 0.1 s or more later (882 sooner).
 //! - Re-timing changes the correction's course after a large bump: on the
 //!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
-//!   of it along the path) runs 43 mm off the path where it ran 19.7 mm,
-//!   settling in 0.46-0.79 s where it took 0.16 s; through a 0.01 s lag the
-//!   tracker is not told of, a -0.05 rad joint-5 bump at 0.6 s of a 0.2 m/s
-//!   move reaches 0.855 (0.811 caught up). Over a new user's 8,565 bumped
+//!   of it along the path) ran 43 mm off the path where it ran 19.7 mm
+//!   caught up, settling in 0.46-0.79 s where it took 0.16 s (now 19.5-19.7
+//!   mm and 0.30-0.35 s through `simulate`'s default lag); through a 0.01 s
+//!   lag the tracker is not told of, a -0.05 rad joint-5 bump at 0.6 s of
+//!   a 0.2 m/s move reached 0.855 (0.811 caught up; 0.808 now). Over a new user's 8,565 bumped
 //!   level runs (0.002-0.05 rad, every joint and 0.1 s, six moves, lags
 //!   0-0.03 s told or not), settling improved in 644 and worsened in 54,
 //!   the payload's usage improved in 591 and worsened in 245 (by 0.01 or
@@ -161,8 +166,9 @@
 //!   told of keeps the payload a little worse after some bumps that lose
 //!   it anyway: of 448 bumped runs (every joint, +-0.02 and +-0.05 rad,
 //!   0.2-1.6 s, lags 0 and 0.02 s), 31 exceed 0.85 (40 level) and 37
-//!   settle after 0.5 s (63), but 8 of those above 0.85 rose by 0.013-0.06
-//!   (e.g. -0.02 rad on joint 4 at 1.2 s: 0.936 to 0.992).
+//!   settle after 0.5 s (63), but 8 of those above 0.85 rose by
+//!   0.013-0.068 (e.g. -0.02 rad on joint 4 at 1.2 s: 0.936 to 0.992;
+//!   -0.05 rad there: 1.456 to 1.524).
 //! - A bump ahead along the path while the plan speeds up or brakes is
 //!   not re-timed (the reference would then ask for more of the plan's
 //!   acceleration than it has; one back is, [`RETIME_EASING_CHANGE`]): on

@@ -55,7 +55,7 @@ pub struct TrackerSettings {
     /// turns back in that time), so that the lean is gone when the plan's
     /// acceleration is. Default 1; 0 keeps the tray level (the blended
     /// corner bumped by +0.02 rad on joint 2 at 0.8 s ran 4.9 mm past its
-    /// first leg and settled after 0.83 s, leaned 1.0 mm and 0.50 s).
+    /// first leg and settled after 0.83 s; leaned, in 0.498 s).
     pub lean_share: f64,
     /// The largest jerk of the position correction (m/s^3). Default 1000:
     /// its acceleration may change by 1 m/s^2 in a tick, so a bump is
