@@ -136,22 +136,14 @@
 //!   zigzag `--move 0,0.3 --via 0.15,0.15` 1.55 mm (0.86 mm), a re-target
 //!   1.02-1.04 mm (0.73-0.80 mm), and bumps there, even of 0.002 rad,
 //!   settle only when the lean ends (after 0.85-0.9 s on the corner).
-//!   Give the tracker the lag ([`TrackerSettings::arm_lag`]). Over a new user's 12,096 bumped level
-//!   runs (six moves, every joint, 0.002-0.05 rad, lags 0-0.03 s told or
-//!   not) the runs above 0.85 went from 665 to 538 and those settling
-//!   after 0.5 s from 939 to 698; 431 rose by 0.02 or more (514 fell), 262
-//!   settled 0.1 s or more later (882 sooner).
-//! - Re-timing changes the correction's course after a large bump: on the
-//!   default move a +0.05 rad joint-2 bump at 1.1-1.2 s (a 20 mm step, 1 mm
-//!   of it along the path) ran 43 mm off the path where it ran 19.7 mm
-//!   caught up, settling in 0.46-0.79 s where it took 0.16 s (now 19.5-19.7
-//!   mm and 0.30-0.35 s through `simulate`'s default lag); through a 0.01 s
-//!   lag the tracker is not told of, a -0.05 rad joint-5 bump at 0.6 s of
-//!   a 0.2 m/s move reached 0.855 (0.811 caught up; 0.808 now). Over a new user's 8,565 bumped
-//!   level runs (0.002-0.05 rad, every joint and 0.1 s, six moves, lags
-//!   0-0.03 s told or not), settling improved in 644 and worsened in 54,
-//!   the payload's usage improved in 591 and worsened in 245 (by 0.01 or
-//!   more); 381 runs exceed 0.85 (382 before).
+//!   Give the tracker the lag ([`TrackerSettings::arm_lag`]). Over a new
+//!   user's 12,096 bumped level runs (six moves, every joint, 0.002-0.05
+//!   rad, lags 0-0.03 s told or not), above 0.85: 665 to 538; settling
+//!   after 0.5 s: 939 to 698; 431 rose by 0.02 or more (514 fell).
+//! - Re-timing changes the correction's course after a large bump: a
+//!   +0.05 rad joint-2 bump at 1.1-1.2 s of the default move (a 20 mm
+//!   step, 1 mm along the path) runs 19.5-19.7 mm off and settles in
+//!   0.30-0.35 s through `simulate`'s default lag (0.16 s caught up).
 //! - Turning the tray about the payload's centre of mass moves the tray's
 //!   origin by `w_c x r`: a tall payload's correction uses more of the
 //!   bound (the tall glass after a 0.05 rad joint-4 bump at 1.1 s through
@@ -162,13 +154,10 @@
 //!   the origin, 0.23 s leaned; +0.05 rad on joint 6 at 0.6 s of the
 //!   blended corner: 0.78, 0.08 and 0.18 s; +0.02 rad on joint 6 at 1.7 s
 //!   of the 0.3,0.2 move at 0.2 m/s: 0.60, 0.05 and 0.05 s).
-//! - Leaning, the blended corner through a 0.02 s lag the tracker is not
-//!   told of keeps the payload a little worse after some bumps that lose
-//!   it anyway: of 448 bumped runs (every joint, +-0.02 and +-0.05 rad,
-//!   0.2-1.6 s, lags 0 and 0.02 s), 31 exceed 0.85 (40 level) and 37
-//!   settle after 0.5 s (63), but 8 of those above 0.85 rose by
-//!   0.013-0.068 (e.g. -0.02 rad on joint 4 at 1.2 s: 0.936 to 0.992;
-//!   -0.05 rad there: 1.456 to 1.524).
+//! - Leaning, the blended corner through an untold 0.02 s lag (448 bumped
+//!   runs up to 0.05 rad) has 31 runs above 0.85 (40 level), but 8 of
+//!   them rose by 0.013-0.068 (-0.02 rad on joint 4 at 1.2 s: 0.936 to
+//!   0.992).
 //! - A bump ahead along the path while the plan speeds up or brakes is
 //!   not re-timed (the reference would then ask for more of the plan's
 //!   acceleration than it has; one back is, [`RETIME_EASING_CHANGE`]): on
